@@ -1,0 +1,30 @@
+cmake_minimum_required(VERSION 3.18)
+project(capscatter VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# Layout promised by the README: build/lib/libcapscatter.so and build/bin/capscatter.
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(CAPSCATTER_BUILD_TESTS "Build the GoogleTest suite" ON)
+
+find_package(CGAL REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenMesh REQUIRED)
+find_package(TBB REQUIRED)
+
+add_subdirectory(native)
+
+if(CAPSCATTER_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests/native)
+endif()
+
+add_subdirectory(addon)

@@ -1,0 +1,203 @@
+/*
+ * capscatter.h — the C ABI of libcapscatter (Capacity Scatter).
+ *
+ * Capacity-constrained blue-noise sampling on triangle meshes, after
+ *   S. Zhang, J. Guo, H. Zhang, X. Jia, D.-M. Yan, J.-H. Yong, P. Wonka,
+ *   "Capacity Constrained Blue-Noise Sampling on Surfaces", Computers & Graphics 2016.
+ *
+ * Conventions
+ *  - Every function that can fail returns an int status (CAPSCATTER_OK == 0). On failure,
+ *    capscatter_last_error() returns a one-line, human-readable message for the calling thread.
+ *    No C++ exception ever crosses this boundary, and no function aborts the process.
+ *  - Arrays are plain, caller-owned, C-contiguous: points are float64 xyz triples, triangles are
+ *    int32 index triples. Output arrays are written only when the call succeeds (all or nothing).
+ *  - Handles (capscatter_mesh, capscatter_result) are opaque; free them with their _free function.
+ *    A mesh is immutable after creation and may be used from several threads at once.
+ *  - Option structs start with `struct_size`; fill them with the matching _defaults() function,
+ *    then change fields. Fields may be appended in later versions (the ABI version then stays
+ *    compatible); older callers pass a smaller struct_size and get defaults for the new fields.
+ *  - Units: lengths are those of the input vertices; masses are integrals of density over area
+ *    (density is dimensionless per-vertex, so mass == area for uniform density 1).
+ *  - Determinism: for the same inputs and seed, outputs are bit-identical whatever `threads` is.
+ */
+#ifndef CAPSCATTER_H
+#define CAPSCATTER_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#if defined(_WIN32)
+#define CAPSCATTER_API __declspec(dllexport)
+#else
+#define CAPSCATTER_API __attribute__((visibility("default")))
+#endif
+
+/* Bumped only on incompatible changes (removed/reordered fields or functions). */
+#define CAPSCATTER_ABI_VERSION 1
+
+enum capscatter_status {
+  CAPSCATTER_OK = 0,
+  CAPSCATTER_ERROR_INVALID_ARGUMENT = 1, /* null pointer, bad count, bad ratio, bad option */
+  CAPSCATTER_ERROR_INVALID_MESH = 2,     /* NaN/inf, index out of range, no faces, zero area */
+  CAPSCATTER_ERROR_ZERO_MASS = 3,        /* density integrates to zero */
+  CAPSCATTER_ERROR_CANCELLED = 4,        /* the progress callback asked to stop */
+  CAPSCATTER_ERROR_NOT_CONVERGED = 5,    /* iteration limit reached before the tolerance */
+  CAPSCATTER_ERROR_OUT_OF_MEMORY = 6,
+  CAPSCATTER_ERROR_INTERNAL = 7          /* a bug: please report the message */
+};
+
+/* Library version string, e.g. "0.1.0". */
+CAPSCATTER_API const char* capscatter_version(void);
+/* CAPSCATTER_ABI_VERSION the library was built with; callers must check it matches theirs. */
+CAPSCATTER_API int capscatter_abi_version(void);
+/* Message of the last failed call on this thread ("" if none). Valid until the next call. */
+CAPSCATTER_API const char* capscatter_last_error(void);
+
+/* Progress callback: `phase` is a short static label ("init", "weights", "positions",
+ * "randomness", "rpd"), `fraction` in [0, 1] is a rough overall estimate. Return non-zero to
+ * cancel: the running call then returns CAPSCATTER_ERROR_CANCELLED and produces no result.
+ * Called from the thread that made the call, never concurrently. */
+typedef int (*capscatter_progress_fn)(void* user_data, const char* phase, double fraction);
+
+/* ---------------------------------------------------------------------------------------------
+ * Surface mesh
+ * ------------------------------------------------------------------------------------------- */
+typedef struct capscatter_mesh capscatter_mesh;
+
+/* Create a mesh from arrays.
+ *  vertices  [3*n_vertices] float64 xyz
+ *  triangles [3*n_triangles] int32 vertex indices (0-based)
+ *  density   [n_vertices] float64 >= 0, linear over each triangle; NULL means 1 everywhere.
+ * Degenerate (zero-area) triangles, open boundaries, several components and non-manifold edges
+ * are accepted. Errors: NaN/inf coordinates or density, negative density, index out of range,
+ * no triangles, zero total area (INVALID_MESH), zero total mass (ZERO_MASS). */
+CAPSCATTER_API int capscatter_mesh_create(const double* vertices, int32_t n_vertices,
+                                          const int32_t* triangles, int32_t n_triangles,
+                                          const double* density, capscatter_mesh** out_mesh);
+CAPSCATTER_API void capscatter_mesh_free(capscatter_mesh* mesh);
+/* Total area and total mass (integral of density); either pointer may be NULL. */
+CAPSCATTER_API int capscatter_mesh_measure(const capscatter_mesh* mesh, double* total_area,
+                                           double* total_mass);
+
+/* ---------------------------------------------------------------------------------------------
+ * Restricted power diagram (RPD): cells of weighted sites, clipped exactly to the surface.
+ * ------------------------------------------------------------------------------------------- */
+typedef struct capscatter_rpd_options {
+  uint32_t struct_size; /* sizeof(capscatter_rpd_options) */
+  int32_t threads;      /* 0 = all cores */
+} capscatter_rpd_options;
+
+CAPSCATTER_API void capscatter_rpd_options_defaults(capscatter_rpd_options* options);
+
+/* Evaluate the restricted power diagram of n_sites weighted sites (power distance
+ * |p - x_i|^2 - w_i). Sites need not lie on the surface.
+ *  sites     [3*n_sites] xyz;  weights [n_sites] or NULL (all 0, i.e. a restricted Voronoi diagram)
+ * Outputs (each may be NULL):
+ *  masses    [n_sites]   integral of density over the restricted cell (0 for an empty cell)
+ *  centroids [3*n_sites] density-weighted barycenter b_i (the site itself for an empty cell)
+ *  valences  [n_sites]   number of cells sharing a boundary of positive length (RRT valence)
+ *  energy    [1]         sum_i integral over cell i of density * |p - x_i|^2
+ * options may be NULL (defaults). */
+CAPSCATTER_API int capscatter_rpd_evaluate(const capscatter_mesh* mesh, const double* sites,
+                                           const double* weights, int32_t n_sites,
+                                           const capscatter_rpd_options* options, double* masses,
+                                           double* centroids, int32_t* valences, double* energy);
+
+/* Newton Hessian of the restricted cell masses with respect to the weights (paper, Appendix B,
+ * Theorem 6), as the list of off-diagonal couplings c_ij = d m_i / d (-w_j) = d m_i / d w_i share:
+ *   c_ij = sum over triangles t of (integral of density along the boundary piece of cells i, j
+ *          in t) / (2 |x_j - x_i| projected onto the plane of t),   i < j, c_ij > 0 only.
+ * Then d m_i / d w_j = -c_ij (j != i) and d m_i / d w_i = sum_j c_ij.
+ * Call with pairs == NULL to get the count in *n_pairs; then with arrays of that size:
+ *  pairs [2*n_pairs] int32 (i, j) with i < j, sorted;  values [n_pairs] float64 c_ij. */
+CAPSCATTER_API int capscatter_rpd_hessian(const capscatter_mesh* mesh, const double* sites,
+                                          const double* weights, int32_t n_sites,
+                                          const capscatter_rpd_options* options, int64_t* n_pairs,
+                                          int32_t* pairs, double* values);
+
+/* ---------------------------------------------------------------------------------------------
+ * Sampler: the paper's Algorithm 1 (initialization, Newton weight optimization, position
+ * relaxation, randomness improvement), with capacity groups (paper section 3.3).
+ * ------------------------------------------------------------------------------------------- */
+typedef struct capscatter_sampler_options {
+  uint32_t struct_size;          /* sizeof(capscatter_sampler_options) */
+  int32_t threads;               /* 0 = all cores */
+  uint64_t seed;                 /* RNG seed for initialization and randomness improvement */
+  double tolerance;              /* max relative capacity error |m_i - t_i| / t_i; default 1e-4 */
+  int32_t max_rounds;            /* outer rounds of (weights, positions); default 40 */
+  int32_t max_newton_iterations; /* per weight optimization; default 100 */
+  int32_t lloyd_init_steps;      /* Lloyd steps after random initialization; default 4 */
+  int32_t randomness;            /* non-zero: randomness improvement (paper 4.4); default 1 */
+  int32_t warm_start_weights;    /* non-zero: keep weights between rounds; default 1 */
+  capscatter_progress_fn progress; /* may be NULL */
+  void* progress_user_data;
+} capscatter_sampler_options;
+
+CAPSCATTER_API void capscatter_sampler_options_defaults(capscatter_sampler_options* options);
+
+typedef struct capscatter_result capscatter_result;
+
+/* Run the sampler.
+ *  n_groups >= 1 capacity groups; group_counts [n_groups] >= 1 samples each (total n = sum);
+ *  group_capacity [n_groups] > 0 relative capacities theta_k (NULL: all 1). Targets are
+ *  t_i = theta_k * c with c chosen so that sum_i t_i = total mass.
+ *  Warm start (all three NULL for a cold start): init_positions [3n], init_weights [n] (may be
+ *  NULL even when positions are given), init_groups [n] group index of each initial sample
+ *  (NULL: samples are assigned to groups in order). Positions are projected onto the surface.
+ * On success *out_result owns the samples; on any failure (including cancel) nothing is
+ * allocated and *out_result is NULL. */
+CAPSCATTER_API int capscatter_sample(const capscatter_mesh* mesh, int32_t n_groups,
+                                     const int32_t* group_counts, const double* group_capacity,
+                                     const double* init_positions, const double* init_weights,
+                                     const int32_t* init_groups,
+                                     const capscatter_sampler_options* options,
+                                     capscatter_result** out_result);
+
+CAPSCATTER_API void capscatter_result_free(capscatter_result* result);
+CAPSCATTER_API int32_t capscatter_result_count(const capscatter_result* result);
+/* Copy the samples out; any pointer may be NULL.
+ *  positions [3n], normals [3n] (interpolated vertex normals, unit), weights [n] power weights,
+ *  capacities [n] target capacity t_i, masses [n] achieved cell mass m_i, groups [n],
+ *  faces [n] containing triangle (index into the input triangles), barycentric [2n] (u, v) with
+ *  p = (1-u-v) a + u b + v c for the triangle (a, b, c). */
+CAPSCATTER_API int capscatter_result_samples(const capscatter_result* result, double* positions,
+                                             double* normals, double* weights, double* capacities,
+                                             double* masses, int32_t* groups, int32_t* faces,
+                                             double* barycentric);
+/* Run statistics as a JSON object (UTF-8, NUL-terminated). Writes at most buffer_size bytes;
+ * *needed (may be NULL) receives the full size including the NUL. */
+CAPSCATTER_API int capscatter_result_stats_json(const capscatter_result* result, char* buffer,
+                                                size_t buffer_size, size_t* needed);
+
+/* ---------------------------------------------------------------------------------------------
+ * Quality metrics of any point set on a mesh (issue: evidence).
+ * ------------------------------------------------------------------------------------------- */
+typedef struct capscatter_metrics {
+  uint32_t struct_size;          /* sizeof(capscatter_metrics), set by the caller */
+  int32_t n;                     /* number of sites */
+  int32_t empty_cells;           /* cells of zero mass */
+  double max_rel_capacity_error; /* max_i |m_i - t_i| / t_i */
+  double rms_rel_capacity_error; /* sqrt(mean_i ((m_i - t_i) / t_i)^2) */
+  double capacity_variance;      /* (1 / m_total) sqrt(mean_i (m_i - t_i)^2)  (paper, Fig. 13) */
+  double delta_min;              /* min nearest-neighbour distance / hexagonal packing spacing */
+  double delta_avg;              /* mean nearest-neighbour distance / hexagonal packing spacing */
+  int32_t valence_histogram[16]; /* count of non-empty cells by RRT valence, 15 = ">= 15" */
+} capscatter_metrics;
+
+/* Metrics of n sites with optional weights (NULL: 0) and targets (NULL: equal, total mass / n).
+ * The hexagonal spacing is sqrt(2 A / (sqrt(3) n)) for total surface area A. */
+CAPSCATTER_API int capscatter_metrics_evaluate(const capscatter_mesh* mesh, const double* sites,
+                                               const double* weights, const double* targets,
+                                               int32_t n_sites,
+                                               const capscatter_rpd_options* options,
+                                               capscatter_metrics* out_metrics);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* CAPSCATTER_H */

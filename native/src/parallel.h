@@ -1,0 +1,22 @@
+// parallel.h — deterministic parallel loops.
+//
+// Results must be bit-identical whatever the thread count, so work is cut into chunks whose
+// boundaries depend only on the problem size (never on the number of threads), each chunk writes
+// its own output, and reductions combine chunk outputs in chunk order on one thread.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+
+namespace capscatter {
+
+// Run body(chunk_index, begin, end) for the fixed chunks of [0, count) of size chunk_size,
+// on `threads` threads (0 = all cores) with TBB. body must only write chunk-private data.
+void parallel_chunks(int64_t count, int64_t chunk_size, int threads,
+                     const std::function<void(int64_t chunk, int64_t begin, int64_t end)>& body);
+
+inline int64_t chunk_count(int64_t count, int64_t chunk_size) {
+  return count <= 0 ? 0 : (count + chunk_size - 1) / chunk_size;
+}
+
+}  // namespace capscatter
