@@ -15,9 +15,10 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 option(CAPSCATTER_BUILD_TESTS "Build the GoogleTest suite" ON)
 
+# OpenMesh first and in CONFIG mode: CGAL puts its own FindOpenMesh.cmake on the module path.
+find_package(OpenMesh CONFIG REQUIRED)
 find_package(CGAL REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenMesh REQUIRED)
 find_package(TBB REQUIRED)
 
 add_subdirectory(native)

@@ -5,6 +5,13 @@ file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 list(FILTER CORE_SOURCES EXCLUDE REGEX "/capi[^/]*\\.cpp$")
 file(GLOB CAPI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/capi*.cpp)
 file(GLOB CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
+# Developer aid: leave out sources matching a regex (e.g. a half-written file of a colleague).
+set(CAPSCATTER_SKIP_SOURCES "" CACHE STRING "Regex of source files to leave out (development only)")
+if(CAPSCATTER_SKIP_SOURCES)
+  list(FILTER CORE_SOURCES EXCLUDE REGEX "${CAPSCATTER_SKIP_SOURCES}")
+  list(FILTER CAPI_SOURCES EXCLUDE REGEX "${CAPSCATTER_SKIP_SOURCES}")
+  list(FILTER CLI_SOURCES EXCLUDE REGEX "${CAPSCATTER_SKIP_SOURCES}")
+endif()
 
 add_library(capscatter_core STATIC ${CORE_SOURCES})
 target_include_directories(capscatter_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include

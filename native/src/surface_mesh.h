@@ -41,3 +41,8 @@ SurfaceMesh make_surface_mesh(const double* vertices, int32_t nv, const int32_t*
 double density_at(const SurfaceMesh& mesh, int32_t f, double u, double v);
 
 }  // namespace capscatter
+
+namespace capscatter {
+// Morton (Z-order) code of p in the cube [lo, lo + 1/inv_extent]^3, 21 bits per axis.
+uint64_t morton_code(const Vec3& p, const Vec3& lo, double inv_extent);
+}  // namespace capscatter

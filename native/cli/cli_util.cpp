@@ -1,0 +1,41 @@
+// cli_util.cpp — see cli_util.h.
+#include "cli_util.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+
+namespace capscatter_cli {
+
+int64_t parse_int(const std::string& flag, const std::string& text) {
+  char* end = nullptr;
+  errno = 0;
+  const long long v = std::strtoll(text.c_str(), &end, 10);
+  if (text.empty() || *end != '\0' || errno == ERANGE)
+    throw UsageError(flag + " expects an integer, got '" + text + "'");
+  return v;
+}
+
+double parse_double(const std::string& flag, const std::string& text) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || *end != '\0') throw UsageError(flag + " expects a number, got '" + text + "'");
+  return v;
+}
+
+std::string flag_value(int argc, char** argv, int& i) {
+  if (i + 1 >= argc) throw UsageError(std::string(argv[i]) + " needs a value");
+  return argv[++i];
+}
+
+void check_status(int status) {
+  if (status != CAPSCATTER_OK) throw std::runtime_error(capscatter_last_error());
+}
+
+MeshHandle::MeshHandle(const MeshArrays& a) {
+  check_status(capscatter_mesh_create(a.vertices.data(), static_cast<int32_t>(a.vertices.size() / 3),
+                                      a.triangles.data(), static_cast<int32_t>(a.triangles.size() / 3),
+                                      a.density.empty() ? nullptr : a.density.data(), &mesh));
+}
+
+}  // namespace capscatter_cli

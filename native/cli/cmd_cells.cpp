@@ -1,0 +1,108 @@
+// cmd_cells.cpp — `capscatter cells`: restricted power cells of given weighted sites.
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "cli_util.h"
+#include "commands.h"
+#include "ply_io.h"
+
+namespace capscatter_cli {
+
+namespace {
+
+const char* kHelp =
+    "usage: capscatter cells MESH SITES.ply -o CELLS.ply [--density PROP] [--threads T]\n"
+    "\n"
+    "Restricted power diagram of weighted sites on a triangle mesh, by exact clipping.\n"
+    "\n"
+    "  MESH            .off .obj .ply .stl (polygons are fan-triangulated)\n"
+    "  SITES.ply       vertex element with x y z and optional weight (power distance\n"
+    "                  |p - x|^2 - weight); sites need not lie on the surface\n"
+    "  -o CELLS.ply    output: vertex element x y z weight mass cx cy cz valence\n"
+    "                  (mass = integral of density over the cell, (cx,cy,cz) = its\n"
+    "                  density-weighted barycenter, valence = number of neighbouring cells;\n"
+    "                  an empty cell has mass 0 and its site as barycenter)\n"
+    "  --density PROP  per-vertex density from the mesh PLY's vertex property PROP\n"
+    "                  (default: 1 everywhere)\n"
+    "  --threads T     worker threads, 0 = all cores (results do not depend on it)\n";
+
+}  // namespace
+
+int cmd_cells(int argc, char** argv) {
+  try {
+    std::vector<std::string> positional;
+    std::string output, density;
+    int threads = 0;
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      if (a == "-h" || a == "--help") {
+        std::fputs(kHelp, stdout);
+        return 0;
+      } else if (a == "-o" || a == "--output") {
+        output = flag_value(argc, argv, i);
+      } else if (a == "--density") {
+        density = flag_value(argc, argv, i);
+      } else if (a == "--threads") {
+        const int64_t t = parse_int(a, flag_value(argc, argv, i));
+        if (t < 0 || t > 1024) throw UsageError("--threads must be in [0, 1024]");
+        threads = static_cast<int>(t);
+      } else if (!a.empty() && a[0] == '-') {
+        throw UsageError("unknown option '" + a + "' (try --help)");
+      } else {
+        positional.push_back(a);
+      }
+    }
+    if (positional.size() != 2) throw UsageError("expected MESH and SITES.ply (try --help)");
+    if (output.empty()) throw UsageError("missing -o CELLS.ply");
+
+    const MeshArrays arrays = read_mesh(positional[0], density);
+    const PointTable sites = read_ply_points(positional[1]);
+    for (const char* c : {"x", "y", "z"})
+      if (!sites.has(c)) throw std::runtime_error("sites '" + positional[1] + "' lack property " + c);
+    const int64_t n = sites.count;
+    if (n < 1) throw std::runtime_error("sites '" + positional[1] + "' hold no points");
+    if (n > INT32_MAX) throw std::runtime_error("too many sites");
+    std::vector<double> xyz(3 * n), weight(n, 0.0);
+    for (int64_t i = 0; i < n; ++i) {
+      xyz[3 * i] = sites.at("x")[i];
+      xyz[3 * i + 1] = sites.at("y")[i];
+      xyz[3 * i + 2] = sites.at("z")[i];
+      if (sites.has("weight")) weight[i] = sites.at("weight")[i];
+    }
+
+    MeshHandle mesh(arrays);
+    capscatter_rpd_options opt;
+    capscatter_rpd_options_defaults(&opt);
+    opt.threads = threads;
+    std::vector<double> mass(n), centroid(3 * n);
+    std::vector<int32_t> valence(n);
+    check_status(capscatter_rpd_evaluate(mesh.mesh, xyz.data(), weight.data(), static_cast<int32_t>(n),
+                                         &opt, mass.data(), centroid.data(), valence.data(), nullptr));
+
+    std::vector<PlyColumn> cols = {{"x", "double", {}},      {"y", "double", {}},
+                                   {"z", "double", {}},      {"weight", "double", weight},
+                                   {"mass", "double", mass}, {"cx", "double", {}},
+                                   {"cy", "double", {}},     {"cz", "double", {}},
+                                   {"valence", "int", {}}};
+    for (int k = 0; k < 3; ++k) {
+      cols[k].values.resize(n);
+      cols[5 + k].values.resize(n);
+      for (int64_t i = 0; i < n; ++i) {
+        cols[k].values[i] = xyz[3 * i + k];
+        cols[5 + k].values[i] = centroid[3 * i + k];
+      }
+    }
+    cols[8].values.assign(valence.begin(), valence.end());
+    write_ply_points(output, cols);
+    return 0;
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "capscatter cells: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "capscatter cells: error: %s\n", e.what());
+    return 1;
+  }
+}
+
+}  // namespace capscatter_cli

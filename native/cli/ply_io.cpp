@@ -1,0 +1,197 @@
+// ply_io.cpp — PLY point tables (see ply_io.h).
+#include "ply_io.h"
+
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace capscatter_cli {
+
+namespace {
+
+struct Property {
+  std::string name;
+  std::string type;        // scalar type, or the item type of a list
+  std::string count_type;  // non-empty for list properties
+};
+struct Element {
+  std::string name;
+  int64_t count = 0;
+  std::vector<Property> props;
+};
+
+int type_size(const std::string& t) {
+  if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
+  if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
+  if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" || t == "float32") return 4;
+  if (t == "double" || t == "float64") return 8;
+  return 0;
+}
+
+double decode(const unsigned char* b, const std::string& t, bool swap) {
+  unsigned char tmp[8];
+  const int n = type_size(t);
+  for (int i = 0; i < n; ++i) tmp[i] = swap ? b[n - 1 - i] : b[i];
+  if (t == "char" || t == "int8") { int8_t v; std::memcpy(&v, tmp, 1); return v; }
+  if (t == "uchar" || t == "uint8") { uint8_t v; std::memcpy(&v, tmp, 1); return v; }
+  if (t == "short" || t == "int16") { int16_t v; std::memcpy(&v, tmp, 2); return v; }
+  if (t == "ushort" || t == "uint16") { uint16_t v; std::memcpy(&v, tmp, 2); return v; }
+  if (t == "int" || t == "int32") { int32_t v; std::memcpy(&v, tmp, 4); return v; }
+  if (t == "uint" || t == "uint32") { uint32_t v; std::memcpy(&v, tmp, 4); return v; }
+  if (t == "float" || t == "float32") { float v; std::memcpy(&v, tmp, 4); return v; }
+  double v; std::memcpy(&v, tmp, 8); return v;
+}
+
+bool host_is_little_endian() {
+  const uint16_t one = 1;
+  unsigned char b;
+  std::memcpy(&b, &one, 1);
+  return b == 1;
+}
+
+}  // namespace
+
+PointTable read_ply_points(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot open '" + path + "'");
+  std::string line;
+  if (!std::getline(in, line) || line.substr(0, 3) != "ply")
+    throw std::runtime_error("'" + path + "' is not a PLY file");
+  std::string format;
+  std::vector<Element> elements;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream ls(line);
+    std::string word;
+    ls >> word;
+    if (word == "format") {
+      ls >> format;
+    } else if (word == "element") {
+      Element e;
+      ls >> e.name >> e.count;
+      if (!ls || e.count < 0) throw std::runtime_error("'" + path + "': bad element line: " + line);
+      elements.push_back(e);
+    } else if (word == "property") {
+      if (elements.empty()) throw std::runtime_error("'" + path + "': property before element");
+      Property p;
+      std::string t;
+      ls >> t;
+      if (t == "list") {
+        ls >> p.count_type >> p.type >> p.name;
+        if (!type_size(p.count_type)) throw std::runtime_error("'" + path + "': bad list type");
+      } else {
+        p.type = t;
+        ls >> p.name;
+      }
+      if (!type_size(p.type)) throw std::runtime_error("'" + path + "': unknown property type '" + p.type + "'");
+      elements.back().props.push_back(p);
+    } else if (word == "end_header") {
+      break;
+    }
+  }
+  if (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian")
+    throw std::runtime_error("'" + path + "': unsupported PLY format '" + format + "'");
+  const Element* vertex = nullptr;
+  for (const auto& e : elements)
+    if (e.name == "vertex") vertex = &e;
+  if (!vertex) throw std::runtime_error("'" + path + "' has no vertex element");
+
+  PointTable table;
+  table.count = vertex->count;
+  for (const auto& p : vertex->props)
+    if (p.count_type.empty()) {
+      table.names.push_back(p.name);
+      table.columns[p.name].resize(vertex->count);
+    }
+
+  const bool ascii = format == "ascii";
+  const bool swap = (format == "binary_little_endian") != host_is_little_endian();
+  auto truncated = [&] { return std::runtime_error("'" + path + "' is truncated or malformed"); };
+  auto read_binary = [&](const std::string& type) {
+    unsigned char buf[8];
+    if (!in.read(reinterpret_cast<char*>(buf), type_size(type))) throw truncated();
+    return decode(buf, type, swap);
+  };
+  auto read_ascii = [&]() {
+    double v;
+    if (!(in >> v)) throw truncated();
+    return v;
+  };
+  for (const auto& e : elements) {
+    for (int64_t r = 0; r < e.count; ++r) {
+      for (const auto& p : e.props) {
+        if (!p.count_type.empty()) {
+          const double cnt = ascii ? read_ascii() : read_binary(p.count_type);
+          if (cnt < 0 || cnt > 1e7) throw truncated();
+          for (int64_t k = 0; k < static_cast<int64_t>(cnt); ++k) ascii ? read_ascii() : read_binary(p.type);
+          continue;
+        }
+        const double v = ascii ? read_ascii() : read_binary(p.type);
+        if (&e == vertex) table.columns[p.name][r] = v;
+      }
+    }
+    if (&e == vertex) break;  // nothing after the vertex element is needed
+  }
+  return table;
+}
+
+namespace {
+
+void rename_or_throw(const std::string& tmp, const std::string& path) {
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error("cannot write '" + path + "'");
+  }
+}
+
+}  // namespace
+
+void write_ply_points(const std::string& path, const std::vector<PlyColumn>& columns) {
+  if (columns.empty()) throw std::runtime_error("no columns to write");
+  const size_t count = columns[0].values.size();
+  std::ostringstream header;
+  header << "ply\nformat binary_little_endian 1.0\ncomment written by capscatter\n"
+         << "element vertex " << count << "\n";
+  for (const auto& c : columns) {
+    if (c.values.size() != count) throw std::runtime_error("column '" + c.name + "' has a different length");
+    header << "property " << c.type << " " << c.name << "\n";
+  }
+  header << "end_header\n";
+  std::string body = header.str();
+  const bool le = host_is_little_endian();
+  for (size_t r = 0; r < count; ++r) {
+    for (const auto& c : columns) {
+      unsigned char b[8];
+      int n = 0;
+      const double v = c.values[r];
+      if (c.type == "double") { std::memcpy(b, &v, 8); n = 8; }
+      else if (c.type == "float") { const float f = static_cast<float>(v); std::memcpy(b, &f, 4); n = 4; }
+      else if (c.type == "int") { const int32_t i = static_cast<int32_t>(v); std::memcpy(b, &i, 4); n = 4; }
+      else if (c.type == "uchar") { b[0] = static_cast<uint8_t>(v); n = 1; }
+      else throw std::runtime_error("unsupported column type '" + c.type + "'");
+      if (!le) for (int i = 0; i < n / 2; ++i) std::swap(b[i], b[n - 1 - i]);
+      body.append(reinterpret_cast<const char*>(b), n);
+    }
+  }
+  write_text_file_atomic(path, body);
+}
+
+void write_text_file_atomic(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp-capscatter";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error("cannot write '" + path + "'");
+    out.write(text.data(), static_cast<std::streamsize>(text.size()));
+    out.flush();
+    if (!out) {
+      out.close();
+      std::remove(tmp.c_str());
+      throw std::runtime_error("cannot write '" + path + "' (disk full?)");
+    }
+  }
+  rename_or_throw(tmp, path);
+}
+
+}  // namespace capscatter_cli

@@ -1,0 +1,32 @@
+// power_triangulation.h — neighbours of weighted sites in the 3D regular triangulation.
+//
+// The power cell of site i is the intersection of the half-spaces {pow_i <= pow_j} over its
+// neighbours j in the regular triangulation (the dual of the power diagram), so these
+// neighbour lists are all the RPD needs from CGAL. Sites whose 3D power cell is empty are
+// "hidden" (not vertices of the triangulation) and get no neighbours.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "vec3.h"
+
+namespace capscatter {
+
+struct PowerTriangulation {
+  int32_t n = 0;
+  std::vector<uint8_t> hidden;        // [n]
+  std::vector<int32_t> adj_offset;    // [n+1] CSR rows
+  std::vector<int32_t> adj_index;     // neighbours, sorted increasingly within a row
+  std::vector<int32_t> insertion_order;  // sites in Morton order (used for point location hints)
+  std::vector<uint64_t> insertion_key;   // Morton key of each entry of insertion_order
+  Vec3 key_lo;                           // Morton frame: lower corner
+  double key_inv_extent = 0;             // Morton frame: 1 / extent
+};
+
+// Build the regular triangulation of sites [n] with weights [n] (power distance |p-x|^2 - w).
+// Deterministic: sites are inserted in a fixed Morton order with location hints.
+PowerTriangulation build_power_triangulation(const std::vector<Vec3>& sites,
+                                             const std::vector<double>& weights);
+
+}  // namespace capscatter
