@@ -1,0 +1,335 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+"""The result: a point-cloud mesh object (one vertex per sample, with attributes) and the
+Geometry Nodes modifier that instances each capacity group's object or collection on it.
+
+Point attributes (POINT domain):
+  sample_normal FLOAT_VECTOR  unit surface normal (3.4 reserves the name "normal")
+  group         INT           capacity group index
+  capacity      FLOAT         target capacity t_i (density-weighted world area, "mass")
+  mass          FLOAT         achieved cell mass m_i
+  weight        FLOAT         power weight w_i (used by Re-scatter as the warm start)
+  id            INT           stable id (kept by Re-scatter; drives the random spin/scale)
+  footprint     FLOAT         sqrt(cell area / mean cell area of the group), cell area =
+                              capacity / density at the sample (1 when density is uniform)
+"""
+
+import math
+
+import bpy
+import numpy as np
+
+MODIFIER_NAME = "Capacity Scatter"
+ATTRIBUTES = ("sample_normal", "group", "capacity", "mass", "weight", "id", "footprint")
+DISPLAY_MODES = ("FULL", "BOUNDS", "POINTS")
+
+
+class GroupInstancing:
+    """What the node tree needs to know about one capacity group."""
+
+    __slots__ = ("name", "instance", "align_to_normal", "random_spin", "scale_min", "scale_max",
+                 "scale_to_footprint")
+
+    def __init__(self, name="", instance=None, align_to_normal=True, random_spin=1.0,
+                 scale_min=1.0, scale_max=1.0, scale_to_footprint=False):
+        self.name = name
+        self.instance = instance
+        self.align_to_normal = bool(align_to_normal)
+        self.random_spin = float(random_spin)
+        self.scale_min = float(scale_min)
+        self.scale_max = float(scale_max)
+        self.scale_to_footprint = bool(scale_to_footprint)
+
+
+# ------------------------------------------------------------------------------------------
+# Point cloud mesh
+# ------------------------------------------------------------------------------------------
+
+def _set_attr(mesh, name, data_type, values, prop):
+    attr = mesh.attributes.get(name)
+    if attr is not None:
+        mesh.attributes.remove(attr)
+    attr = mesh.attributes.new(name, data_type, "POINT")
+    if attr is None:
+        raise RuntimeError("cannot create the point attribute '%s'" % name)
+    attr.data.foreach_set(prop, values)
+
+
+def new_point_mesh(name, positions, normals, groups, capacities, masses, weights, ids,
+                   footprint):
+    """A vertex-only mesh holding the samples (world-space positions)."""
+    n = len(positions)
+    mesh = bpy.data.meshes.new(name)
+    try:
+        mesh.vertices.add(n)
+        mesh.vertices.foreach_set("co", np.ascontiguousarray(positions, np.float32).ravel())
+        _set_attr(mesh, "sample_normal", "FLOAT_VECTOR",
+                  np.ascontiguousarray(normals, np.float32).ravel(), "vector")
+        _set_attr(mesh, "group", "INT", np.ascontiguousarray(groups, np.int32), "value")
+        _set_attr(mesh, "capacity", "FLOAT", np.ascontiguousarray(capacities, np.float32),
+                  "value")
+        _set_attr(mesh, "mass", "FLOAT", np.ascontiguousarray(masses, np.float32), "value")
+        _set_attr(mesh, "weight", "FLOAT", np.ascontiguousarray(weights, np.float32), "value")
+        _set_attr(mesh, "id", "INT", np.ascontiguousarray(ids, np.int32), "value")
+        _set_attr(mesh, "footprint", "FLOAT", np.ascontiguousarray(footprint, np.float32),
+                  "value")
+        mesh.update()
+    except Exception:
+        bpy.data.meshes.remove(mesh)
+        raise
+    return mesh
+
+
+def read_points(obj):
+    """World-space positions and attributes of a result object (for warm starts and tests)."""
+    mesh = obj.data
+    n = len(mesh.vertices)
+    co = np.empty(n * 3, np.float32)
+    mesh.vertices.foreach_get("co", co)
+    m = np.array(obj.matrix_world, dtype=np.float64)
+    out = {"positions": co.reshape(n, 3).astype(np.float64) @ m[:3, :3].T + m[:3, 3]}
+    for name in ATTRIBUTES:
+        attr = mesh.attributes.get(name)
+        if attr is None or attr.domain != "POINT":
+            continue
+        if attr.data_type == "FLOAT_VECTOR":
+            buf = np.empty(n * 3, np.float32)
+            attr.data.foreach_get("vector", buf)
+            buf = buf.reshape(n, 3)
+        elif attr.data_type == "INT":
+            buf = np.empty(n, np.int32)
+            attr.data.foreach_get("value", buf)
+        else:
+            buf = np.empty(n, np.float32)
+            attr.data.foreach_get("value", buf)
+        out[name] = buf
+    return out
+
+
+# ------------------------------------------------------------------------------------------
+# Geometry Nodes tree
+# ------------------------------------------------------------------------------------------
+
+def _sock(sockets, name, index=0):
+    """The index-th *enabled* socket called ``name`` (several hidden sockets share names)."""
+    found = [s for s in sockets if s.name == name and getattr(s, "enabled", True)]
+    if len(found) <= index:
+        raise KeyError("node socket '%s' not found" % name)
+    return found[index]
+
+
+def _has_node(idname):
+    return hasattr(bpy.types, idname)
+
+
+def _new_interface(ng):
+    if hasattr(ng, "interface"):  # Blender 4.0+
+        ng.interface.new_socket(name="Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+        ng.interface.new_socket(name="Geometry", in_out="OUTPUT",
+                                socket_type="NodeSocketGeometry")
+        if hasattr(ng, "is_modifier"):
+            ng.is_modifier = True
+    else:  # Blender 3.x
+        ng.inputs.new("NodeSocketGeometry", "Geometry")
+        ng.outputs.new("NodeSocketGeometry", "Geometry")
+
+
+class _Builder:
+    def __init__(self, ng):
+        self.ng = ng
+        self.nodes = ng.nodes
+        self.links = ng.links
+        self.x = 0
+
+    def node(self, idname, x, y, **props):
+        n = self.nodes.new(idname)
+        n.location = (x, y)
+        for k, v in props.items():
+            setattr(n, k, v)
+        return n
+
+    def link(self, out_socket, in_socket):
+        self.links.new(out_socket, in_socket)
+
+    def named(self, name, data_type, x, y):
+        n = self.node("GeometryNodeInputNamedAttribute", x, y, data_type=data_type)
+        _sock(n.inputs, "Name").default_value = name
+        return _sock(n.outputs, "Attribute")
+
+    def random(self, data_type, lo, hi, seed, x, y):
+        n = self.node("FunctionNodeRandomValue", x, y, data_type=data_type)
+        _sock(n.inputs, "Min").default_value = lo
+        _sock(n.inputs, "Max").default_value = hi
+        _sock(n.inputs, "Seed").default_value = seed
+        return _sock(n.outputs, "Value")
+
+
+def _rotation(b, g, k, seed, y):
+    """Output socket of the rotation for group k (aligned to the normal, spun about it)."""
+    spin = max(0.0, min(1.0, g.random_spin)) * 2.0 * math.pi
+    use_rotation_type = (_has_node("FunctionNodeAlignRotationToVector")
+                         and _has_node("FunctionNodeRotateRotation")
+                         and _has_node("FunctionNodeAxisAngleToRotation"))
+    rot = None
+    if g.align_to_normal:
+        idname = ("FunctionNodeAlignRotationToVector" if use_rotation_type
+                  else "FunctionNodeAlignEulerToVector")
+        n = b.node(idname, -600, y + 120, axis="Z")
+        b.link(b.named("sample_normal", "FLOAT_VECTOR", -850, y + 120), _sock(n.inputs, "Vector"))
+        rot = _sock(n.outputs, "Rotation")
+    if spin > 0.0:
+        angle = b.random("FLOAT", 0.0, spin, seed + 7919 * k + 1, -600, y - 60)
+        if use_rotation_type:
+            aa = b.node("FunctionNodeAxisAngleToRotation", -400, y - 60)
+            _sock(aa.inputs, "Axis").default_value = (0.0, 0.0, 1.0)
+            b.link(angle, _sock(aa.inputs, "Angle"))
+            n = b.node("FunctionNodeRotateRotation", -250, y + 40, rotation_space="LOCAL")
+            if rot is not None:
+                b.link(rot, _sock(n.inputs, "Rotation"))
+            b.link(_sock(aa.outputs, "Rotation"), _sock(n.inputs, "Rotate By"))
+        else:
+            n = b.node("FunctionNodeRotateEuler", -250, y + 40, type="AXIS_ANGLE", space="LOCAL")
+            _sock(n.inputs, "Axis").default_value = (0.0, 0.0, 1.0)
+            if rot is not None:
+                b.link(rot, _sock(n.inputs, "Rotation"))
+            b.link(angle, _sock(n.inputs, "Angle"))
+        rot = _sock(n.outputs, "Rotation")
+    return rot
+
+
+def build_node_tree(ng, groups, display="FULL", seed=0):
+    """(Re)build the instancing node tree for a list of GroupInstancing."""
+    if display not in DISPLAY_MODES:
+        raise ValueError("display must be one of %s" % (DISPLAY_MODES,))
+    ng.nodes.clear()
+    b = _Builder(ng)
+    gin = b.node("NodeGroupInput", -1200, 0)
+    gout = b.node("NodeGroupOutput", 900, 0)
+    points = gin.outputs[0]
+    viewport_bounds = display == "BOUNDS"
+    join = b.node("GeometryNodeJoinGeometry", 450, 0)
+    n_inst = 0
+    for k, g in enumerate(groups):
+        if g.instance is None:
+            continue
+        y = -450 * k
+        n_inst += 1
+        is_collection = isinstance(g.instance, bpy.types.Collection)
+        if is_collection:
+            src = b.node("GeometryNodeCollectionInfo", -850, y + 300, transform_space="ORIGINAL")
+            src.inputs["Collection"].default_value = g.instance
+            _sock(src.inputs, "Separate Children").default_value = True
+            _sock(src.inputs, "Reset Children").default_value = True
+            geo = _sock(src.outputs, "Instances" if "Instances" in src.outputs else "Geometry")
+        else:
+            src = b.node("GeometryNodeObjectInfo", -850, y + 300, transform_space="ORIGINAL")
+            src.inputs["Object"].default_value = g.instance
+            _sock(src.inputs, "As Instance").default_value = True
+            geo = _sock(src.outputs, "Geometry")
+        if viewport_bounds:
+            if is_collection:
+                bsrc = src
+            else:
+                bsrc = b.node("GeometryNodeObjectInfo", -850, y + 200, transform_space="ORIGINAL")
+                bsrc.inputs["Object"].default_value = g.instance
+                _sock(bsrc.inputs, "As Instance").default_value = False
+            bb = b.node("GeometryNodeBoundBox", -650, y + 250)
+            b.link(_sock(bsrc.outputs, "Geometry" if not is_collection else geo.name),
+                   _sock(bb.inputs, "Geometry"))
+            isv = b.node("GeometryNodeIsViewport", -650, y + 350)
+            sw = b.node("GeometryNodeSwitch", -450, y + 300, input_type="GEOMETRY")
+            b.link(_sock(isv.outputs, "Is Viewport"), _sock(sw.inputs, "Switch"))
+            b.link(geo, _sock(sw.inputs, "False"))
+            b.link(_sock(bb.outputs, "Bounding Box"), _sock(sw.inputs, "True"))
+            geo = _sock(sw.outputs, "Output")
+        sel = b.node("FunctionNodeCompare", -600, y + 200, data_type="INT", operation="EQUAL")
+        b.link(b.named("group", "INT", -850, y + 50), _sock(sel.inputs, "A"))
+        _sock(sel.inputs, "B").default_value = k
+        iop = b.node("GeometryNodeInstanceOnPoints", 100, y)
+        b.link(points, _sock(iop.inputs, "Points"))
+        b.link(_sock(sel.outputs, "Result"), _sock(iop.inputs, "Selection"))
+        b.link(geo, _sock(iop.inputs, "Instance"))
+        if is_collection and not viewport_bounds:
+            _sock(iop.inputs, "Pick Instance").default_value = True
+            b.link(b.random("INT", 0, 1 << 30, seed + 7919 * k + 2, -250, y - 200),
+                   _sock(iop.inputs, "Instance Index"))
+        rot = _rotation(b, g, k, seed, y)
+        if rot is not None:
+            b.link(rot, _sock(iop.inputs, "Rotation"))
+        lo, hi = min(g.scale_min, g.scale_max), max(g.scale_min, g.scale_max)
+        scale = None
+        if lo != hi:
+            scale = b.random("FLOAT", lo, hi, seed + 7919 * k + 3, -400, y - 300)
+        if g.scale_to_footprint:
+            mul = b.node("ShaderNodeMath", -150, y - 300, operation="MULTIPLY")
+            b.link(b.named("footprint", "FLOAT", -400, y - 420), mul.inputs[0])
+            if scale is not None:
+                b.link(scale, mul.inputs[1])
+            else:
+                mul.inputs[1].default_value = lo
+            scale = mul.outputs[0]
+        if scale is not None:
+            b.link(scale, _sock(iop.inputs, "Scale"))
+        else:
+            _sock(iop.inputs, "Scale").default_value = (lo, lo, lo)
+        b.link(_sock(iop.outputs, "Instances"), join.inputs[0])
+    result = join.outputs[0] if n_inst else points
+    if display == "POINTS" and n_inst:
+        isv = b.node("GeometryNodeIsViewport", 450, 200)
+        sw = b.node("GeometryNodeSwitch", 650, 0, input_type="GEOMETRY")
+        b.link(_sock(isv.outputs, "Is Viewport"), _sock(sw.inputs, "Switch"))
+        b.link(result, _sock(sw.inputs, "False"))
+        b.link(points, _sock(sw.inputs, "True"))
+        result = _sock(sw.outputs, "Output")
+    b.link(result, gout.inputs[0])
+    return ng
+
+
+def new_node_tree(name, groups, display="FULL", seed=0):
+    ng = bpy.data.node_groups.new(name, "GeometryNodeTree")
+    try:
+        _new_interface(ng)
+        build_node_tree(ng, groups, display, seed)
+    except Exception:
+        bpy.data.node_groups.remove(ng)
+        raise
+    return ng
+
+
+def attach_modifier(obj, ng):
+    mod = obj.modifiers.get(MODIFIER_NAME)
+    if mod is None or mod.type != "NODES":
+        mod = obj.modifiers.new(MODIFIER_NAME, "NODES")
+    mod.node_group = ng
+    return mod
+
+
+def modifier_tree(obj):
+    mod = obj.modifiers.get(MODIFIER_NAME) if obj is not None else None
+    if mod is None or mod.type != "NODES":
+        return None
+    return mod.node_group
+
+
+def count_instances(obj, depsgraph):
+    """Number of instances the evaluated point object generates."""
+    n = 0
+    for inst in depsgraph.object_instances:
+        if inst.is_instance and inst.parent is not None and inst.parent.original == obj:
+            n += 1
+    return n
+
+
+def make_real(obj, depsgraph, collection):
+    """Turn the instances of a result object into real objects (linked duplicates) in
+    ``collection``. Returns the new objects."""
+    todo = []
+    for inst in depsgraph.object_instances:
+        if inst.is_instance and inst.parent is not None and inst.parent.original == obj:
+            todo.append((inst.object.original, inst.matrix_world.copy()))
+    made = []
+    for src, matrix in todo:
+        new = bpy.data.objects.new(src.name, src.data)
+        new.matrix_world = matrix
+        collection.objects.link(new)
+        made.append(new)
+    return made

@@ -1,0 +1,306 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+"""ctypes binding of libcapscatter (the C ABI in native/include/capscatter.h).
+
+The library is looked up in the add-on's own ``lib/`` folder (the build copies it there); the
+environment variable ``CAPSCATTER_LIBRARY`` may name another file. Nothing in this module
+touches ``bpy``: ``sample()`` is safe to call from a worker thread (ctypes releases the GIL for
+the duration of the native call and re-takes it for the progress callback).
+"""
+
+import ctypes
+import json
+import os
+import sys
+
+import numpy as np
+
+ABI_VERSION = 1
+
+STATUS_NAMES = {
+    0: "ok",
+    1: "invalid argument",
+    2: "invalid mesh",
+    3: "zero mass",
+    4: "cancelled",
+    5: "not converged",
+    6: "out of memory",
+    7: "internal error",
+}
+STATUS_CANCELLED = 4
+
+
+class NativeError(Exception):
+    """A libcapscatter call failed; ``status`` is the capscatter_status code."""
+
+    def __init__(self, status, message):
+        super().__init__(message)
+        self.status = status
+
+
+PROGRESS_FN = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_char_p, ctypes.c_double)
+
+
+class RpdOptions(ctypes.Structure):
+    _fields_ = [("struct_size", ctypes.c_uint32), ("threads", ctypes.c_int32)]
+
+
+class SamplerOptions(ctypes.Structure):
+    _fields_ = [
+        ("struct_size", ctypes.c_uint32),
+        ("threads", ctypes.c_int32),
+        ("seed", ctypes.c_uint64),
+        ("tolerance", ctypes.c_double),
+        ("max_rounds", ctypes.c_int32),
+        ("max_newton_iterations", ctypes.c_int32),
+        ("lloyd_init_steps", ctypes.c_int32),
+        ("randomness", ctypes.c_int32),
+        ("warm_start_weights", ctypes.c_int32),
+        ("progress", PROGRESS_FN),
+        ("progress_user_data", ctypes.c_void_p),
+    ]
+
+
+_dp = ctypes.POINTER(ctypes.c_double)
+_ip = ctypes.POINTER(ctypes.c_int32)
+_vp = ctypes.c_void_p
+
+_lib = None
+_load_error = None
+
+
+def library_path():
+    env = os.environ.get("CAPSCATTER_LIBRARY")
+    if env:
+        return env
+    name = {"win32": "capscatter.dll", "darwin": "libcapscatter.dylib"}.get(sys.platform,
+                                                                          "libcapscatter.so")
+    return os.path.join(os.path.dirname(os.path.abspath(__file__)), "lib", name)
+
+
+def _declare(lib):
+    lib.capscatter_version.restype = ctypes.c_char_p
+    lib.capscatter_version.argtypes = []
+    lib.capscatter_last_error.restype = ctypes.c_char_p
+    lib.capscatter_last_error.argtypes = []
+    lib.capscatter_mesh_create.restype = ctypes.c_int
+    lib.capscatter_mesh_create.argtypes = [_dp, ctypes.c_int32, _ip, ctypes.c_int32, _dp,
+                                           ctypes.POINTER(_vp)]
+    lib.capscatter_mesh_free.restype = None
+    lib.capscatter_mesh_free.argtypes = [_vp]
+    lib.capscatter_mesh_measure.restype = ctypes.c_int
+    lib.capscatter_mesh_measure.argtypes = [_vp, _dp, _dp]
+    lib.capscatter_rpd_options_defaults.restype = None
+    lib.capscatter_rpd_options_defaults.argtypes = [ctypes.POINTER(RpdOptions)]
+    lib.capscatter_rpd_evaluate.restype = ctypes.c_int
+    lib.capscatter_rpd_evaluate.argtypes = [_vp, _dp, _dp, ctypes.c_int32,
+                                            ctypes.POINTER(RpdOptions), _dp, _dp, _ip, _dp]
+    lib.capscatter_sampler_options_defaults.restype = None
+    lib.capscatter_sampler_options_defaults.argtypes = [ctypes.POINTER(SamplerOptions)]
+    lib.capscatter_sample.restype = ctypes.c_int
+    lib.capscatter_sample.argtypes = [_vp, ctypes.c_int32, _ip, _dp, _dp, _dp, _ip,
+                                      ctypes.POINTER(SamplerOptions), ctypes.POINTER(_vp)]
+    lib.capscatter_result_free.restype = None
+    lib.capscatter_result_free.argtypes = [_vp]
+    lib.capscatter_result_count.restype = ctypes.c_int32
+    lib.capscatter_result_count.argtypes = [_vp]
+    lib.capscatter_result_samples.restype = ctypes.c_int
+    lib.capscatter_result_samples.argtypes = [_vp, _dp, _dp, _dp, _dp, _dp, _ip, _ip, _dp]
+    lib.capscatter_result_stats_json.restype = ctypes.c_int
+    lib.capscatter_result_stats_json.argtypes = [_vp, ctypes.c_char_p, ctypes.c_size_t,
+                                                 ctypes.POINTER(ctypes.c_size_t)]
+
+
+def load():
+    """Load the library once; returns it or None (then ``load_error()`` says why)."""
+    global _lib, _load_error
+    if _lib is not None:
+        return _lib
+    path = library_path()
+    if not os.path.isfile(path):
+        _load_error = ("libcapscatter not found at %s: build the project (cmake) so the library "
+                       "is copied into the add-on's lib/ folder" % path)
+        return None
+    try:
+        lib = ctypes.CDLL(path)
+        lib.capscatter_abi_version.restype = ctypes.c_int
+        lib.capscatter_abi_version.argtypes = []
+        abi = lib.capscatter_abi_version()
+    except (OSError, AttributeError) as ex:
+        _load_error = "cannot load libcapscatter (%s): %s" % (path, ex)
+        return None
+    if abi != ABI_VERSION:
+        _load_error = ("libcapscatter ABI version %d does not match the add-on's %d: rebuild the "
+                       "library and the add-on from the same sources" % (abi, ABI_VERSION))
+        return None
+    try:
+        _declare(lib)
+    except AttributeError as ex:
+        _load_error = "libcapscatter at %s lacks a function: %s" % (path, ex)
+        return None
+    _lib = lib
+    _load_error = None
+    return lib
+
+
+def load_error():
+    """Why the library is unavailable ("" when it is loaded)."""
+    if load() is not None:
+        return ""
+    return _load_error or "libcapscatter is not available"
+
+
+def version():
+    lib = load()
+    return lib.capscatter_version().decode() if lib else ""
+
+
+def _require():
+    lib = load()
+    if lib is None:
+        raise NativeError(-1, load_error())
+    return lib
+
+
+def _ptr(array, ctype):
+    if array is None:
+        return None
+    return array.ctypes.data_as(ctypes.POINTER(ctype))
+
+
+def _check(lib, status):
+    if status != 0:
+        msg = (lib.capscatter_last_error() or b"").decode("utf-8", "replace")
+        raise NativeError(status, msg or STATUS_NAMES.get(status, "error %d" % status))
+
+
+class Mesh:
+    """An immutable native surface mesh (world-space vertices, triangles, per-vertex density)."""
+
+    def __init__(self, vertices, triangles, density=None):
+        lib = _require()
+        self._lib = lib
+        self.vertices = np.ascontiguousarray(vertices, dtype=np.float64).reshape(-1, 3)
+        self.triangles = np.ascontiguousarray(triangles, dtype=np.int32).reshape(-1, 3)
+        self.density = (None if density is None
+                        else np.ascontiguousarray(density, dtype=np.float64).reshape(-1))
+        handle = _vp()
+        _check(lib, lib.capscatter_mesh_create(
+            _ptr(self.vertices, ctypes.c_double), len(self.vertices),
+            _ptr(self.triangles, ctypes.c_int32), len(self.triangles),
+            _ptr(self.density, ctypes.c_double), ctypes.byref(handle)))
+        self._handle = handle
+
+    def close(self):
+        if getattr(self, "_handle", None):
+            self._lib.capscatter_mesh_free(self._handle)
+            self._handle = None
+
+    def __del__(self):
+        self.close()
+
+    def measure(self):
+        area = ctypes.c_double()
+        mass = ctypes.c_double()
+        _check(self._lib, self._lib.capscatter_mesh_measure(self._handle, ctypes.byref(area),
+                                                            ctypes.byref(mass)))
+        return area.value, mass.value
+
+    def rpd(self, sites, weights=None, threads=0):
+        """Restricted power diagram: (masses, centroids, valences, energy)."""
+        lib = self._lib
+        sites = np.ascontiguousarray(sites, dtype=np.float64).reshape(-1, 3)
+        n = len(sites)
+        w = None if weights is None else np.ascontiguousarray(weights, dtype=np.float64)
+        opts = RpdOptions()
+        lib.capscatter_rpd_options_defaults(ctypes.byref(opts))
+        opts.threads = threads
+        masses = np.empty(n, np.float64)
+        centroids = np.empty((n, 3), np.float64)
+        valences = np.empty(n, np.int32)
+        energy = ctypes.c_double()
+        _check(lib, lib.capscatter_rpd_evaluate(
+            self._handle, _ptr(sites, ctypes.c_double), _ptr(w, ctypes.c_double), n,
+            ctypes.byref(opts), _ptr(masses, ctypes.c_double), _ptr(centroids, ctypes.c_double),
+            _ptr(valences, ctypes.c_int32), ctypes.byref(energy)))
+        return masses, centroids, valences, energy.value
+
+
+class Result:
+    """Arrays copied out of a capscatter_result (the native handle is freed at once)."""
+
+    __slots__ = ("positions", "normals", "weights", "capacities", "masses", "groups", "faces",
+                 "barycentric", "stats")
+
+
+def sample(mesh, group_counts, group_capacity=None, init_positions=None, init_weights=None,
+           init_groups=None, seed=0, tolerance=None, max_rounds=None, randomness=None,
+           threads=0, progress=None):
+    """Run capscatter_sample. ``progress(phase, fraction) -> bool`` returns True to cancel.
+
+    Raises NativeError (status 4 on cancel). Exceptions raised by ``progress`` cancel the run
+    and are re-raised here."""
+    lib = mesh._lib
+    counts = np.ascontiguousarray(group_counts, dtype=np.int32)
+    caps = None if group_capacity is None else np.ascontiguousarray(group_capacity, np.float64)
+    ipos = None if init_positions is None else np.ascontiguousarray(init_positions, np.float64)
+    iw = None if init_weights is None else np.ascontiguousarray(init_weights, np.float64)
+    ig = None if init_groups is None else np.ascontiguousarray(init_groups, np.int32)
+    opts = SamplerOptions()
+    lib.capscatter_sampler_options_defaults(ctypes.byref(opts))
+    opts.struct_size = ctypes.sizeof(SamplerOptions)
+    opts.threads = int(threads)
+    opts.seed = int(seed) & 0xFFFFFFFFFFFFFFFF
+    if tolerance is not None:
+        opts.tolerance = float(tolerance)
+    if max_rounds is not None:
+        opts.max_rounds = int(max_rounds)
+    if randomness is not None:
+        opts.randomness = 1 if randomness else 0
+    raised = []
+    if progress is not None:
+        def _cb(_user, phase, fraction):
+            try:
+                return 1 if progress((phase or b"").decode("utf-8", "replace"), fraction) else 0
+            except BaseException as ex:  # never let a Python exception unwind through C
+                raised.append(ex)
+                return 1
+        c_cb = PROGRESS_FN(_cb)
+        opts.progress = c_cb
+    handle = _vp()
+    status = lib.capscatter_sample(
+        mesh._handle, len(counts), _ptr(counts, ctypes.c_int32), _ptr(caps, ctypes.c_double),
+        _ptr(ipos, ctypes.c_double), _ptr(iw, ctypes.c_double), _ptr(ig, ctypes.c_int32),
+        ctypes.byref(opts), ctypes.byref(handle))
+    if raised:
+        if handle:
+            lib.capscatter_result_free(handle)
+        raise raised[0]
+    _check(lib, status)
+    try:
+        n = lib.capscatter_result_count(handle)
+        r = Result()
+        r.positions = np.empty((n, 3), np.float64)
+        r.normals = np.empty((n, 3), np.float64)
+        r.weights = np.empty(n, np.float64)
+        r.capacities = np.empty(n, np.float64)
+        r.masses = np.empty(n, np.float64)
+        r.groups = np.empty(n, np.int32)
+        r.faces = np.empty(n, np.int32)
+        r.barycentric = np.empty((n, 2), np.float64)
+        _check(lib, lib.capscatter_result_samples(
+            handle, _ptr(r.positions, ctypes.c_double), _ptr(r.normals, ctypes.c_double),
+            _ptr(r.weights, ctypes.c_double), _ptr(r.capacities, ctypes.c_double),
+            _ptr(r.masses, ctypes.c_double), _ptr(r.groups, ctypes.c_int32),
+            _ptr(r.faces, ctypes.c_int32), _ptr(r.barycentric, ctypes.c_double)))
+        needed = ctypes.c_size_t()
+        r.stats = {}
+        if lib.capscatter_result_stats_json(handle, None, 0, ctypes.byref(needed)) == 0:
+            buf = ctypes.create_string_buffer(max(int(needed.value), 1))
+            if lib.capscatter_result_stats_json(handle, buf, len(buf), None) == 0:
+                try:
+                    r.stats = json.loads(buf.value.decode("utf-8", "replace") or "{}")
+                except ValueError:
+                    r.stats = {}
+    finally:
+        lib.capscatter_result_free(handle)
+    return r

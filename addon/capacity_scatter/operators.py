@@ -1,0 +1,320 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+"""Operators: Scatter / Re-scatter (modal, worker thread), Clear, Make Real, group list edits."""
+
+import threading
+
+import bpy
+from bpy.props import BoolProperty, EnumProperty
+
+from . import api, instancing
+from .properties import group_instancing
+
+
+def surface_object(context):
+    """The mesh object whose settings are edited: the active object, or the source of the
+    active result object."""
+    obj = context.object
+    if obj is None:
+        return None
+    st = getattr(obj, "capacity_scatter", None)
+    if st is not None and st.source is not None:
+        return st.source
+    return obj if obj.type == "MESH" else None
+
+
+def job_from_settings(context, obj, warm):
+    """Validate the object's settings and read its surface (raises api.ScatterError)."""
+    st = obj.capacity_scatter
+    if len(st.groups) == 0:
+        raise api.ScatterError("add at least one capacity group")
+    specs = []
+    for k, g in enumerate(st.groups):
+        gi = group_instancing(g)
+        label = "group %d ('%s')" % (k, g.name)
+        inst = api._lookup_instance(gi.instance, label)
+        specs.append(api.GroupSpec(
+            name=g.name, instance=inst,
+            count=g.count if st.count_mode == "PER_GROUP" else None, share=g.share,
+            capacity=g.capacity, align_to_normal=g.align_to_normal, random_spin=g.random_spin,
+            scale_min=g.scale_min, scale_max=g.scale_max,
+            scale_to_footprint=g.scale_to_footprint))
+    density = None
+    if st.density_source == "VERTEX_GROUP":
+        density = ("VERTEX_GROUP", st.density_vertex_group)
+    elif st.density_source == "COLOR":
+        density = ("COLOR", st.density_color)
+    target = st.result
+    if target is not None and target.name not in context.scene.objects:
+        target = None  # the result was deleted or lives in another scene: make a new one
+    return api.prepare(
+        obj, depsgraph=context.evaluated_depsgraph_get(),
+        counts_total=None if st.count_mode == "PER_GROUP" else st.count, specs=specs,
+        density=density, density_channel=st.density_channel,
+        density_exponent=st.density_exponent, density_invert=st.density_invert, seed=st.seed,
+        tolerance=st.tolerance, max_rounds=st.max_rounds, randomness=st.randomness,
+        display=st.display, target=target, warm=warm)
+
+
+def finish_job(job):
+    obj = job.apply()
+    st = job.source.capacity_scatter
+    st.result = obj
+    obj.capacity_scatter.source = job.source
+    return obj
+
+
+_PASS_EVENTS = {"MIDDLEMOUSE", "WHEELUPMOUSE", "WHEELDOWNMOUSE", "WHEELINMOUSE",
+                "WHEELOUTMOUSE", "MOUSEMOVE", "INBETWEEN_MOUSEMOVE", "TRACKPADPAN",
+                "TRACKPADZOOM", "MOUSEROTATE", "NDOF_MOTION"}
+
+
+class CAPSCATTER_OT_scatter(bpy.types.Operator):
+    """Place capacity-constrained blue-noise samples on the mesh and instance the groups"""
+    bl_idname = "capacity_scatter.scatter"
+    bl_label = "Scatter"
+    bl_options = {"REGISTER", "UNDO"}
+
+    warm: BoolProperty(name="Re-scatter", description="Warm start from the current result",
+                       default=False, options={"SKIP_SAVE"})
+
+    _job = None
+    _thread = None
+    _timer = None
+
+    @classmethod
+    def poll(cls, context):
+        return surface_object(context) is not None
+
+    @classmethod
+    def description(cls, context, props):
+        if props.warm:
+            return "Optimize again, starting from the current result's samples"
+        return cls.__doc__
+
+    def execute(self, context):
+        obj = surface_object(context)
+        try:
+            job = job_from_settings(context, obj, self.warm)
+            job.run()
+            result = finish_job(job)
+        except api.ScatterError as ex:
+            self.report({"ERROR"}, str(ex))
+            return {"CANCELLED"}
+        self.report({"INFO"}, "Scattered %d samples on %s" % (len(result.data.vertices),
+                                                               obj.name))
+        return {"FINISHED"}
+
+    def invoke(self, context, event):
+        obj = surface_object(context)
+        try:
+            self._job = job_from_settings(context, obj, self.warm)
+        except api.ScatterError as ex:
+            self.report({"ERROR"}, str(ex))
+            return {"CANCELLED"}
+        self._thread = threading.Thread(target=self._job.run, name="capacity_scatter",
+                                        daemon=True)
+        self._thread.start()
+        wm = context.window_manager
+        self._timer = wm.event_timer_add(0.1, window=context.window)
+        wm.progress_begin(0, 100)
+        wm.modal_handler_add(self)
+        self._status(context)
+        return {"RUNNING_MODAL"}
+
+    def _status(self, context):
+        job = self._job
+        text = "Capacity Scatter: %s %d%%   (Esc: cancel)" % (job.phase or "starting",
+                                                                int(100 * job.fraction))
+        if job.cancel_requested:
+            text = "Capacity Scatter: cancelling..."
+        if context.workspace is not None:
+            context.workspace.status_text_set(text)
+        context.window_manager.progress_update(int(100 * job.fraction))
+
+    def _cleanup(self, context):
+        wm = context.window_manager
+        if self._timer is not None:
+            wm.event_timer_remove(self._timer)
+            self._timer = None
+        wm.progress_end()
+        if context.workspace is not None:
+            context.workspace.status_text_set(None)
+
+    def modal(self, context, event):
+        job = self._job
+        if event.type == "ESC" and event.value == "PRESS":
+            job.cancel_requested = True
+        if event.type == "TIMER" or job.done:
+            if job.done:
+                self._thread.join()
+                self._cleanup(context)
+                if job.cancelled:
+                    self.report({"WARNING"}, "Scatter cancelled; nothing was changed")
+                    return {"CANCELLED"}
+                try:
+                    result = finish_job(job)
+                except api.ScatterError as ex:
+                    self.report({"ERROR"}, str(ex))
+                    return {"CANCELLED"}
+                self.report({"INFO"}, "Scattered %d samples on %s"
+                            % (len(result.data.vertices), job.source.name))
+                return {"FINISHED"}
+            self._status(context)
+            return {"RUNNING_MODAL"}
+        if event.type in _PASS_EVENTS:
+            return {"PASS_THROUGH"}
+        return {"RUNNING_MODAL"}
+
+    def cancel(self, context):
+        # Blender is closing the window or file: stop the worker and drop its result.
+        if self._job is not None:
+            self._job.cancel_requested = True
+        if self._thread is not None:
+            self._thread.join()
+        self._cleanup(context)
+
+
+def _result_of(context):
+    obj = surface_object(context)
+    if obj is None:
+        return None, None
+    res = obj.capacity_scatter.result
+    return obj, res
+
+
+def remove_result(res):
+    ng = instancing.modifier_tree(res)
+    mesh = res.data
+    bpy.data.objects.remove(res)
+    if mesh is not None and mesh.users == 0:
+        bpy.data.meshes.remove(mesh)
+    if ng is not None and ng.users == 0:
+        bpy.data.node_groups.remove(ng)
+
+
+class CAPSCATTER_OT_clear(bpy.types.Operator):
+    """Delete the scatter result (the point object and its node tree)"""
+    bl_idname = "capacity_scatter.clear"
+    bl_label = "Clear"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        obj, res = _result_of(context)
+        return res is not None
+
+    def execute(self, context):
+        obj, res = _result_of(context)
+        remove_result(res)
+        obj.capacity_scatter.result = None
+        return {"FINISHED"}
+
+
+class CAPSCATTER_OT_make_real(bpy.types.Operator):
+    """Convert the instances into real objects (linked duplicates) and delete the point
+    object. Slow and heavy for many instances"""
+    bl_idname = "capacity_scatter.make_real"
+    bl_label = "Make Real"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        obj, res = _result_of(context)
+        return res is not None
+
+    def execute(self, context):
+        obj, res = _result_of(context)
+        st = obj.capacity_scatter
+        display = st.display
+        if display != "FULL":
+            st.display = "FULL"
+        depsgraph = context.evaluated_depsgraph_get()
+        depsgraph.update()
+        coll = bpy.data.collections.new("%s_real" % res.name)
+        parent = res.users_collection[0] if res.users_collection else context.scene.collection
+        parent.children.link(coll)
+        made = instancing.make_real(res, depsgraph, coll)
+        remove_result(res)
+        st.result = None
+        if display != "FULL":
+            st.display = display
+        self.report({"INFO"}, "Made %d objects real in collection %s" % (len(made), coll.name))
+        return {"FINISHED"}
+
+
+class CAPSCATTER_OT_group_add(bpy.types.Operator):
+    """Add a capacity group"""
+    bl_idname = "capacity_scatter.group_add"
+    bl_label = "Add Group"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        return surface_object(context) is not None
+
+    def execute(self, context):
+        st = surface_object(context).capacity_scatter
+        g = st.groups.add()
+        g.name = "Group %d" % len(st.groups)
+        sel = [o for o in context.selected_objects
+               if o != surface_object(context) and o.type not in {"CAMERA", "LIGHT"}]
+        if sel:
+            g.instance_object = sel[0]
+            g.name = sel[0].name
+        st.active_group_index = len(st.groups) - 1
+        return {"FINISHED"}
+
+
+class CAPSCATTER_OT_group_remove(bpy.types.Operator):
+    """Remove the active capacity group"""
+    bl_idname = "capacity_scatter.group_remove"
+    bl_label = "Remove Group"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        obj = surface_object(context)
+        return obj is not None and len(obj.capacity_scatter.groups) > 0
+
+    def execute(self, context):
+        st = surface_object(context).capacity_scatter
+        st.groups.remove(st.active_group_index)
+        st.active_group_index = max(0, min(st.active_group_index, len(st.groups) - 1))
+        return {"FINISHED"}
+
+
+class CAPSCATTER_OT_group_move(bpy.types.Operator):
+    """Move the active capacity group up or down"""
+    bl_idname = "capacity_scatter.group_move"
+    bl_label = "Move Group"
+    bl_options = {"REGISTER", "UNDO"}
+
+    direction: EnumProperty(items=[("UP", "Up", ""), ("DOWN", "Down", "")])
+
+    @classmethod
+    def poll(cls, context):
+        obj = surface_object(context)
+        return obj is not None and len(obj.capacity_scatter.groups) > 1
+
+    def execute(self, context):
+        st = surface_object(context).capacity_scatter
+        i = st.active_group_index
+        j = i - 1 if self.direction == "UP" else i + 1
+        if 0 <= j < len(st.groups):
+            st.groups.move(i, j)
+            st.active_group_index = j
+        return {"FINISHED"}
+
+
+classes = (CAPSCATTER_OT_scatter, CAPSCATTER_OT_clear, CAPSCATTER_OT_make_real,
+           CAPSCATTER_OT_group_add, CAPSCATTER_OT_group_remove, CAPSCATTER_OT_group_move)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)
