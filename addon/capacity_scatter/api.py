@@ -46,6 +46,13 @@ _GROUP_KEYS = {"name", "instance", "count", "share", "capacity", "align_to_norma
 
 
 def _lookup_instance(value, label):
+    try:
+        return _lookup_instance_checked(value, label)
+    except ReferenceError:
+        raise ScatterError("%s: its instance was removed from the file" % label) from None
+
+
+def _lookup_instance_checked(value, label):
     if value is None:
         raise ScatterError("%s has no object or collection to instance" % label)
     if isinstance(value, str):

@@ -116,7 +116,7 @@ def read_surface(obj, depsgraph, source="NONE", name="", channel="VALUE", expone
     finally:
         obj_eval.to_mesh_clear()
 
-    m = np.array(obj.matrix_world, dtype=np.float64)
+    m = np.array(obj_eval.matrix_world, dtype=np.float64)
     v = co.reshape(nv, 3).astype(np.float64) @ m[:3, :3].T + m[:3, 3]
     if not np.all(np.isfinite(v)):
         raise InputError("object '%s' has non-finite vertex coordinates" % obj.name)

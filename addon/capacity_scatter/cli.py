@@ -1,0 +1,163 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+"""Command-line scatter in background Blender.
+
+    blender -b scene.blend -P <addon>/capacity_scatter/cli.py -- \\
+        --object Terrain --count 5000 --density vgroup:Clearing \\
+        --group Rock_small:3000:1 --group Rock_big::4 --seed 3 --output out.blend
+
+Exit status: 0 on success, 2 on bad arguments or a failed scatter (a one-line message on stderr).
+The output file is written atomically (a temporary file in the same folder, then renamed).
+"""
+
+import argparse
+import os
+import sys
+
+
+def _import_addon():
+    here = os.path.dirname(os.path.abspath(__file__))
+    parent = os.path.dirname(here)
+    if parent not in sys.path:
+        sys.path.insert(0, parent)
+    import capacity_scatter
+    return capacity_scatter
+
+
+def _argv():
+    argv = sys.argv
+    return argv[argv.index("--") + 1:] if "--" in argv else []
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        self.print_usage(sys.stderr)
+        sys.stderr.write("capacity_scatter: error: %s\n" % message)
+        sys.stderr.flush()
+        sys.exit(2)
+
+
+def build_parser():
+    p = _Parser(
+        prog="blender -b scene.blend -P cli.py --",
+        description="Scatter capacity-constrained blue-noise instances on a mesh object of the "
+                    "open .blend and save the result.",
+        epilog="Groups: --group INSTANCE[:COUNT[:CAPACITY]] where INSTANCE names an object or a "
+               "collection; COUNT may be empty (then the rest of --count is split evenly). "
+               "Without --group only the points are made.")
+    p.add_argument("--object", required=True, help="name of the mesh object to scatter on")
+    p.add_argument("--count", type=int, help="total number of samples (optional when every "
+                   "group has a count)")
+    p.add_argument("--density", default=None, metavar="KIND:NAME",
+                   help="vgroup:NAME (vertex group) or color:NAME (color attribute)")
+    p.add_argument("--channel", default="VALUE", choices=["VALUE", "R", "G", "B", "A"],
+                   help="color channel for --density color:NAME (default VALUE = max RGB)")
+    p.add_argument("--exponent", type=float, default=1.0, help="density contrast exponent")
+    p.add_argument("--invert", action="store_true", help="use 1 - painted value")
+    p.add_argument("--group", action="append", default=[], metavar="INSTANCE[:COUNT[:CAP]]",
+                   help="a capacity group (repeatable)")
+    p.add_argument("--scale", type=float, nargs=2, default=None, metavar=("MIN", "MAX"),
+                   help="random scale range for all groups")
+    p.add_argument("--footprint", action="store_true",
+                   help="scale instances to their cell's footprint")
+    p.add_argument("--no-align", action="store_true", help="do not align instances to normals")
+    p.add_argument("--spin", type=float, default=1.0, help="random spin, fraction of a turn")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--tolerance", type=float, default=None,
+                   help="max relative capacity error (library default 1e-4)")
+    p.add_argument("--max-rounds", type=int, default=None)
+    p.add_argument("--display", default="FULL", choices=["FULL", "BOUNDS", "POINTS"])
+    p.add_argument("--output", required=True, help="the .blend file to write")
+    return p
+
+
+def parse_group(text):
+    parts = text.split(":")
+    if len(parts) > 3 or not parts[0]:
+        raise ValueError("bad --group %r: expected INSTANCE[:COUNT[:CAPACITY]]" % text)
+    g = {"instance": parts[0], "name": parts[0]}
+    if len(parts) > 1 and parts[1] != "":
+        try:
+            g["count"] = int(parts[1])
+        except ValueError:
+            raise ValueError("bad count in --group %r" % text) from None
+    if len(parts) > 2 and parts[2] != "":
+        try:
+            g["capacity"] = float(parts[2])
+        except ValueError:
+            raise ValueError("bad capacity in --group %r" % text) from None
+    return g
+
+
+def parse_density(text):
+    if text is None:
+        return None
+    kind, sep, name = text.partition(":")
+    kind = kind.lower()
+    if not sep or not name or kind not in {"vgroup", "vertex_group", "color"}:
+        raise ValueError("bad --density %r: expected vgroup:NAME or color:NAME" % text)
+    return ("VERTEX_GROUP" if kind in {"vgroup", "vertex_group"} else "COLOR", name)
+
+
+def save_atomic(bpy, output):
+    output = os.path.abspath(output)
+    folder = os.path.dirname(output)
+    if not os.path.isdir(folder):
+        raise OSError("output folder %s does not exist" % folder)
+    tmp = os.path.join(folder, ".%s.tmp%d.blend" % (os.path.basename(output), os.getpid()))
+    try:
+        result = bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True, check_existing=False)
+        if "FINISHED" not in result or not os.path.isfile(tmp):
+            raise OSError("Blender could not write %s" % tmp)
+        os.replace(tmp, output)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+    return output
+
+
+def main(argv=None):
+    args = build_parser().parse_args(_argv() if argv is None else argv)
+    import bpy
+    cs = _import_addon()
+
+    def fail(msg):
+        sys.stderr.write("capacity_scatter: error: %s\n" % msg)
+        sys.stderr.flush()
+        sys.exit(2)
+
+    obj = bpy.data.objects.get(args.object)
+    if obj is None:
+        fail("no object named '%s' in %s (objects: %s)" % (
+            args.object, bpy.data.filepath or "the startup scene",
+            ", ".join(sorted(o.name for o in bpy.data.objects)[:20]) or "none"))
+    try:
+        groups = [parse_group(g) for g in args.group] or None
+        density = parse_density(args.density)
+    except ValueError as ex:
+        fail(str(ex))
+    if groups:
+        for g in groups:
+            g["align_to_normal"] = not args.no_align
+            g["random_spin"] = args.spin
+            g["scale_to_footprint"] = args.footprint
+            if args.scale:
+                g["scale"] = tuple(args.scale)
+    try:
+        points = cs.scatter(obj, count=args.count, density=density, groups=groups,
+                            seed=args.seed, density_channel=args.channel,
+                            density_exponent=args.exponent, density_invert=args.invert,
+                            tolerance=args.tolerance, max_rounds=args.max_rounds,
+                            display=args.display)
+    except cs.ScatterError as ex:
+        fail(str(ex))
+    try:
+        out = save_atomic(bpy, args.output)
+    except (OSError, RuntimeError) as ex:
+        fail("could not save %s: %s" % (args.output, ex))
+    print("capacity_scatter: %d samples on '%s' -> object '%s', saved %s"
+          % (len(points.data.vertices), obj.name, points.name, out))
+    return 0
+
+
+if __name__ == "__main__":
+    main()
