@@ -1,0 +1,444 @@
+// sampler.cpp — Algorithm 1 of Zhang et al. 2016 with capacity groups and warm start.
+//
+// Implementation notes
+//  * Budget. One RPD evaluation is the unit of cost. Every Newton iteration needs one (plus
+//    rejected line-search trials, rare), and the evaluation at the accepted weights also gives
+//    the barycenters, so a Lloyd step after a weight solve costs no extra evaluation. Weights
+//    are kept between rounds (option warm_start_weights): after a Lloyd step the cells move
+//    little, so one or two Newton steps restore the loose round tolerance, where the paper's
+//    reset to W = 0 needs five to seven (paper 4.2).
+//  * Rounds stop when the RMS Lloyd displacement drops below 2% of the mean spacing (a
+//    scale-free form of the paper's delta_x test) or after max_rounds.
+//  * Initialization (paper 4.1): each group is drawn separately, density-proportionally. Counts
+//    are apportioned to the connected components of the mesh by largest remainder on their
+//    mass, so every component starts with the right number of cells up to one; the weight
+//    solver then moves the remaining fraction of a cell across (see weight_solver.cpp).
+//  * Randomness improvement (paper 4.4, randomness.h) perturbs the regular regions by a
+//    Gaussian of 0.3 local spacings, rejecting moves closer than 0.7 local spacings to another
+//    sample (this keeps delta_min), then Newton restores exact capacities without moving the
+//    samples (a Lloyd step would recrystallize them).
+//  * Warm start: the cells of the previous layout are evaluated with the previous weights;
+//    only samples whose relative capacity error exceeds 1% (and their one-ring) are relaxed,
+//    for two rounds, before the final Newton. Everything else keeps its position exactly.
+//  * Determinism: all random draws happen sequentially from seeded streams; parallel parts
+//    (RPD, projection, Lloyd) write per-site outputs only.
+#include "sampler.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+#include <sstream>
+
+#include "error.h"
+#include "position_relaxation.h"
+#include "randomness.h"
+#include "restricted_power_diagram.h"
+#include "weight_solver.h"
+
+namespace capscatter {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+constexpr double kRoundTolerance = 5e-3;      // Newton tolerance inside the rounds
+constexpr double kRoundMoveStop = 0.02;       // stop rounds: RMS move < this * spacing
+constexpr double kNoiseSigma = 0.3;           // randomness: Gaussian sigma / local spacing
+constexpr double kNoiseSeparation = 0.7;      // randomness: min distance / local spacing
+constexpr double kWarmErrorThreshold = 1e-2;  // warm start: relax cells off by more than this
+constexpr int kWarmRounds = 2;
+
+// Connected components of the massive triangles (sharing a vertex) with per-component mass CDF.
+struct MeshComponents {
+  int32_t count = 0;
+  std::vector<double> mass;                  // [count]
+  std::vector<std::vector<int32_t>> faces;   // [count] massive faces
+  std::vector<std::vector<double>> cdf;      // [count] cumulative face mass
+};
+
+MeshComponents mesh_components(const SurfaceMesh& mesh) {
+  const int32_t nv = (int32_t)mesh.vertices.size();
+  std::vector<int32_t> parent(nv);
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int32_t a) {
+    while (parent[a] != a) a = parent[a] = parent[parent[a]];
+    return a;
+  };
+  auto unite = [&](int32_t a, int32_t b) {
+    a = find(a); b = find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  };
+  for (size_t f = 0; f < mesh.faces.size(); ++f)
+    if (mesh.face_mass[f] > 0 && mesh.face_area[f] > 0) {
+      unite(mesh.faces[f][0], mesh.faces[f][1]);
+      unite(mesh.faces[f][0], mesh.faces[f][2]);
+    }
+  MeshComponents mc;
+  std::vector<int32_t> label(nv, -1);
+  for (size_t f = 0; f < mesh.faces.size(); ++f) {
+    if (!(mesh.face_mass[f] > 0 && mesh.face_area[f] > 0)) continue;
+    const int32_t r = find(mesh.faces[f][0]);
+    if (label[r] < 0) {
+      label[r] = mc.count++;
+      mc.mass.push_back(0);
+      mc.faces.emplace_back();
+      mc.cdf.emplace_back();
+    }
+    const int32_t c = label[r];
+    mc.mass[c] += mesh.face_mass[f];
+    mc.faces[c].push_back((int32_t)f);
+    mc.cdf[c].push_back(mc.mass[c]);
+  }
+  return mc;
+}
+
+// Largest-remainder apportionment of `count` items proportionally to `share` (ties: lower index).
+std::vector<int64_t> apportion(int64_t count, const std::vector<double>& share) {
+  const double total = std::accumulate(share.begin(), share.end(), 0.0);
+  std::vector<int64_t> out(share.size());
+  std::vector<std::pair<double, size_t>> rem;
+  int64_t used = 0;
+  for (size_t k = 0; k < share.size(); ++k) {
+    const double exact = count * share[k] / total;
+    out[k] = (int64_t)std::floor(exact);
+    used += out[k];
+    rem.emplace_back(-(exact - out[k]), k);
+  }
+  std::sort(rem.begin(), rem.end());
+  for (size_t r = 0; used < count; ++r, ++used) ++out[rem[r % rem.size()].second];
+  return out;
+}
+
+// A random point of component c, with probability proportional to density (paper 4.1).
+SurfacePoint random_point(const SurfaceMesh& mesh, const SurfaceProjector& proj,
+                          const MeshComponents& mc, int32_t c, Rng& rng) {
+  const auto& cdf = mc.cdf[c];
+  for (;;) {
+    const double x = rng.uniform() * cdf.back();
+    size_t k = std::upper_bound(cdf.begin(), cdf.end(), x) - cdf.begin();
+    if (k >= cdf.size()) k = cdf.size() - 1;
+    const int32_t f = mc.faces[c][k];
+    // Uniform in the triangle (square-root parametrization), then rejection on the linear
+    // density so that the draw follows rho inside the triangle too.
+    const double s = std::sqrt(rng.uniform()), r = rng.uniform();
+    const double u = s * (1 - r), v = s * r;
+    if (!mesh.uniform_density) {
+      const auto& t = mesh.faces[f];
+      const double rmax = std::max({mesh.density[t[0]], mesh.density[t[1]], mesh.density[t[2]]});
+      if (rng.uniform() * rmax >= density_at(mesh, f, u, v)) continue;
+    }
+    return proj.at(f, u, v);
+  }
+}
+
+std::vector<Vec3> positions_of(const std::vector<SurfacePoint>& pts) {
+  std::vector<Vec3> x(pts.size());
+  for (size_t i = 0; i < pts.size(); ++i) x[i] = pts[i].position;
+  return x;
+}
+
+double valence6_share(const RpdResult& rpd) {
+  int32_t nonempty = 0, six = 0;
+  for (int32_t i = 0; i < rpd.n; ++i)
+    if (rpd.mass[i] > 0) { ++nonempty; six += rpd.valence[i] == 6; }
+  return nonempty ? (double)six / nonempty : 0;
+}
+
+std::string fmt(double x) {
+  if (!std::isfinite(x)) return "null";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.10g", x);
+  return buf;
+}
+
+}  // namespace
+
+// Rule: at most 16 samples per triangle that carries mass, but always at least 65536, so a
+// coarse mesh (a single quad ground plane) can still receive a dense scatter; beyond this the
+// request is almost surely a typo and would only exhaust memory.
+int64_t max_samples_for(const SurfaceMesh& mesh) {
+  int64_t massive = 0;
+  for (size_t f = 0; f < mesh.faces.size(); ++f) massive += mesh.face_mass[f] > 0 && mesh.face_area[f] > 0;
+  return std::max<int64_t>(65536, 16 * massive);
+}
+
+SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
+                          const SamplerOptions& opt) {
+  const auto t_start = Clock::now();
+  // ---- validation -------------------------------------------------------------------------
+  const int32_t K = (int32_t)input.group_counts.size();
+  if (K < 1) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "n_groups must be >= 1");
+  int64_t n64 = 0;
+  for (int32_t k = 0; k < K; ++k) {
+    if (input.group_counts[k] < 1)
+      fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "group " + std::to_string(k) + " has count " +
+                                                  std::to_string(input.group_counts[k]) + " (must be >= 1)");
+    n64 += input.group_counts[k];
+  }
+  std::vector<double> theta(K, 1.0);
+  if (!input.group_capacity.empty()) {
+    if ((int32_t)input.group_capacity.size() != K)
+      fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "group_capacity size differs from group_counts");
+    for (int32_t k = 0; k < K; ++k) {
+      const double t = input.group_capacity[k];
+      if (!(std::isfinite(t) && t > 0))
+        fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "group " + std::to_string(k) + " capacity " + fmt(t) +
+                                                    " is not a positive finite number");
+      theta[k] = t;
+    }
+  }
+  if (!(mesh.total_mass > 0)) fail(CAPSCATTER_ERROR_ZERO_MASS, "the density is zero everywhere");
+  const int64_t limit = max_samples_for(mesh);
+  if (n64 > limit)
+    fail(CAPSCATTER_ERROR_INVALID_ARGUMENT,
+         std::to_string(n64) + " samples is more than this mesh can hold sensibly (limit: " +
+             std::to_string(limit) + " = max(65536, 16 per triangle with positive density))");
+  if (!(opt.tolerance > 0) || !std::isfinite(opt.tolerance))
+    fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "tolerance must be a positive number");
+  if (opt.threads < 0) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "threads must be >= 0 (0 = all cores)");
+  if (opt.max_rounds < 0 || opt.max_newton_iterations < 1 || opt.lloyd_init_steps < 0)
+    fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "iteration limits must be >= 0 (max_newton_iterations >= 1)");
+  const int32_t n = (int32_t)n64;
+  const bool warm = !input.init_positions.empty();
+  if (!warm && (!input.init_weights.empty() || !input.init_groups.empty()))
+    fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "init_weights/init_groups given without init_positions");
+  if (warm) {
+    if ((int32_t)input.init_positions.size() != n)
+      fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "warm start has " + std::to_string(input.init_positions.size()) +
+                                                  " positions but the groups ask for " + std::to_string(n));
+    for (const Vec3& p : input.init_positions)
+      if (!(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)))
+        fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "warm-start position is not finite");
+    if (!input.init_weights.empty()) {
+      if ((int32_t)input.init_weights.size() != n)
+        fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "init_weights size differs from the sample count");
+      for (double w : input.init_weights)
+        if (!std::isfinite(w)) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "warm-start weight is not finite");
+    }
+    if (!input.init_groups.empty()) {
+      if ((int32_t)input.init_groups.size() != n)
+        fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "init_groups size differs from the sample count");
+      std::vector<int64_t> cnt(K, 0);
+      for (int32_t g : input.init_groups) {
+        if (g < 0 || g >= K)
+          fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "warm-start group index " + std::to_string(g) +
+                                                      " is out of range [0, " + std::to_string(K) + ")");
+        ++cnt[g];
+      }
+      for (int32_t k = 0; k < K; ++k)
+        if (cnt[k] != input.group_counts[k])
+          fail(CAPSCATTER_ERROR_INVALID_ARGUMENT,
+               "warm start has " + std::to_string(cnt[k]) + " samples in group " + std::to_string(k) +
+                   " but the group count is " + std::to_string(input.group_counts[k]));
+    }
+  }
+
+  // ---- bookkeeping ------------------------------------------------------------------------
+  int evaluations = 0, newton_iterations = 0, rounds = 0, merges = 0;
+  double t_init = 0, t_weights = 0, t_positions = 0, t_random = 0;
+  const int expected_evals = 8 + opt.lloyd_init_steps + 3 * opt.max_rounds;
+  const char* current_phase = "init";
+  const Checkpoint checkpoint = [&](const char* phase) {
+    (void)phase;
+    ++evaluations;
+    if (opt.progress && opt.progress(current_phase, std::min(0.99, (double)evaluations / expected_evals)))
+      fail(CAPSCATTER_ERROR_CANCELLED, "cancelled by the progress callback");
+  };
+  const double spacing = std::sqrt(2.0 * mesh.total_area / (std::sqrt(3.0) * n));
+
+  SurfaceProjector projector(mesh);
+  std::vector<SurfacePoint> points(n);
+  std::vector<int32_t> groups(n);
+  std::vector<double> weights(n, 0.0);
+  RpdResult rpd;
+  RpdOptions ropt;
+  ropt.threads = opt.threads;
+
+  // ---- initialization (paper 4.1) ---------------------------------------------------------
+  auto t0 = Clock::now();
+  if (warm) {
+    projector.project_all(input.init_positions, opt.threads, points);
+    if (!input.init_groups.empty()) groups = input.init_groups;
+    else for (int32_t k = 0, i = 0; k < K; ++k) for (int32_t j = 0; j < input.group_counts[k]; ++j) groups[i++] = k;
+    if (!input.init_weights.empty()) weights = input.init_weights;
+  } else {
+    const MeshComponents mc = mesh_components(mesh);
+    int32_t i = 0;
+    for (int32_t k = 0; k < K; ++k) {
+      Rng rng(derive_seed(opt.seed, (uint64_t)k));
+      const std::vector<int64_t> per = apportion(input.group_counts[k], mc.mass);
+      const int32_t first = i;
+      for (int32_t c = 0; c < mc.count; ++c)
+        for (int64_t j = 0; j < per[c]; ++j) {
+          points[i] = random_point(mesh, projector, mc, c, rng);
+          groups[i++] = k;
+        }
+      // Lloyd steps of this group alone (weights 0), so each group is well spread by itself.
+      std::vector<SurfacePoint> gp(points.begin() + first, points.begin() + i);
+      RpdOptions lo = ropt;
+      lo.want_hessian = false;
+      for (int s = 0; s < opt.lloyd_init_steps; ++s) {
+        checkpoint("rpd");
+        evaluate_rpd(mesh, positions_of(gp), {}, lo, rpd);
+        lloyd_step(projector, rpd, opt.threads, gp);
+      }
+      std::copy(gp.begin(), gp.end(), points.begin() + first);
+    }
+    rpd = RpdResult();
+  }
+  double theta_sum = 0;
+  for (int32_t i = 0; i < n; ++i) theta_sum += theta[groups[i]];
+  std::vector<double> targets(n);
+  for (int32_t i = 0; i < n; ++i) targets[i] = theta[groups[i]] * mesh.total_mass / theta_sum;
+  t_init += since(t0);
+
+  // ---- weight optimization with recovery from empty starting cells ----------------------------
+  Rng fix_rng(derive_seed(opt.seed, 0x5eedull));
+  auto newton = [&](double tol) {
+    current_phase = "weights";
+    const auto tw = Clock::now();
+    WeightSolverOptions wo;
+    wo.tolerance = tol;
+    wo.max_iterations = opt.max_newton_iterations;
+    wo.threads = opt.threads;
+    WeightSolverStats st;
+    for (int attempt = 0;; ++attempt) {
+      st = solve_weights(mesh, positions_of(points), targets, wo, checkpoint, weights, rpd);
+      newton_iterations += st.iterations;
+      merges += st.component_merges;
+      if (st.converged || st.iterations > 0 || attempt >= 8) break;
+      if (*std::min_element(rpd.mass.begin(), rpd.mass.end()) > 0) break;  // stalled, not empty
+      // An empty cell at the start: first forget the weights (with W = 0 every site on S owns
+      // a neighbourhood of itself), then separate the sites that still have none (duplicates).
+      if (std::any_of(weights.begin(), weights.end(), [](double w) { return w != 0; })) {
+        std::fill(weights.begin(), weights.end(), 0.0);
+      } else {
+        for (int32_t i = 0; i < n; ++i)
+          if (!(rpd.mass[i] > 0)) {
+            const Vec3 d(fix_rng.normal(), fix_rng.normal(), fix_rng.normal());
+            points[i] = projector.project(points[i].position + (0.3 * spacing) * d);
+          }
+      }
+      rpd = RpdResult();
+    }
+    t_weights += since(tw);
+    return st;
+  };
+  auto lloyd = [&](const std::vector<uint8_t>* mask) {
+    current_phase = "positions";
+    const auto tp = Clock::now();
+    const LloydStepStats s = lloyd_step(projector, rpd, opt.threads, points, mask);
+    rpd = RpdResult();  // sites moved: the diagram must be recomputed
+    t_positions += since(tp);
+    return s;
+  };
+
+  // ---- interleaved optimization (Algorithm 1, lines 5-11) --------------------------------------
+  int32_t warm_relaxed = 0;
+  if (!warm) {
+    for (rounds = 0; rounds < opt.max_rounds;) {
+      if (!opt.warm_start_weights) std::fill(weights.begin(), weights.end(), 0.0);
+      newton(std::max(opt.tolerance, kRoundTolerance));
+      const LloydStepStats s = lloyd(nullptr);
+      ++rounds;
+      if (s.rms_move < kRoundMoveStop * spacing) break;
+    }
+  } else {
+    current_phase = "weights";
+    checkpoint("rpd");
+    evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
+    if (*std::min_element(rpd.mass.begin(), rpd.mass.end()) > 0) {
+      std::vector<uint8_t> mask(n, 0);
+      for (int32_t i = 0; i < n; ++i)
+        if (std::abs(rpd.mass[i] - targets[i]) > kWarmErrorThreshold * targets[i]) {
+          mask[i] = 1;
+        }
+      std::vector<uint8_t> ring = mask;
+      for (int32_t i = 0; i < n; ++i)
+        if (mask[i])
+          for (int32_t s = rpd.adj_offset[i]; s < rpd.adj_offset[i + 1]; ++s)
+            if (rpd.boundary_length[s] > 0) ring[rpd.adj_index[s]] = 1;
+      warm_relaxed = (int32_t)std::count(ring.begin(), ring.end(), 1);
+      if (warm_relaxed > 0)
+        for (int r = 0; r < kWarmRounds && r < opt.max_rounds; ++r, ++rounds) {
+          newton(std::max(opt.tolerance, kRoundTolerance));
+          lloyd(&ring);
+        }
+    } else {
+      rpd = RpdResult();  // newton() recovers from the empty cells
+    }
+  }
+  WeightSolverStats fin = newton(opt.tolerance);
+  if (!fin.converged)
+    fail(CAPSCATTER_ERROR_NOT_CONVERGED, "weight optimization stopped at max relative capacity error " +
+                                             fmt(fin.max_rel_error) + " (tolerance " + fmt(opt.tolerance) + ")");
+
+  // ---- randomness improvement (paper 4.4) ------------------------------------------------------
+  const double v6_before = valence6_share(rpd);
+  int32_t regular = 0, perturbed = 0;
+  if (opt.randomness && !warm) {
+    current_phase = "randomness";
+    const auto tr = Clock::now();
+    const std::vector<uint8_t> flags = detect_regular_regions(rpd, &regular);
+    std::vector<double> sigma(n), sep(n);
+    for (int32_t i = 0; i < n; ++i) {
+      // Local spacing of a hexagonal packing of cells of area t_i / rho(x_i).
+      double area = targets[i] * mesh.total_area / mesh.total_mass;
+      if (!mesh.uniform_density) {
+        const double rho = density_at(mesh, points[i].face, points[i].u, points[i].v);
+        if (rho > 0) area = targets[i] / rho;
+      }
+      const double local = std::sqrt(2.0 * area / std::sqrt(3.0));
+      sigma[i] = kNoiseSigma * local;
+      sep[i] = kNoiseSeparation * local;
+    }
+    Rng rng(derive_seed(opt.seed, 0xa11ce5ull));
+    perturbed = perturb_samples(projector, flags, sigma, sep, rng, points).moved;
+    t_random += since(tr);
+    if (perturbed > 0) {
+      rpd = RpdResult();  // sites moved
+      fin = newton(opt.tolerance);
+      if (!fin.converged)
+        fail(CAPSCATTER_ERROR_NOT_CONVERGED, "weight optimization after randomness stopped at max relative "
+                                             "capacity error " + fmt(fin.max_rel_error));
+    }
+  }
+
+  // ---- outputs ------------------------------------------------------------------------------
+  SamplerResult res;
+  res.points = points;
+  res.weights = weights;
+  res.targets = targets;
+  res.masses = rpd.mass;
+  res.groups = groups;
+  double max_err = 0, rms_err = 0;
+  capacity_errors(rpd, targets, &max_err, &rms_err);
+  int32_t hist[16] = {0}, empty = 0, hidden = 0;
+  for (int32_t i = 0; i < n; ++i) {
+    if (rpd.mass[i] > 0) ++hist[std::min(15, rpd.valence[i])];
+    else ++empty;
+    hidden += rpd.hidden[i] != 0;
+  }
+  std::ostringstream js;
+  js << "{\"n\": " << n << ", \"groups\": " << K << ", \"warm_start\": " << (warm ? "true" : "false")
+     << ", \"rounds\": " << rounds << ", \"newton_iterations\": " << newton_iterations
+     << ", \"rpd_evaluations\": " << evaluations << ", \"component_merges\": " << merges
+     << ", \"time_seconds\": {\"init\": " << fmt(t_init) << ", \"weights\": " << fmt(t_weights)
+     << ", \"positions\": " << fmt(t_positions) << ", \"randomness\": " << fmt(t_random)
+     << ", \"total\": " << fmt(since(t_start)) << "}"
+     << ", \"max_rel_capacity_error\": " << fmt(max_err) << ", \"rms_rel_capacity_error\": " << fmt(rms_err)
+     << ", \"empty_cells\": " << empty << ", \"hidden_sites\": " << hidden << ", \"valence_histogram\": [";
+  for (int v = 0; v < 16; ++v) js << (v ? ", " : "") << hist[v];
+  js << "], \"valence6_share_before_randomness\": " << fmt(v6_before)
+     << ", \"valence6_share\": " << fmt(valence6_share(rpd)) << ", \"regular_samples\": " << regular
+     << ", \"perturbed_samples\": " << perturbed << ", \"warm_relaxed_samples\": " << warm_relaxed << "}";
+  res.stats_json = js.str();
+  if (opt.progress && opt.progress("done", 1.0))
+    fail(CAPSCATTER_ERROR_CANCELLED, "cancelled by the progress callback");
+  return res;
+}
+
+}  // namespace capscatter

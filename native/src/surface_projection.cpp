@@ -1,0 +1,122 @@
+// surface_projection.cpp — CGAL AABB tree over the massive triangles (the only CGAL include of
+// the sampler). CGAL finds the closest triangle; the point and its barycentrics are recomputed
+// here with Ericson's closed form so that (face, u, v) reproduces the position exactly.
+#include "surface_projection.h"
+
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+
+#include <algorithm>
+
+#include "error.h"
+#include "parallel.h"
+
+namespace capscatter {
+
+namespace {
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Point = K::Point_3;
+using Triangle = K::Triangle_3;
+
+// Primitive: a face index; the datum is built on the fly from the mesh (no copy of triangles).
+struct FacePrimitive {
+  using Id = int32_t;
+  using Datum = Triangle;
+  using Point = K::Point_3;
+  using Shared_data = const SurfaceMesh*;
+  Id id_ = -1;
+  FacePrimitive() = default;
+  template <class Iterator>
+  FacePrimitive(Iterator it, const Shared_data&) : id_(*it) {}
+  Id id() const { return id_; }
+  static Point to_point(const Vec3& p) { return Point(p.x, p.y, p.z); }
+  Datum datum(const Shared_data& m) const {
+    const auto& f = m->faces[id_];
+    return Triangle(to_point(m->vertices[f[0]]), to_point(m->vertices[f[1]]),
+                    to_point(m->vertices[f[2]]));
+  }
+  Point reference_point(const Shared_data& m) const { return to_point(m->vertices[m->faces[id_][0]]); }
+  static Shared_data construct_shared_data(const SurfaceMesh* m) { return m; }
+};
+using Traits = CGAL::AABB_traits<K, FacePrimitive>;
+using CgalTree = CGAL::AABB_tree<Traits>;
+}  // namespace
+
+struct SurfaceProjector::Tree {
+  std::vector<int32_t> faces;
+  CgalTree tree;
+};
+
+void closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c,
+                               double& u, double& v) {
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+  if (d1 <= 0 && d2 <= 0) { u = 0; v = 0; return; }
+  const Vec3 bp = p - b;
+  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+  if (d3 >= 0 && d4 <= d3) { u = 1; v = 0; return; }
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) { u = d1 / (d1 - d3); v = 0; return; }
+  const Vec3 cp = p - c;
+  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+  if (d6 >= 0 && d5 <= d6) { u = 0; v = 1; return; }
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) { u = 0; v = d2 / (d2 - d6); return; }
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+    const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+    u = 1 - w; v = w; return;
+  }
+  const double denom = 1.0 / (va + vb + vc);
+  u = vb * denom;
+  v = vc * denom;
+}
+
+SurfaceProjector::SurfaceProjector(const SurfaceMesh& mesh) : mesh_(mesh), tree_(new Tree) {
+  for (int32_t f = 0; f < (int32_t)mesh.faces.size(); ++f)
+    if (mesh.face_area[f] > 0 && mesh.face_mass[f] > 0) tree_->faces.push_back(f);
+  if (tree_->faces.empty()) fail(CAPSCATTER_ERROR_ZERO_MASS, "no triangle carries density");
+  tree_->tree.insert(tree_->faces.begin(), tree_->faces.end(), &mesh_);
+  tree_->tree.build();
+  // Build the distance accelerator now: CGAL builds it lazily otherwise, which races.
+  tree_->tree.accelerate_distance_queries();
+}
+
+SurfaceProjector::~SurfaceProjector() = default;
+
+SurfacePoint SurfaceProjector::at(int32_t f, double u, double v) const {
+  const auto& t = mesh_.faces[f];
+  const Vec3 &a = mesh_.vertices[t[0]], &b = mesh_.vertices[t[1]], &c = mesh_.vertices[t[2]];
+  SurfacePoint s;
+  s.face = f;
+  s.u = u;
+  s.v = v;
+  const double w = 1 - u - v;
+  s.position = w * a + u * b + v * c;
+  Vec3 n = w * mesh_.vertex_normal[t[0]] + u * mesh_.vertex_normal[t[1]] +
+           v * mesh_.vertex_normal[t[2]];
+  double len = norm(n);
+  if (!(len > 1e-12)) { n = mesh_.face_normal[f]; len = norm(n); }
+  s.normal = len > 0 ? (1.0 / len) * n : Vec3(0, 0, 0);
+  return s;
+}
+
+SurfacePoint SurfaceProjector::project(const Vec3& q) const {
+  const auto hit = tree_->tree.closest_point_and_primitive(Point(q.x, q.y, q.z));
+  const int32_t f = hit.second;
+  const auto& t = mesh_.faces[f];
+  double u, v;
+  closest_point_on_triangle(q, mesh_.vertices[t[0]], mesh_.vertices[t[1]], mesh_.vertices[t[2]], u, v);
+  return at(f, u, v);
+}
+
+void SurfaceProjector::project_all(const std::vector<Vec3>& queries, int threads,
+                                   std::vector<SurfacePoint>& out) const {
+  out.resize(queries.size());
+  parallel_chunks((int64_t)queries.size(), 1024, threads, [&](int64_t, int64_t b, int64_t e) {
+    for (int64_t i = b; i < e; ++i) out[i] = project(queries[i]);
+  });
+}
+
+}  // namespace capscatter

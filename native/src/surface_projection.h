@@ -1,0 +1,55 @@
+// surface_projection.h — closest point on the sampling surface (CGAL AABB tree).
+//
+// Samples must stay on the surface S: Lloyd moves a site to the barycenter b_i of its cell,
+// which lies off a curved S, and the paper (section 4.3) projects it back. The projector answers
+// "closest point of S to q" as (position, triangle, barycentric u v, interpolated unit normal).
+// Only triangles carrying mass (face_mass > 0) are indexed: a sample never lands on a degenerate
+// triangle or in a zero-density region (issue 3, item 9: zero-density regions get no samples).
+// Built once; queries are const and thread-safe (the distance-query accelerator is built eagerly).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "surface_mesh.h"
+#include "vec3.h"
+
+namespace capscatter {
+
+struct SurfacePoint {
+  Vec3 position;     // (1-u-v) a + u b + v c, exactly on triangle `face`
+  int32_t face = -1; // index into mesh.faces
+  double u = 0, v = 0;
+  Vec3 normal;       // interpolated vertex normal, unit (face normal where that vanishes)
+};
+
+class SurfaceProjector {
+ public:
+  explicit SurfaceProjector(const SurfaceMesh& mesh);
+  ~SurfaceProjector();
+  SurfaceProjector(const SurfaceProjector&) = delete;
+  SurfaceProjector& operator=(const SurfaceProjector&) = delete;
+
+  // Closest point of the massive part of S to q (ties: CGAL's deterministic traversal order).
+  SurfacePoint project(const Vec3& q) const;
+  // The point at barycentric (u, v) of face f, with its normal (no search).
+  SurfacePoint at(int32_t f, double u, double v) const;
+  // Project many points in parallel (deterministic: each output depends only on its input).
+  void project_all(const std::vector<Vec3>& queries, int threads,
+                   std::vector<SurfacePoint>& out) const;
+
+  const SurfaceMesh& mesh() const { return mesh_; }
+
+ private:
+  const SurfaceMesh& mesh_;
+  struct Tree;
+  std::unique_ptr<Tree> tree_;
+};
+
+// Closest point to q on triangle (a, b, c) as barycentric (u, v): p = (1-u-v) a + u b + v c.
+// Ericson, Real-Time Collision Detection, 5.1.5 (robust on every Voronoi region of the triangle).
+void closest_point_on_triangle(const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c,
+                               double& u, double& v);
+
+}  // namespace capscatter

@@ -1,0 +1,52 @@
+// weight_solver.h — optimal power weights for fixed sites (paper 4.2; Kitagawa-Merigot-Thibert).
+//
+// For fixed sites X, F(W) = E(X, W) - sum_i w_i (m_i - t_i) is concave in W with gradient
+// dF/dw_i = t_i - m_i and Hessian -L, L the weighted graph Laplacian of the couplings c_ij of
+// Appendix B (Theorem 6). Its maximizer makes every restricted cell mass equal its target.
+// Damped Newton: solve L dw = t - m, then halve the step until (KMT 2019, Algorithm 1)
+//   min_i m_i(w + a dw) >= 0.5 min(min_i t_i, min_i m_i(w))   and   |t - m(w + a dw)| <= (1 - a/2)|t - m(w)|,
+// which keeps every cell non-empty and converges globally (quadratically near the solution).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "restricted_power_diagram.h"
+#include "surface_mesh.h"
+#include "vec3.h"
+
+namespace capscatter {
+
+// Called before every RPD evaluation with a phase label; it may throw Error(CANCELLED).
+using Checkpoint = std::function<void(const char* phase)>;
+
+struct WeightSolverOptions {
+  double tolerance = 1e-4;     // stop when max_i |m_i - t_i| / t_i <= tolerance
+  int max_iterations = 100;    // Newton iterations (each one RPD evaluation + line search)
+  int threads = 0;
+};
+
+struct WeightSolverStats {
+  int iterations = 0;          // accepted Newton steps
+  int evaluations = 0;         // RPD evaluations (including rejected line-search trials)
+  int component_merges = 0;    // disconnected coupling components joined (see .cpp)
+  double max_rel_error = 0;    // at return
+  bool converged = false;
+};
+
+// Relative capacity errors of an RPD: max_i and RMS of |m_i - t_i| / t_i.
+void capacity_errors(const RpdResult& rpd, const std::vector<double>& targets, double* max_rel,
+                     double* rms_rel);
+
+// Solve for the weights (in/out) of the sites; on entry `rpd` may hold the evaluation at
+// (sites, weights) (rpd.n == sites.size()), otherwise it is computed. On return `rpd` is the
+// evaluation at the returned weights (so callers get masses, moments and adjacency for free).
+// Every cell must be non-empty at the start (else stats.converged is false and weights are
+// unchanged; the caller resets them or moves the sites). Never returns a state with an empty cell.
+WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
+                                const std::vector<double>& targets, const WeightSolverOptions& options,
+                                const Checkpoint& checkpoint, std::vector<double>& weights,
+                                RpdResult& rpd);
+
+}  // namespace capscatter

@@ -1,0 +1,380 @@
+// test_sampler.cpp — weight solver, Lloyd/projection, sampler (issue 3, acceptance item 6).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+
+#include "error.h"
+#include "randomness.h"
+#include "restricted_power_diagram.h"
+#include "sampler.h"
+#include "surface_mesh.h"
+#include "surface_projection.h"
+#include "weight_solver.h"
+
+using namespace capscatter;
+
+namespace {
+
+struct Arrays {
+  std::vector<double> v;
+  std::vector<int32_t> f;
+};
+
+// Unit square [0,1]^2 at z = 0 split into k*k quads (open mesh with a boundary).
+Arrays plane(int k) {
+  Arrays a;
+  for (int j = 0; j <= k; ++j)
+    for (int i = 0; i <= k; ++i) a.v.insert(a.v.end(), {(double)i / k, (double)j / k, 0.0});
+  for (int j = 0; j < k; ++j)
+    for (int i = 0; i < k; ++i) {
+      const int p = j * (k + 1) + i;
+      a.f.insert(a.f.end(), {p, p + 1, p + k + 2, p, p + k + 2, p + k + 1});
+    }
+  return a;
+}
+
+// Icosphere of radius r centred at c, `levels` 4-to-1 subdivisions.
+Arrays sphere(int levels, double r = 1.0, Vec3 c = Vec3()) {
+  const double t = (1 + std::sqrt(5.0)) / 2;
+  std::vector<Vec3> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
+                         {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<std::array<int32_t, 3>> f = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11},
+                                           {1, 5, 9}, {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                                           {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8}, {3, 8, 9},
+                                           {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  for (int l = 0; l < levels; ++l) {
+    std::map<std::pair<int, int>, int> mid;
+    auto midpoint = [&](int a, int b) {
+      auto key = std::make_pair(std::min(a, b), std::max(a, b));
+      auto it = mid.find(key);
+      if (it != mid.end()) return it->second;
+      v.push_back(0.5 * (v[a] + v[b]));
+      return mid[key] = (int)v.size() - 1;
+    };
+    std::vector<std::array<int32_t, 3>> g;
+    for (auto& tr : f) {
+      const int a = midpoint(tr[0], tr[1]), b = midpoint(tr[1], tr[2]), cc = midpoint(tr[2], tr[0]);
+      g.push_back({tr[0], a, cc});
+      g.push_back({tr[1], b, a});
+      g.push_back({tr[2], cc, b});
+      g.push_back({a, b, cc});
+    }
+    f.swap(g);
+  }
+  Arrays out;
+  for (auto& p : v) {
+    const Vec3 q = c + (r / norm(p)) * p;
+    out.v.insert(out.v.end(), {q.x, q.y, q.z});
+  }
+  for (auto& tr : f) out.f.insert(out.f.end(), {tr[0], tr[1], tr[2]});
+  return out;
+}
+
+SurfaceMesh make(const Arrays& a, const std::vector<double>* density = nullptr) {
+  return make_surface_mesh(a.v.data(), (int32_t)a.v.size() / 3, a.f.data(), (int32_t)a.f.size() / 3,
+                           density ? density->data() : nullptr);
+}
+
+std::vector<Vec3> random_sites(const SurfaceMesh& mesh, int n, uint64_t seed) {
+  SurfaceProjector proj(mesh);
+  Rng rng(seed);
+  std::vector<Vec3> x(n);
+  const Vec3 lo = mesh.bbox_min, hi = mesh.bbox_max;
+  for (auto& p : x) {
+    const Vec3 q(lo.x + rng.uniform() * (hi.x - lo.x), lo.y + rng.uniform() * (hi.y - lo.y),
+                 lo.z + rng.uniform() * (hi.z - lo.z));
+    p = proj.project(q).position;
+  }
+  return x;
+}
+
+RpdResult eval(const SurfaceMesh& mesh, const std::vector<Vec3>& x, const std::vector<double>& w,
+               bool energy = false) {
+  RpdOptions o;
+  o.want_energy = energy;
+  RpdResult r;
+  evaluate_rpd(mesh, x, w, o, r);
+  return r;
+}
+
+double F_of(const RpdResult& r, const std::vector<double>& w, const std::vector<double>& t) {
+  double f = 0;
+  for (int i = 0; i < r.n; ++i) f += r.energy[i] - w[i] * (r.mass[i] - t[i]);
+  return f;
+}
+
+}  // namespace
+
+// Paper eq. (3): dF/dw_i = t_i - m_i, checked by central differences of F itself.
+TEST(WeightSolver, GradientOfFMatchesFiniteDifferences) {
+  const SurfaceMesh mesh = make(sphere(3));
+  const int n = 40;
+  const auto x = random_sites(mesh, n, 7);
+  std::vector<double> w(n), t(n, mesh.total_mass / n);
+  Rng rng(3);
+  for (auto& wi : w) wi = 0.02 * (rng.uniform() - 0.5);
+  const RpdResult r0 = eval(mesh, x, w, true);
+  const double h = 1e-6;
+  for (int j : {0, 5, 17, 39}) {
+    auto wp = w, wm = w;
+    wp[j] += h;
+    wm[j] -= h;
+    const double fd = (F_of(eval(mesh, x, wp, true), wp, t) - F_of(eval(mesh, x, wm, true), wm, t)) / (2 * h);
+    EXPECT_NEAR(fd, t[j] - r0.mass[j], 1e-6 * mesh.total_mass) << "site " << j;
+  }
+}
+
+// Appendix B, Theorem 6: d m_i / d w_j = -c_ij and d m_i / d w_i = sum_j c_ij.
+TEST(WeightSolver, HessianMatchesFiniteDifferences) {
+  const SurfaceMesh mesh = make(sphere(3));
+  const int n = 40;
+  const auto x = random_sites(mesh, n, 11);
+  std::vector<double> w(n, 0.0);
+  const RpdResult r0 = eval(mesh, x, w);
+  const double h = 1e-7;
+  int checked = 0;
+  for (int j : {1, 8, 23}) {
+    auto wp = w, wm = w;
+    wp[j] += h;
+    wm[j] -= h;
+    const RpdResult rp = eval(mesh, x, wp), rm = eval(mesh, x, wm);
+    double diag = 0;
+    for (int s = r0.adj_offset[j]; s < r0.adj_offset[j + 1]; ++s) diag += r0.coupling[s];
+    EXPECT_NEAR((rp.mass[j] - rm.mass[j]) / (2 * h), diag, 1e-4 * diag + 1e-9);
+    for (int s = r0.adj_offset[j]; s < r0.adj_offset[j + 1]; ++s) {
+      const int i = r0.adj_index[s];
+      const double fd = (rp.mass[i] - rm.mass[i]) / (2 * h);
+      EXPECT_NEAR(fd, -r0.coupling[s], 1e-4 * diag + 1e-9) << "pair " << i << "," << j;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 6);
+}
+
+static void expect_newton_converges(const SurfaceMesh& mesh, int n, uint64_t seed, double tol) {
+  const auto x = random_sites(mesh, n, seed);
+  std::vector<double> t(n), w;
+  double sum = 0;
+  for (int i = 0; i < n; ++i) sum += (t[i] = 1.0 + (i % 3));  // three capacities 1:2:3
+  for (auto& ti : t) ti *= mesh.total_mass / sum;
+  WeightSolverOptions o;
+  o.tolerance = tol;
+  RpdResult rpd;
+  const WeightSolverStats st = solve_weights(mesh, x, t, o, nullptr, w, rpd);
+  ASSERT_TRUE(st.converged) << "max error " << st.max_rel_error;
+  EXPECT_LT(st.iterations, 40);
+  // Independent re-evaluation at the returned weights.
+  const RpdResult check = eval(mesh, x, w);
+  for (int i = 0; i < n; ++i) EXPECT_LE(std::abs(check.mass[i] - t[i]) / t[i], tol) << i;
+}
+
+TEST(WeightSolver, NewtonConvergesOnSphere) { expect_newton_converges(make(sphere(3)), 200, 1, 1e-10); }
+TEST(WeightSolver, NewtonConvergesOnPlane) { expect_newton_converges(make(plane(24)), 300, 2, 1e-10); }
+
+// Two spheres far apart: cells of one never touch the other until a weight offset makes one
+// cell reach across; the solver must still meet every target.
+TEST(WeightSolver, ConvergesOnTwoDistantComponents) {
+  Arrays a = sphere(2), b = sphere(2, 0.6, Vec3(5, 0, 0));
+  const int32_t off = (int32_t)a.v.size() / 3;
+  a.v.insert(a.v.end(), b.v.begin(), b.v.end());
+  for (int32_t idx : b.f) a.f.push_back(idx + off);
+  expect_newton_converges(make(a), 120, 5, 1e-8);
+}
+
+static void expect_on_surface(const SurfaceMesh& mesh, const SamplerResult& r) {
+  for (const SurfacePoint& p : r.points) {
+    ASSERT_GE(p.face, 0);
+    ASSERT_LT(p.face, (int32_t)mesh.faces.size());
+    EXPECT_GE(p.u, 0);
+    EXPECT_GE(p.v, 0);
+    EXPECT_LE(p.u + p.v, 1 + 1e-12);
+    const auto& f = mesh.faces[p.face];
+    const Vec3 q = (1 - p.u - p.v) * mesh.vertices[f[0]] + p.u * mesh.vertices[f[1]] + p.v * mesh.vertices[f[2]];
+    EXPECT_LE(norm(q - p.position), 1e-12 * mesh.bbox_diagonal());
+    EXPECT_NEAR(norm(p.normal), 1.0, 1e-9);
+  }
+}
+
+static void expect_capacities(const SurfaceMesh& mesh, const SamplerResult& r, double tol) {
+  std::vector<Vec3> x;
+  for (auto& p : r.points) x.push_back(p.position);
+  const RpdResult check = eval(mesh, x, r.weights);
+  double sum = 0;
+  for (size_t i = 0; i < x.size(); ++i) {
+    EXPECT_GT(check.mass[i], 0);
+    EXPECT_LE(std::abs(check.mass[i] - r.targets[i]) / r.targets[i], tol) << i;
+    sum += r.targets[i];
+  }
+  EXPECT_NEAR(sum, mesh.total_mass, 1e-9 * mesh.total_mass);
+}
+
+TEST(Sampler, MultiCapacityTargetsMet) {
+  const SurfaceMesh mesh = make(sphere(3));
+  SamplerInput in;
+  in.group_counts = {90, 30};
+  in.group_capacity = {1.0, 3.0};
+  SamplerOptions o;
+  o.seed = 42;
+  const SamplerResult r = run_sampler(mesh, in, o);
+  ASSERT_EQ(r.points.size(), 120u);
+  int c0 = 0, c1 = 0;
+  for (size_t i = 0; i < r.groups.size(); ++i) {
+    (r.groups[i] == 0 ? c0 : c1)++;
+    const double expect = (r.groups[i] == 0 ? 1.0 : 3.0) * mesh.total_mass / 180.0;
+    EXPECT_NEAR(r.targets[i], expect, 1e-12 * expect);
+  }
+  EXPECT_EQ(c0, 90);
+  EXPECT_EQ(c1, 30);
+  expect_capacities(mesh, r, 1e-4);
+  expect_on_surface(mesh, r);
+}
+
+TEST(Sampler, TightToleranceReachableWithDensity) {
+  const Arrays a = plane(20);
+  std::vector<double> rho;
+  for (size_t i = 0; i < a.v.size() / 3; ++i) rho.push_back(0.2 + a.v[3 * i] * a.v[3 * i]);
+  const SurfaceMesh mesh = make(a, &rho);
+  SamplerInput in;
+  in.group_counts = {150};
+  SamplerOptions o;
+  o.tolerance = 1e-8;
+  const SamplerResult r = run_sampler(mesh, in, o);
+  expect_capacities(mesh, r, 1e-8);
+  expect_on_surface(mesh, r);
+}
+
+TEST(Sampler, ZeroDensityRegionGetsNoSample) {
+  const Arrays a = plane(16);
+  std::vector<double> rho;
+  for (size_t i = 0; i < a.v.size() / 3; ++i) rho.push_back(a.v[3 * i] < 0.5 ? 0.0 : 1.0);
+  const SurfaceMesh mesh = make(a, &rho);
+  SamplerInput in;
+  in.group_counts = {60};
+  const SamplerResult r = run_sampler(mesh, in, SamplerOptions());
+  for (auto& p : r.points) EXPECT_GE(p.position.x, 0.5 - 1.0 / 16 - 1e-12);
+  expect_capacities(mesh, r, 1e-4);
+}
+
+TEST(Sampler, SameResultForAnyThreadCount) {
+  const SurfaceMesh mesh = make(sphere(3));
+  SamplerInput in;
+  in.group_counts = {150};
+  SamplerOptions o1, o2;
+  o1.threads = 1;
+  o2.threads = 2;
+  const SamplerResult a = run_sampler(mesh, in, o1), b = run_sampler(mesh, in, o2);
+  for (size_t i = 0; i < a.points.size(); ++i) {
+    EXPECT_EQ(a.points[i].position.x, b.points[i].position.x);
+    EXPECT_EQ(a.points[i].position.y, b.points[i].position.y);
+    EXPECT_EQ(a.points[i].position.z, b.points[i].position.z);
+    EXPECT_EQ(a.weights[i], b.weights[i]);
+  }
+}
+
+TEST(Sampler, WarmStartKeepsAnUnchangedLayout) {
+  const SurfaceMesh mesh = make(sphere(3));
+  SamplerInput in;
+  in.group_counts = {100};
+  const SamplerResult a = run_sampler(mesh, in, SamplerOptions());
+  SamplerInput again = in;
+  for (auto& p : a.points) again.init_positions.push_back(p.position);
+  again.init_weights = a.weights;
+  const SamplerResult b = run_sampler(mesh, again, SamplerOptions());
+  for (size_t i = 0; i < a.points.size(); ++i) EXPECT_LE(norm(a.points[i].position - b.points[i].position), 1e-12);
+  expect_capacities(mesh, b, 1e-4);
+}
+
+TEST(Sampler, CancelThrowsCancelled) {
+  const SurfaceMesh mesh = make(sphere(2));
+  SamplerInput in;
+  in.group_counts = {50};
+  SamplerOptions o;
+  int calls = 0;
+  o.progress = [&](const char*, double) { return ++calls >= 3; };
+  try {
+    run_sampler(mesh, in, o);
+    FAIL() << "not cancelled";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.status(), CAPSCATTER_ERROR_CANCELLED);
+  }
+  EXPECT_EQ(calls, 3);
+}
+
+static int status_of(const SurfaceMesh& mesh, const SamplerInput& in, SamplerOptions o = SamplerOptions()) {
+  try {
+    run_sampler(mesh, in, o);
+    return CAPSCATTER_OK;
+  } catch (const Error& e) {
+    return e.status();
+  }
+}
+
+TEST(Sampler, BadInputsAreRejected) {
+  const SurfaceMesh mesh = make(sphere(1));
+  SamplerInput in;
+  EXPECT_EQ(status_of(mesh, in), CAPSCATTER_ERROR_INVALID_ARGUMENT);  // no group
+  in.group_counts = {0};
+  EXPECT_EQ(status_of(mesh, in), CAPSCATTER_ERROR_INVALID_ARGUMENT);  // n < 1
+  in.group_counts = {10, 5};
+  in.group_capacity = {1.0, 0.0};
+  EXPECT_EQ(status_of(mesh, in), CAPSCATTER_ERROR_INVALID_ARGUMENT);  // theta <= 0
+  in.group_capacity = {1.0, std::nan("")};
+  EXPECT_EQ(status_of(mesh, in), CAPSCATTER_ERROR_INVALID_ARGUMENT);  // theta NaN
+  in.group_capacity = {1.0, -2.0};
+  EXPECT_EQ(status_of(mesh, in), CAPSCATTER_ERROR_INVALID_ARGUMENT);
+  in.group_capacity = {};
+  in.group_counts = {(int32_t)max_samples_for(mesh) + 1};
+  EXPECT_EQ(status_of(mesh, in), CAPSCATTER_ERROR_INVALID_ARGUMENT);  // too many samples
+  in.group_counts = {4};
+  in.init_positions = {Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, 1)};
+  EXPECT_EQ(status_of(mesh, in), CAPSCATTER_ERROR_INVALID_ARGUMENT);  // warm start count
+  in.init_positions.push_back(Vec3(-1, 0, 0));
+  in.init_groups = {0, 0, 1, 0};
+  EXPECT_EQ(status_of(mesh, in), CAPSCATTER_ERROR_INVALID_ARGUMENT);  // group out of range
+  SamplerInput ok;
+  ok.group_counts = {5};
+  SamplerOptions bad;
+  bad.tolerance = 0;
+  EXPECT_EQ(status_of(mesh, ok, bad), CAPSCATTER_ERROR_INVALID_ARGUMENT);
+  // Zero density everywhere is refused when the mesh is built.
+  const Arrays a = sphere(1);
+  const std::vector<double> zero(a.v.size() / 3, 0.0);
+  try {
+    make(a, &zero);
+    FAIL() << "zero-density mesh accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.status(), CAPSCATTER_ERROR_ZERO_MASS);
+  }
+}
+
+TEST(Randomness, RngIsPortable) {
+  Rng a(123), b(123);
+  for (int i = 0; i < 100; ++i) {
+    const double x = a.uniform();
+    EXPECT_EQ(x, b.uniform());
+    EXPECT_GE(x, 0);
+    EXPECT_LT(x, 1);
+  }
+  // mt19937_64's 10000th output for the default seed is fixed by the C++ standard.
+  std::mt19937_64 e;
+  e.discard(9999);
+  EXPECT_EQ(e(), 9981545732273789042ull);
+}
+
+TEST(Projection, ClosestPointOnTriangleRegions) {
+  double u, v;
+  const Vec3 a(0, 0, 0), b(1, 0, 0), c(0, 1, 0);
+  closest_point_on_triangle(Vec3(0.2, 0.3, 5), a, b, c, u, v);
+  EXPECT_NEAR(u, 0.2, 1e-15);
+  EXPECT_NEAR(v, 0.3, 1e-15);
+  closest_point_on_triangle(Vec3(-1, -1, 0), a, b, c, u, v);
+  EXPECT_EQ(u, 0);
+  EXPECT_EQ(v, 0);
+  closest_point_on_triangle(Vec3(1, 1, 0), a, b, c, u, v);
+  EXPECT_NEAR(u, 0.5, 1e-15);
+  EXPECT_NEAR(v, 0.5, 1e-15);
+  closest_point_on_triangle(Vec3(3, -1, 0), a, b, c, u, v);
+  EXPECT_EQ(u, 1);
+  EXPECT_EQ(v, 0);
+}
