@@ -10,6 +10,7 @@ it created if it fails half-way.
 """
 
 import math
+import time
 
 import bpy
 import numpy as np
@@ -221,6 +222,7 @@ class ScatterJob:
         self.phase = ""
         self.fraction = 0.0
         self.done = False
+        self.timings = {}          # seconds per phase, for the benchmark
 
     # --- worker thread ---------------------------------------------------------------------
     def run(self, progress=None):
@@ -231,6 +233,7 @@ class ScatterJob:
             if progress is not None and progress(phase, fraction):
                 self.cancel_requested = True
             return self.cancel_requested
+        t0 = time.perf_counter()
         try:
             if self.cancel_requested:
                 raise native.NativeError(native.STATUS_CANCELLED, "cancelled")
@@ -256,6 +259,7 @@ class ScatterJob:
         except Exception as ex:  # report, never leave the job hanging
             self.error = "%s: %s" % (type(ex).__name__, ex)
         finally:
+            self.timings["native"] = time.perf_counter() - t0
             self.done = True
 
     def raise_if_failed(self):
@@ -293,6 +297,7 @@ class ScatterJob:
         """Create (or replace) the point object; returns it."""
         self.raise_if_failed()
         r = self.result
+        t0 = time.perf_counter()
         ids, foot = self._arrays()
         src = self.source
         created = []
@@ -302,9 +307,11 @@ class ScatterJob:
             mesh = instancing.new_point_mesh(base, r.positions, r.normals, r.groups,
                                              r.capacities, r.masses, r.weights, ids, foot)
             created.append(("meshes", mesh))
+            t1 = time.perf_counter()
             ng = instancing.new_node_tree("CapacityScatter %s" % base, self.specs, self.display,
                                           self.seed)
             created.append(("node_groups", ng))
+            t2 = time.perf_counter()
             if target is None:
                 obj = bpy.data.objects.new(base, mesh)
                 created.append(("objects", obj))
@@ -331,6 +338,8 @@ class ScatterJob:
                 raise
             raise ScatterError("could not create the result: %s" % ex) from ex
         self.ids = ids
+        t3 = time.perf_counter()
+        self.timings.update(write_points=t1 - t0, node_tree=t2 - t1, link=t3 - t2)
         return obj
 
 
@@ -414,12 +423,15 @@ def prepare(obj, *, depsgraph, counts_total, specs, density=None, density_channe
             raise ScatterError("group '%s' instances the surface object itself" % s.name)
     if native.load() is None:
         raise ScatterError(native.load_error())
+    t0 = time.perf_counter()
     try:
         surface = _density.read_surface(obj, depsgraph, src, name, density_channel,
                                         float(density_exponent), bool(density_invert))
     except _density.InputError as ex:
         raise ScatterError(str(ex)) from None
+    t_read = time.perf_counter() - t0
     job = ScatterJob()
+    job.timings["read"] = t_read
     job.source = obj
     job.surface = surface
     job.specs = specs
@@ -434,7 +446,9 @@ def prepare(obj, *, depsgraph, counts_total, specs, density=None, density_channe
     if warm:
         if target is None:
             raise ScatterError("nothing to re-scatter: the object has no scatter result yet")
+        t0 = time.perf_counter()
         job.warm = warm_start_from(target, counts, surface, seed)
+        job.timings["warm_start"] = time.perf_counter() - t0
     if collection is None:
         collection = (obj.users_collection[0] if obj.users_collection
                       else bpy.context.scene.collection)
