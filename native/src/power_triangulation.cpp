@@ -3,12 +3,14 @@
 // Implementation notes
 //  - Kernel: Exact_predicates_inexact_constructions (exact orientation / power tests, so the
 //    combinatorics are robust; we never use constructed points).
-//  - Determinism: CGAL's range insertion spatially sorts with a random shuffle (BRIO), so we sort
-//    the sites ourselves (Morton order, ties by index) and insert one by one with the previous
-//    vertex's cell as hint. The regular triangulation is unique in general position; with
-//    degeneracies (e.g. co-spherical lattices) the fixed order still gives the same result.
-//  - Adjacency comes from the finite edges (any dimension >= 1) rather than from per-vertex
-//    circulators, which mark cells as visited and so are neither const nor thread-safe.
+//  - Determinism: CGAL's range insertion spatially sorts after a shuffle by a default-seeded
+//    boost::rand48, so the insertion order is a pure function of the input. The regular
+//    triangulation is unique in general position; with degeneracies (e.g. co-spherical lattices)
+//    the fixed order still gives the same result every run.
+//  - Adjacency comes from the finite cells (6 edges each, bucketed per vertex, then sorted and
+//    deduplicated), which is several times cheaper than CGAL's edge iterator (it circulates
+//    around every edge to pick a canonical cell); in dimension 2 the edge iterator is used.
+//    Per-vertex circulators are avoided: they mark cells as visited, so are not thread-safe.
 #include "power_triangulation.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
@@ -30,7 +32,9 @@ struct SiteId {
 };
 using Vb0 = CGAL::Regular_triangulation_vertex_base_3<K>;
 using Vb = CGAL::Triangulation_vertex_base_with_info_3<SiteId, K, Vb0>;
-using Cb = CGAL::Regular_triangulation_cell_base_3<K>;
+// Hidden points are not needed afterwards: discarding them saves a list per cell.
+using Cb = CGAL::Regular_triangulation_cell_base_3<K, CGAL::Triangulation_cell_base_3<K>,
+                                                   CGAL::Discard_hidden_points>;
 using Tds = CGAL::Triangulation_data_structure_3<Vb, Cb>;
 using Rt = CGAL::Regular_triangulation_3<K, Tds>;
 using WPoint = K::Weighted_point_3;
@@ -59,25 +63,19 @@ PowerTriangulation build_power_triangulation(const std::vector<Vec3>& sites,
   std::vector<std::pair<uint64_t, int32_t>> keyed(n);
   for (int32_t i = 0; i < n; ++i) keyed[i] = {morton_code(sites[i], lo, pt.key_inv_extent), i};
   std::sort(keyed.begin(), keyed.end());
-  pt.insertion_order.resize(n);
-  pt.insertion_key.resize(n);
+  pt.morton_order.resize(n);
+  pt.morton_key.resize(n);
   for (int32_t k = 0; k < n; ++k) {
-    pt.insertion_key[k] = keyed[k].first;
-    pt.insertion_order[k] = keyed[k].second;
+    pt.morton_key[k] = keyed[k].first;
+    pt.morton_order[k] = keyed[k].second;
   }
 
-  Rt rt;
-  Rt::Cell_handle hint;
-  for (int32_t k = 0; k < n; ++k) {
-    const int32_t i = keyed[k].second;
+  std::vector<std::pair<WPoint, SiteId>> input(n);
+  for (int32_t i = 0; i < n; ++i) {
     const double w = weights.empty() ? 0.0 : weights[i];
-    const WPoint wp(K::Point_3(sites[i].x, sites[i].y, sites[i].z), w);
-    Rt::Vertex_handle v = hint == Rt::Cell_handle() ? rt.insert(wp) : rt.insert(wp, hint);
-    if (v != Rt::Vertex_handle()) {
-      if (v->info().id < 0) v->info().id = i;  // an existing vertex keeps its id (duplicate)
-      hint = v->cell();
-    }
+    input[i] = {WPoint(K::Point_3(sites[i].x, sites[i].y, sites[i].z), w), SiteId{i}};
   }
+  Rt rt(input.begin(), input.end());
 
   std::vector<int32_t> alive;
   for (auto v = rt.finite_vertices_begin(); v != rt.finite_vertices_end(); ++v) {
@@ -86,8 +84,37 @@ PowerTriangulation build_power_triangulation(const std::vector<Vec3>& sites,
   }
   std::sort(alive.begin(), alive.end());
 
+  if (rt.dimension() == 3) {
+    // Count 3 neighbour entries per incident finite cell, bucket, then sort + unique per row.
+    std::vector<int32_t> bucket_offset(n + 1, 0);
+    for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c)
+      for (int k = 0; k < 4; ++k) bucket_offset[c->vertex(k)->info().id + 1] += 3;
+    for (int32_t i = 0; i < n; ++i) bucket_offset[i + 1] += bucket_offset[i];
+    std::vector<int32_t> bucket(bucket_offset[n]);
+    std::vector<int32_t> fill(bucket_offset.begin(), bucket_offset.end() - 1);
+    for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) {
+      int32_t id[4];
+      for (int k = 0; k < 4; ++k) id[k] = c->vertex(k)->info().id;
+      for (int k = 0; k < 4; ++k)
+        for (int l = 0; l < 4; ++l)
+          if (l != k) bucket[fill[id[k]]++] = id[l];
+    }
+    for (int32_t i = 0; i < n; ++i) {
+      auto b = bucket.begin() + bucket_offset[i], e = bucket.begin() + bucket_offset[i + 1];
+      std::sort(b, e);
+      const auto u = std::unique(b, e);
+      pt.adj_offset[i + 1] = pt.adj_offset[i] + static_cast<int32_t>(u - b);
+    }
+    pt.adj_index.resize(pt.adj_offset[n]);
+    for (int32_t i = 0; i < n; ++i)
+      std::copy(bucket.begin() + bucket_offset[i],
+                bucket.begin() + bucket_offset[i] + (pt.adj_offset[i + 1] - pt.adj_offset[i]),
+                pt.adj_index.begin() + pt.adj_offset[i]);
+    return pt;
+  }
+
   std::vector<std::pair<int32_t, int32_t>> edges;
-  if (rt.dimension() >= 2) {
+  if (rt.dimension() == 2) {
     edges.reserve(static_cast<size_t>(rt.number_of_finite_edges()) * 2);
     for (auto e = rt.finite_edges_begin(); e != rt.finite_edges_end(); ++e) {
       const int32_t a = e->first->vertex(e->second)->info().id;

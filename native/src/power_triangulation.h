@@ -18,14 +18,14 @@ struct PowerTriangulation {
   std::vector<uint8_t> hidden;        // [n]
   std::vector<int32_t> adj_offset;    // [n+1] CSR rows
   std::vector<int32_t> adj_index;     // neighbours, sorted increasingly within a row
-  std::vector<int32_t> insertion_order;  // sites in Morton order (used for point location hints)
-  std::vector<uint64_t> insertion_key;   // Morton key of each entry of insertion_order
+  std::vector<int32_t> morton_order;  // sites in Morton order (point location start hints)
+  std::vector<uint64_t> morton_key;     // Morton key of each entry of morton_order
   Vec3 key_lo;                           // Morton frame: lower corner
   double key_inv_extent = 0;             // Morton frame: 1 / extent
 };
 
 // Build the regular triangulation of sites [n] with weights [n] (power distance |p-x|^2 - w).
-// Deterministic: sites are inserted in a fixed Morton order with location hints.
+// Deterministic: the insertion order is a pure function of the input.
 PowerTriangulation build_power_triangulation(const std::vector<Vec3>& sites,
                                              const std::vector<double>& weights);
 

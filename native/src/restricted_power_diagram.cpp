@@ -16,7 +16,9 @@
 //    Triangles are independent: the loop is parallel over triangles with no shared state.
 //  * Clipping is Sutherland-Hodgman on a convex polygon whose vertices carry the density (linear,
 //    interpolated at every cut) and the label of the edge leaving them: a mesh edge, or the
-//    triangulation slot of the bisector that produced it.
+//    triangulation slot of the bisector that produced it. Points on a bisector belong to both
+//    sides; an edge exactly on it (constructed inputs: lattices on grids) is labelled with it, so
+//    the boundary, the valence and the Hessian term are seen from each side's own triangle.
 //  * Integrals are closed form over a fan of the clipped polygon, with rho linear:
 //        mass    = A (r0 + r1 + r2) / 3
 //        moment  = A / 12 [ (2 r0 + r1 + r2) p0 + (r0 + 2 r1 + r2) p1 + (r0 + r1 + 2 r2) p2 ]
@@ -42,6 +44,7 @@
 #include "error.h"
 #include "parallel.h"
 #include "power_triangulation.h"
+#include "trace.h"
 
 namespace capscatter {
 
@@ -95,7 +98,9 @@ inline void clip_by_bisector(const std::vector<ClipVertex>& poly, std::vector<Cl
     const double fQ = k + 1 == n ? f_first : 2 * dot(Q.p - xi, d) - offset;
     f_prev = fQ;
     if (fP <= 0) {
-      out.push_back(P);
+      // An edge lying exactly on the bisector (e.g. a mesh edge on a lattice's bisector) is
+      // the shared boundary with j, although nothing is cut away on this side.
+      out.push_back(fP == 0 && fQ == 0 ? ClipVertex{P.p, P.rho, slot} : P);
       if (fQ > 0) {  // leaving: the cut edge starts here and runs along the bisector
         const double s = fP / (fP - fQ);
         out.push_back({P.p + s * (Q.p - P.p), P.rho + s * (Q.rho - P.rho), slot});
@@ -137,7 +142,9 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
   }
   auto weight = [&](int32_t i) { return weights.empty() ? 0.0 : weights[i]; };
 
+  TraceTimer timer;
   PowerTriangulation pt = build_power_triangulation(sites, weights);
+  timer.lap("rpd: regular triangulation");
   const std::vector<int32_t>& adj_offset = pt.adj_offset;
   const std::vector<int32_t>& adj_index = pt.adj_index;
 
@@ -158,9 +165,9 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
   std::vector<int32_t> alive_order;
   std::vector<uint64_t> alive_key;
   for (int32_t k = 0; k < n; ++k)
-    if (!pt.hidden[pt.insertion_order[k]]) {
-      alive_order.push_back(pt.insertion_order[k]);
-      alive_key.push_back(pt.insertion_key[k]);
+    if (!pt.hidden[pt.morton_order[k]]) {
+      alive_order.push_back(pt.morton_order[k]);
+      alive_key.push_back(pt.morton_key[k]);
     }
   auto morton_start = [&](const Vec3& p) {
     const uint64_t key = morton_code(p, pt.key_lo, pt.key_inv_extent);
@@ -187,6 +194,7 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
     }
   };
 
+  timer.lap("rpd: neighbour order");
   const std::vector<int32_t>& order = mesh.spatial_order;
   const int64_t n_tri = static_cast<int64_t>(order.size());
   const int64_t n_chunks = chunk_count(n_tri, kTrianglesPerChunk);
@@ -226,10 +234,10 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
           const int32_t j = adj_index[slot];
           const Vec3 d = sites[j] - xi;
           const double offset = norm2(d) + wi - weight(j);
-          // Quick reject: the half-space contains every vertex, nothing to clip.
+          // Quick reject: every vertex strictly inside the half-space, nothing to clip or label.
           bool all_inside = true;
           for (const ClipVertex& v : S.poly)
-            if (2 * dot(v.p - xi, d) - offset > 0) {
+            if (2 * dot(v.p - xi, d) - offset >= 0) {
               all_inside = false;
               break;
             }
@@ -241,12 +249,14 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
 
         // Integrate over the fan (p0, pk, pk+1); area from the triangle's unit normal.
         PieceRecord piece{i, 0.0, Vec3(), 0.0};
+        double piece_area = 0;
         const ClipVertex& v0 = S.poly[0];
         for (size_t m = 1; m + 1 < S.poly.size(); ++m) {
           const ClipVertex& v1 = S.poly[m];
           const ClipVertex& v2 = S.poly[m + 1];
           const double area = 0.5 * dot(cross(v1.p - v0.p, v2.p - v0.p), nrm);
           if (!(area > 0)) continue;
+          piece_area += area;
           piece.mass += area * (v0.rho + v1.rho + v2.rho) / 3.0;
           piece.moment += (area / 12.0) * ((2 * v0.rho + v1.rho + v2.rho) * v0.p +
                                            (v0.rho + 2 * v1.rho + v2.rho) * v1.p +
@@ -255,7 +265,10 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
             piece.energy += energy_of_triangle(area, v0.p - xi, v1.p - xi, v2.p - xi, v0.rho,
                                                v1.rho, v2.rho);
         }
-        C.pieces.push_back(piece);
+        // A piece of zero area (the cell touches t along an edge or at a point) has no boundary
+        // of its own: record nothing, but still flood through it (it may be the start cell).
+        const bool has_area = piece_area > 0;
+        if (has_area) C.pieces.push_back(piece);
 
         // Bisector edges: Hessian couplings, boundary lengths, and the flood fill.
         const size_t np = S.poly.size();
@@ -265,7 +278,7 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
           const ClipVertex& b = S.poly[m + 1 == np ? 0 : m + 1];
           const int32_t j = adj_index[a.label];
           const double length = norm(b.p - a.p);
-          if (length > 0) {
+          if (has_area && length > 0) {
             const Vec3 d = sites[j] - xi;
             const Vec3 d_t = d - dot(d, nrm) * nrm;
             const double proj = norm(d_t);
@@ -281,6 +294,7 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
     }
   });
 
+  timer.lap("rpd: clipping");
   // Ordered reduction.
   out.n = n;
   out.mass.assign(n, 0.0);
@@ -323,6 +337,7 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
       }
     }
   }
+  timer.lap("rpd: reduction");
   if (!options.want_hessian) std::fill(out.coupling.begin(), out.coupling.end(), 0.0);
   out.adj_offset = std::move(pt.adj_offset);
   out.adj_index = std::move(pt.adj_index);

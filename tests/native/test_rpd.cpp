@@ -1,0 +1,298 @@
+// test_rpd.cpp — the mathematics of the restricted power diagram (issue 2, acceptance 3).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+
+#include "error.h"
+#include "restricted_power_diagram.h"
+#include "test_meshes.h"
+
+using namespace capscatter;
+using namespace capscatter_test;
+
+namespace {
+
+// Independent 2D reference: the power cell of site i in the unit square, by clipping the square
+// with the half-planes of ALL other sites, area and centroid by the shoelace formula.
+struct Cell2D {
+  double area = 0, cx = 0, cy = 0;
+};
+Cell2D power_cell_in_square(const std::vector<Vec3>& x, const std::vector<double>& w, size_t i) {
+  std::vector<std::pair<double, double>> poly = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  for (size_t j = 0; j < x.size(); ++j) {
+    if (j == i) continue;
+    // |p-xi|^2 - wi <= |p-xj|^2 - wj  <=>  a.p <= b
+    const double ax = 2 * (x[j].x - x[i].x), ay = 2 * (x[j].y - x[i].y);
+    const double b = (x[j].x * x[j].x + x[j].y * x[j].y - w[j]) - (x[i].x * x[i].x + x[i].y * x[i].y - w[i]);
+    std::vector<std::pair<double, double>> out;
+    for (size_t k = 0; k < poly.size(); ++k) {
+      const auto P = poly[k], Q = poly[(k + 1) % poly.size()];
+      const double fp = ax * P.first + ay * P.second - b, fq = ax * Q.first + ay * Q.second - b;
+      if (fp <= 0) out.push_back(P);
+      if ((fp < 0) != (fq < 0) && fp != 0 && fq != 0) {
+        const double s = fp / (fp - fq);
+        out.push_back({P.first + s * (Q.first - P.first), P.second + s * (Q.second - P.second)});
+      }
+    }
+    poly = out;
+    if (poly.size() < 3) return {};
+  }
+  Cell2D c;
+  for (size_t k = 0; k < poly.size(); ++k) {
+    const auto P = poly[k], Q = poly[(k + 1) % poly.size()];
+    const double cr = P.first * Q.second - Q.first * P.second;
+    c.area += 0.5 * cr;
+    c.cx += (P.first + Q.first) * cr / 6;
+    c.cy += (P.second + Q.second) * cr / 6;
+  }
+  c.cx /= c.area;
+  c.cy /= c.area;
+  return c;
+}
+
+std::vector<Vec3> random_square_sites(int n, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> U(0.02, 0.98);
+  std::vector<Vec3> x;
+  for (int i = 0; i < n; ++i) x.emplace_back(U(rng), U(rng), 0.0);
+  return x;
+}
+
+RpdResult rpd(const SurfaceMesh& m, const std::vector<Vec3>& x, const std::vector<double>& w,
+              bool energy = false, int threads = 0) {
+  RpdOptions o;
+  o.threads = threads;
+  o.want_energy = energy;
+  RpdResult r;
+  evaluate_rpd(m, x, w, o, r);
+  return r;
+}
+
+double sum(const std::vector<double>& v) {
+  double s = 0;
+  for (double a : v) s += a;
+  return s;
+}
+
+}  // namespace
+
+TEST(Rpd, FourQuadrantsAreExact) {
+  const SurfaceMesh m = build(grid_square(1));
+  const std::vector<Vec3> x = {{0.25, 0.25, 0}, {0.75, 0.25, 0}, {0.25, 0.75, 0}, {0.75, 0.75, 0}};
+  const RpdResult r = rpd(m, x, {});
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_NEAR(r.mass[i], 0.25, 1e-15);
+    const Vec3 b = r.centroid(i, x[i]);
+    EXPECT_NEAR(b.x, x[i].x, 1e-15);
+    EXPECT_NEAR(b.y, x[i].y, 1e-15);
+    EXPECT_EQ(r.valence[i], 2);  // the diagonal cell touches at the centre point only
+  }
+}
+
+TEST(Rpd, PlanarSquareMatches2DPowerDiagram) {
+  const SurfaceMesh m = build(grid_square(7));  // triangle edges cut through the cells
+  for (int weighted = 0; weighted < 2; ++weighted) {
+    const std::vector<Vec3> x = random_square_sites(60, 7 + weighted);
+    std::vector<double> w(x.size(), 0.0);
+    std::mt19937_64 rng(3);
+    std::uniform_real_distribution<double> U(0, 0.004);
+    if (weighted)
+      for (double& wi : w) wi = U(rng);
+    const RpdResult r = rpd(m, x, w);
+    for (size_t i = 0; i < x.size(); ++i) {
+      const Cell2D ref = power_cell_in_square(x, w, i);
+      EXPECT_NEAR(r.mass[i], ref.area, 1e-14) << "site " << i;
+      if (ref.area > 0) {
+        const Vec3 b = r.centroid(int32_t(i), x[i]);
+        EXPECT_NEAR(b.x, ref.cx, 1e-12);
+        EXPECT_NEAR(b.y, ref.cy, 1e-12);
+      }
+    }
+    EXPECT_NEAR(sum(r.mass), 1.0, 1e-13);
+  }
+}
+
+TEST(Rpd, TotalMassWithDensityOnSphere) {
+  const Arrays a = icosphere(3);
+  std::vector<double> rho(a.nv());
+  for (int v = 0; v < a.nv(); ++v) rho[v] = 0.2 + a.V[3 * v] * a.V[3 * v] + std::max(0.0, a.V[3 * v + 2]);
+  const SurfaceMesh m = build(a, &rho);
+  const auto x = random_surface_points(m, 500, 11);
+  std::vector<double> w(x.size());
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> U(-0.01, 0.01);
+  for (double& wi : w) wi = U(rng);
+  const RpdResult r = rpd(m, x, w);
+  EXPECT_NEAR(sum(r.mass) / m.total_mass, 1.0, 1e-12);
+  // First moments partition too: sum of moments = integral of rho * p over the whole surface.
+  Vec3 total;
+  for (const Vec3& q : r.moment) total += q;
+  Vec3 expect;
+  for (size_t f = 0; f < m.faces.size(); ++f) {
+    const auto& t = m.faces[f];
+    const double A = m.face_area[f];
+    const double r0 = m.density[t[0]], r1 = m.density[t[1]], r2 = m.density[t[2]];
+    expect += (A / 12) * ((2 * r0 + r1 + r2) * m.vertices[t[0]] + (r0 + 2 * r1 + r2) * m.vertices[t[1]] +
+                          (r0 + r1 + 2 * r2) * m.vertices[t[2]]);
+  }
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(total[k], expect[k], 1e-12);
+}
+
+// Appendix B, Theorem 6: d m_i / d w_j = -c_ij, d m_i / d w_i = sum_j c_ij.
+TEST(Rpd, HessianMatchesFiniteDifferences) {
+  const Arrays a = icosphere(3);
+  std::vector<double> rho(a.nv());
+  for (int v = 0; v < a.nv(); ++v) rho[v] = 1.0 + 0.5 * a.V[3 * v + 1];
+  const SurfaceMesh m = build(a, &rho);
+  const auto x = random_surface_points(m, 200, 21);
+  std::vector<double> w(x.size());
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> U(-0.005, 0.005);
+  for (double& wi : w) wi = U(rng);
+  const RpdResult r = rpd(m, x, w);
+  const double h = 1e-7;
+  int checked = 0;
+  for (int j : {0, 17, 63, 150}) {
+    std::vector<double> wp = w, wm = w;
+    wp[j] += h;
+    wm[j] -= h;
+    const RpdResult rp = rpd(m, x, wp), rm = rpd(m, x, wm);
+    double diag = 0;
+    for (int32_t s = r.adj_offset[j]; s < r.adj_offset[j + 1]; ++s) diag += r.coupling[s];
+    const double fd_jj = (rp.mass[j] - rm.mass[j]) / (2 * h);
+    EXPECT_NEAR(fd_jj, diag, 1e-5 * std::abs(diag)) << "diagonal " << j;
+    for (int32_t s = r.adj_offset[j]; s < r.adj_offset[j + 1]; ++s) {
+      const int32_t i = r.adj_index[s];
+      const double fd_ij = (rp.mass[i] - rm.mass[i]) / (2 * h);
+      EXPECT_NEAR(fd_ij, -r.coupling[s], 1e-5 * diag + 1e-9) << "pair " << i << "," << j;
+      if (r.coupling[s] > 0) ++checked;
+    }
+  }
+  EXPECT_GT(checked, 12);
+}
+
+// Theorem 5: for fixed weights, dF/dx_i = 2 m_i (x_i - b_i), F = E - sum_i w_i (m_i - t_i).
+TEST(Rpd, PositionGradientMatchesFiniteDifferences) {
+  const Arrays a = icosphere(3);
+  std::vector<double> rho(a.nv());
+  for (int v = 0; v < a.nv(); ++v) rho[v] = 1.0 + 0.5 * a.V[3 * v];
+  const SurfaceMesh m = build(a, &rho);
+  const auto x = random_surface_points(m, 150, 31);
+  std::vector<double> w(x.size());
+  std::mt19937_64 rng(13);
+  std::uniform_real_distribution<double> U(-0.005, 0.005);
+  for (double& wi : w) wi = U(rng);
+  const double target = m.total_mass / x.size();
+  auto F = [&](const std::vector<Vec3>& xs) {
+    const RpdResult r = rpd(m, xs, w, true);
+    double f = 0;
+    for (size_t i = 0; i < xs.size(); ++i) f += r.energy[i] - w[i] * (r.mass[i] - target);
+    return f;
+  };
+  const RpdResult r = rpd(m, x, w, true);
+  const double h = 1e-6;
+  for (int i : {0, 40, 99}) {
+    const Vec3 b = r.centroid(i, x[i]);
+    for (int k = 0; k < 3; ++k) {
+      std::vector<Vec3> xp = x, xm = x;
+      xp[i][k] += h;
+      xm[i][k] -= h;
+      const double fd = (F(xp) - F(xm)) / (2 * h);
+      const double analytic = 2 * r.mass[i] * (x[i][k] - b[k]);
+      EXPECT_NEAR(fd, analytic, 1e-6 * r.mass[i]) << "site " << i << " axis " << k;
+    }
+  }
+}
+
+TEST(Rpd, EnergyIsExactForCubicIntegrand) {
+  // One site at the origin, density linear in x on the unit square: integral of
+  // (1 + x)(x^2 + y^2) over [0,1]^2 = (1/3 + 1/4) + (1/3 + 1/2 * 1/3) = 7/12 + 1/2.
+  const Arrays a = grid_square(3);
+  std::vector<double> rho(a.nv());
+  for (int v = 0; v < a.nv(); ++v) rho[v] = 1.0 + a.V[3 * v];
+  const SurfaceMesh m = build(a, &rho);
+  const RpdResult r = rpd(m, {{0, 0, 0}}, {}, true);
+  EXPECT_NEAR(r.energy[0], 7.0 / 12.0 + 0.5, 1e-14);
+  EXPECT_NEAR(r.mass[0], 1.5, 1e-14);
+}
+
+TEST(Rpd, HiddenAndFarSitesAreEmpty) {
+  const SurfaceMesh m = build(grid_square(4));
+  std::vector<Vec3> x = {{0.3, 0.5, 0}, {0.7, 0.5, 0}, {0.5, 0.5, 0.01}, {10, 10, 10}, {0.2, 0.2, 0}};
+  std::vector<double> w = {0.5, 0.5, -5.0, 0.0, -3.0};
+  const RpdResult r = rpd(m, x, w);
+  EXPECT_EQ(r.mass[2], 0.0);  // hidden by its heavy neighbours
+  EXPECT_EQ(r.mass[3], 0.0);  // far away, its cell misses the surface
+  EXPECT_EQ(r.mass[4], 0.0);
+  EXPECT_EQ(r.valence[2], 0);
+  EXPECT_NEAR(r.mass[0] + r.mass[1], 1.0, 1e-14);
+  EXPECT_NEAR(r.mass[0], 0.5, 1e-14);
+}
+
+TEST(Rpd, SitesOffTheSurfaceAndDuplicates) {
+  const SurfaceMesh m = build(grid_square(5));
+  // Lifting every site by the same height changes nothing (power cells are prisms over the plane).
+  auto x = random_square_sites(30, 4);
+  const RpdResult flat = rpd(m, x, {});
+  for (Vec3& p : x) p.z = 0.3;
+  const RpdResult lifted = rpd(m, x, {});
+  for (size_t i = 0; i < x.size(); ++i) EXPECT_NEAR(flat.mass[i], lifted.mass[i], 1e-14);
+  // A duplicate site: one copy gets the cell, the other is empty, the total is kept.
+  x.push_back(x[0]);
+  const RpdResult dup = rpd(m, x, {});
+  EXPECT_EQ(std::min(dup.mass[0], dup.mass.back()), 0.0);
+  EXPECT_NEAR(sum(dup.mass), 1.0, 1e-13);
+}
+
+TEST(Rpd, DegenerateNonManifoldAndSeveralComponents) {
+  Arrays a = grid_square(3);
+  // A second component (shifted copy), a zero-area triangle and a fin on a non-manifold edge.
+  const int32_t nv = a.nv();
+  for (int v = 0; v < nv; ++v) a.V.insert(a.V.end(), {a.V[3 * v] + 3, a.V[3 * v + 1], 0});
+  const int32_t nt = a.nt();
+  for (int f = 0; f < nt; ++f)
+    a.F.insert(a.F.end(), {a.F[3 * f] + nv, a.F[3 * f + 1] + nv, a.F[3 * f + 2] + nv});
+  a.F.insert(a.F.end(), {0, 1, 2});  // degenerate: three collinear vertices of the grid's edge
+  a.V.insert(a.V.end(), {0.0, 0.0, 1.0});
+  a.F.insert(a.F.end(), {0, 1, a.nv() - 1});  // a fin sharing edge (0,1) with the grid: non-manifold
+  const SurfaceMesh m = build(a);
+  EXPECT_NEAR(m.total_area, 2.0 + 0.5 / 3.0, 1e-14);
+  const auto x = random_surface_points(m, 80, 8);
+  const RpdResult r = rpd(m, x, {});
+  EXPECT_NEAR(sum(r.mass) / m.total_mass, 1.0, 1e-13);
+}
+
+TEST(Rpd, BitIdenticalWhateverTheThreadCount) {
+  const Arrays a = icosphere(4);
+  const SurfaceMesh m = build(a);
+  const auto x = random_surface_points(m, 3000, 3);
+  std::vector<double> w(x.size());
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<double> U(-1e-4, 1e-4);
+  for (double& wi : w) wi = U(rng);
+  const RpdResult r1 = rpd(m, x, w, true, 1), r2 = rpd(m, x, w, true, 2), r0 = rpd(m, x, w, true, 0);
+  for (const RpdResult* o : {&r2, &r0}) {
+    EXPECT_EQ(0, std::memcmp(r1.mass.data(), o->mass.data(), r1.mass.size() * sizeof(double)));
+    EXPECT_EQ(0, std::memcmp(r1.moment.data(), o->moment.data(), r1.moment.size() * sizeof(Vec3)));
+    EXPECT_EQ(0, std::memcmp(r1.energy.data(), o->energy.data(), r1.energy.size() * sizeof(double)));
+    EXPECT_EQ(0, std::memcmp(r1.coupling.data(), o->coupling.data(), r1.coupling.size() * sizeof(double)));
+    EXPECT_EQ(r1.valence, o->valence);
+  }
+}
+
+TEST(Rpd, RejectsNonFiniteSites) {
+  const SurfaceMesh m = build(grid_square(2));
+  std::vector<Vec3> x = {{0.5, 0.5, 0}, {NAN, 0.1, 0}};
+  try {
+    rpd(m, x, {});
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.status(), CAPSCATTER_ERROR_INVALID_ARGUMENT);
+    EXPECT_NE(std::string(e.what()).find("site 1"), std::string::npos);
+  }
+  EXPECT_THROW(rpd(m, {}, {}), Error);
+  EXPECT_THROW(rpd(m, {{0, 0, 0}}, {INFINITY}), Error);
+  EXPECT_THROW(rpd(m, {{0, 0, 0}}, {1.0, 2.0}), Error);
+}
