@@ -62,7 +62,9 @@ def compare(cli_json, cells_ply, r, n):
     c = ref.read_ply_points(cells_ply)
     ref_mass = r["rpd"]["mass"]
     scale = ref_mass.max()
-    np.testing.assert_allclose(c["mass"], ref_mass, rtol=1e-9, atol=1e-12 * scale)
+    np.testing.assert_allclose(c["mass"], ref_mass, rtol=1e-9, atol=1e-12 * scale,
+                               err_msg="per-cell masses differ from the exact reference (about 1e-7 "
+                               "relative means the CLI read the mesh coordinates as float32)")
     for key in ("max_rel_capacity_error", "rms_rel_capacity_error", "capacity_variance"):
         assert abs(cli_json[key] - r[key]) <= 1e-9 * max(r[key], 1e-3), key
     nonempty = ref_mass > 0
@@ -73,6 +75,31 @@ def compare(cli_json, cells_ply, r, n):
         assert abs(cli_json["valence_percent"][k] - v) < 1e-9
     assert abs(cli_json["delta_min"] - r["delta_min"]) <= 1e-9 * r["delta_min"]
     assert abs(cli_json["delta_avg"] - r["delta_avg"]) <= 1e-9 * r["delta_avg"]
+
+
+@pytest.mark.parametrize("fmt", ["off", "ply"])
+def test_cli_reads_meshes_in_double_precision(tmp_path, fmt):
+    """Coordinates such as 0.1 are not float32 numbers: a reader that rounds them to float
+    (OpenMesh's readers do) shifts every mass by ~1e-8 relative and breaks the 1e-9 agreement."""
+    V = np.array([[0.1, 0.3, 0.7], [1.3, 0.3, 0.7], [1.3, 1.1, 0.7], [0.1, 1.1, 0.7]]) / 3.0
+    F = np.array([[0, 1, 2], [0, 2, 3]])
+    X = np.array([[0.1, 0.2, 0.7 / 3], [0.35, 0.3, 0.7 / 3]])
+    mesh = tmp_path / f"m.{fmt}"
+    if fmt == "off":
+        with open(mesh, "w") as f:
+            f.write("OFF\n4 2 0\n")
+            np.savetxt(f, V, fmt="%.17g")
+            f.write("3 0 1 2\n3 0 2 3\n")
+    else:
+        ref.write_ply_points(str(mesh), [("x", "double", V[:, 0]), ("y", "double", V[:, 1]),
+                                         ("z", "double", V[:, 2])], faces=F)
+    xyz = tmp_path / "p.xyz"
+    np.savetxt(xyz, X, fmt="%.17g")
+    run("metrics", mesh, xyz, "--json", "--cells", tmp_path / "c.ply")
+    want = ref.reference_rpd(V, F, None, X)["mass"]
+    got = ref.read_ply_points(str(tmp_path / "c.ply"))["mass"]
+    assert np.abs(got - want).max() <= 1e-12 * want.max(), (
+        f"{fmt} mesh read with rounded coordinates: masses {got} vs exact {want}")
 
 
 def test_random_xyz_on_real_mesh(elk, tmp_path):
