@@ -2,6 +2,7 @@
 #include "ply_io.h"
 
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -53,7 +54,11 @@ bool host_is_little_endian() {
 
 }  // namespace
 
-PointTable read_ply_points(const std::string& path) {
+namespace {
+
+// Parse a PLY: the vertex element's scalar columns, and (if faces != nullptr) the polygons of the
+// face element's `vertex_indices` (or `vertex_index`) list.
+PointTable read_ply(const std::string& path, std::vector<std::vector<int64_t>>* faces) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error("cannot open '" + path + "'");
   std::string line;
@@ -115,26 +120,47 @@ PointTable read_ply_points(const std::string& path) {
     return decode(buf, type, swap);
   };
   auto read_ascii = [&]() {
-    double v;
-    if (!(in >> v)) throw truncated();
+    std::string token;  // strtod, unlike operator>>, reads "nan" and "inf"
+    if (!(in >> token)) throw truncated();
+    char* end = nullptr;
+    const double v = std::strtod(token.c_str(), &end);
+    if (end == token.c_str() || *end != '\0') throw truncated();
     return v;
   };
+  bool vertex_done = false, faces_done = faces == nullptr;
   for (const auto& e : elements) {
+    const bool is_face = faces && e.name == "face";
     for (int64_t r = 0; r < e.count; ++r) {
       for (const auto& p : e.props) {
         if (!p.count_type.empty()) {
           const double cnt = ascii ? read_ascii() : read_binary(p.count_type);
-          if (cnt < 0 || cnt > 1e7) throw truncated();
-          for (int64_t k = 0; k < static_cast<int64_t>(cnt); ++k) ascii ? read_ascii() : read_binary(p.type);
+          if (!(cnt >= 0 && cnt <= 1e7)) throw truncated();
+          const bool keep = is_face && (p.name == "vertex_indices" || p.name == "vertex_index");
+          if (keep) faces->emplace_back();
+          for (int64_t k = 0; k < static_cast<int64_t>(cnt); ++k) {
+            const double v = ascii ? read_ascii() : read_binary(p.type);
+            if (keep) faces->back().push_back(static_cast<int64_t>(v));
+          }
           continue;
         }
         const double v = ascii ? read_ascii() : read_binary(p.type);
         if (&e == vertex) table.columns[p.name][r] = v;
       }
     }
-    if (&e == vertex) break;  // nothing after the vertex element is needed
+    vertex_done |= &e == vertex;
+    faces_done |= is_face;
+    if (vertex_done && faces_done) break;  // nothing further is needed
   }
   return table;
+}
+
+}  // namespace
+
+PointTable read_ply_points(const std::string& path) { return read_ply(path, nullptr); }
+
+PointTable read_ply_mesh(const std::string& path, std::vector<std::vector<int64_t>>& faces) {
+  faces.clear();
+  return read_ply(path, &faces);
 }
 
 namespace {

@@ -24,6 +24,9 @@ struct PointTable {
 // Throws std::runtime_error with a one-line message on unreadable/malformed files.
 PointTable read_ply_points(const std::string& path);
 
+// Vertex columns plus the polygons of the face element (vertex_indices), for meshes.
+PointTable read_ply_mesh(const std::string& path, std::vector<std::vector<int64_t>>& faces);
+
 // A column to write: name, PLY type ("double", "float", "int", "uchar"), values [count].
 struct PlyColumn {
   std::string name;

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# The README's test command: install + build if needed, then run ALL tests:
+#   1. native GoogleTest suite (ctest)      2. CLI / reference tests (pytest, Debian's python3)
+#   3. Blender add-on tests (pytest inside Blender 3.4, background mode)
+set -uo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+export CAPSCATTER_BUILD="${CAPSCATTER_BUILD:-$root/build}"
+"$root/scripts/install_deps.sh" || exit 1
+mkdir -p "$CAPSCATTER_BUILD"
+"$root/scripts/build.sh" || exit 1
+
+status=0
+echo "=== native tests (ctest)"
+(cd "$CAPSCATTER_BUILD" && ctest --output-on-failure -j2) || status=1
+
+echo "=== CLI and reference tests (pytest)"
+/usr/bin/python3 -m pytest -q "$root/tests/python" || status=1
+
+echo "=== Blender add-on tests (pytest in Blender)"
+"$root/tests/blender/run.sh" || status=1
+
+if [ $status -eq 0 ]; then echo "=== all test suites passed"; else echo "=== SOME TESTS FAILED"; fi
+exit $status
