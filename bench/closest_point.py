@@ -11,6 +11,7 @@ import numpy as np
 
 def closest_point_on_triangles(p, a, b, c):
     """p, a, b, c: [..., 3]. Returns the closest points [..., 3] and squared distances [...]."""
+    p, a, b, c = np.broadcast_arrays(*(np.asarray(x, float) for x in (p, a, b, c)))
     with np.errstate(divide="ignore", invalid="ignore"):
         ab, ac, ap = b - a, c - a, p - a
         d1 = (ab * ap).sum(-1)

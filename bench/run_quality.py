@@ -81,6 +81,8 @@ def main():
     ap.add_argument("--methods", default=",".join(METHODS))
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--out")
+    ap.add_argument("--meshes", help="comma-separated CGAL mesh names (overrides the set)")
+    ap.add_argument("--counts", help="comma-separated sample counts (overrides the set)")
     args = ap.parse_args()
     methods = [m for m in args.methods.split(",") if m]
     for m in methods:
@@ -90,6 +92,10 @@ def main():
         meshes, counts, mode = ["elk", "bunny00", "armadillo", "fandisk"], [1000, 3000, 10000, 30000, 100000], "full"
     else:
         meshes, counts, mode = ["elk", "bunny00"], [1000, 10000], "quick"
+    if args.meshes:
+        meshes = args.meshes.split(",")
+    if args.counts:
+        counts = [int(c) for c in args.counts.split(",")]
     out_path = args.out or os.path.join(bc.RESULTS, f"quality_{mode}.json")
     bc.require_cli("metrics")
     work = os.path.join(bc.TMP, "quality")

@@ -1,0 +1,152 @@
+"""make_readme_tables.py -- render the benchmark results as the README's Markdown block.
+
+usage: make_readme_tables.py [--readme README.md]
+Prints the block (between <!-- BENCH:BEGIN --> and <!-- BENCH:END -->) built only from
+bench/results/*.json; with --readme, replaces that block in the file in place (the markers must
+exist). Every number comes from the JSON files written by bench/run_all.sh."""
+
+import argparse
+import json
+import os
+import sys
+
+import bench_common as bc
+
+BEGIN, END = "<!-- BENCH:BEGIN -->", "<!-- BENCH:END -->"
+LABELS = {"ours": "**ours**", "ours_norandom": "ours, no randomness", "random": "random by density",
+          "lloyd": "Lloyd CVT (weights 0)", "blender_random": "Blender GN random",
+          "blender_poisson": "Blender GN Poisson disk"}
+ORDER = list(LABELS)
+
+
+def load(name):
+    p = os.path.join(bc.RESULTS, name)
+    if not os.path.exists(p):
+        return None
+    with open(p) as f:
+        return json.load(f)
+
+
+def fmt_time(t):
+    return f"{t * 1e3:.0f} ms" if t < 1 else f"{t:.2f} s"
+
+
+def quality_tables(q):
+    out = []
+    recs = q["records"]
+    out.append(f"Quality and speed against peers (`{q.get('command', 'bench/run_all.sh')}`, commit "
+               f"`{q.get('commit', '?')}`, seed {recs[0]['seed'] if recs else '?'}; Lloyd: "
+               f"{q.get('lloyd_iterations', '?')} iterations). Capacity errors are those of the "
+               "restricted power cells (weights of our samples; Voronoi cells for the peers) against "
+               "equal targets; time is the method's own computation (ours: the whole `capscatter "
+               "sample` process; Blender: one node-tree evaluation, after tuning its parameter to "
+               "the same count); peak memory is the process's maximum resident set.")
+    out.append("")
+    cases = []
+    for r in recs:
+        key = (r["mesh"], r["density"], r["n"])
+        if key not in cases:
+            cases.append(key)
+    out.append("| mesh | density | n | method | time | peak MB | max rel. cap. error | cap. variance | "
+               "empty | delta_min | delta_avg | valence 6 |")
+    out.append("|---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for mesh, density, n in cases:
+        rs = {r["method"]: r for r in recs if (r["mesh"], r["density"], r["n"]) == (mesh, density, n)}
+        for m in ORDER:
+            if m not in rs:
+                continue
+            r = rs[m]
+            if "metrics" not in r:
+                out.append(f"| {mesh} | {density} | {n} | {LABELS[m]} | failed: {r.get('error', '?')[:80]} "
+                           "| | | | | | | |")
+                continue
+            x = r["metrics"]
+            out.append(
+                f"| {mesh} | {density} | {n} | {LABELS[m]} | {fmt_time(r['time'])} | {r['peak_rss_mb']:.0f} | "
+                f"{x['max_rel_capacity_error']:.1e} | {x['capacity_variance']:.1e} | {x['empty_cells']} | "
+                f"{x['delta_min']:.3f} | {x['delta_avg']:.3f} | {x['valence_percent'].get('6', 0.0):.1f}% |")
+    out.append("")
+    return out
+
+
+def rpd_table(r):
+    out = ["One restricted power diagram evaluation by the engine on bunny00 "
+           f"({r['triangles']} triangles), random sites, C call only via ctypes (`bench/rpd_bench.py`, "
+           f"median of {r['repeats']}):", "",
+           "| sites | threads | masses + centroids + valences | full, with Hessian couplings |",
+           "|---:|---:|---:|---:|"]
+    for h in r["headline"]:
+        out.append(f"| {h['n']} | {h['threads']} | {fmt_time(h['evaluate'])} | {fmt_time(h['full'])} |")
+    out.append("")
+    out.append("Scaling (all cores): " + ", ".join(f"{s['n']} sites {fmt_time(s['full'])}" for s in r["scaling_sites"])
+               + "; 10K sites on " + ", ".join(f"{t['triangles']} triangles {fmt_time(t['full'])}"
+                                             for t in r["scaling_triangles"]) + ".")
+    out.append("")
+    return out
+
+
+def spectral_table(s):
+    out = [f"Spectral analysis on the unit square (`bench/spectral.py`), n = {s['n']}, {s['seeds']} seeds "
+           "(white noise has radial power 1 everywhere; blue noise has little power below the peak):", "",
+           "| method | mean power below 0.5 sqrt(n) | peak power | peak at | delta_min | valence 6 |",
+           "|---|---:|---:|---:|---:|---:|"]
+    import math
+    for m in ORDER:
+        if m not in s["methods"]:
+            continue
+        d = s["methods"][m]
+        out.append(f"| {LABELS[m]} | {d['low_frequency_power']:.3f} | {d['peak_power']:.2f} | "
+                   f"{d['peak_radius'] / math.sqrt(s['n']):.2f} sqrt(n) | {d['delta_min']:.3f} | "
+                   f"{d['valence6_percent']:.1f}% |")
+    out.append("")
+    return out
+
+
+def block():
+    lines = [BEGIN, ""]
+    q = load("quality_full.json") or load("quality_quick.json")
+    machines = {x["machine"] for x in (q, load("rpd.json"), load("spectral.json")) if x}
+    lines.append("Machine: " + "; ".join(sorted(machines)) + ". Regenerate everything with "
+                 "`bench/run_all.sh` (quick) or `bench/run_all.sh --full`.")
+    lines.append("")
+    if q:
+        lines += quality_tables(q)
+        for png, cap in (("capacity_variance.png", "capacity variance vs n"), ("time.png", "time vs n"),
+                         ("capacity_error.png", "per-sample cell capacity error")):
+            if os.path.exists(os.path.join(bc.RESULTS, png)):
+                lines.append(f"![{cap}](bench/results/{png})")
+        lines.append("")
+    r = load("rpd.json")
+    if r:
+        lines += rpd_table(r)
+        if os.path.exists(os.path.join(bc.RESULTS, "rpd_scaling.png")):
+            lines += ["![RPD scaling](bench/results/rpd_scaling.png)", ""]
+    s = load("spectral.json")
+    if s:
+        lines += spectral_table(s)
+        if os.path.exists(os.path.join(bc.RESULTS, "spectral.png")):
+            lines += ["![spectra](bench/results/spectral.png)", ""]
+    lines.append(END)
+    return "\n".join(lines) + "\n"
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--readme")
+    args = ap.parse_args()
+    text = block()
+    if not args.readme:
+        sys.stdout.write(text)
+        return
+    with open(args.readme) as f:
+        doc = f.read()
+    a, b = doc.find(BEGIN), doc.find(END)
+    if a < 0 or b < a:
+        sys.exit(f"make_readme_tables: {args.readme} lacks the {BEGIN} ... {END} markers")
+    doc = doc[:a] + text.rstrip("\n") + doc[b + len(END):]
+    with open(args.readme, "w") as f:
+        f.write(doc)
+
+
+if __name__ == "__main__":
+    main()

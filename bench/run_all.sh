@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# bench/run_all.sh — regenerate every benchmark number and plot of the README.
+#
+#   bench/run_all.sh            quick set (a few minutes): elk + bunny00, n = 1K and 10K
+#   bench/run_all.sh --full     elk, bunny00, armadillo, fandisk; n = 1K .. 100K (long)
+#   bench/run_all.sh --methods ours,random     only these methods (others' results are kept)
+#   bench/run_all.sh --readme   also rewrite the README block between the BENCH markers
+#
+# Needs the build (build/bin/capscatter, build/lib/libcapscatter.so; CAPSCATTER_BUILD overrides),
+# /usr/bin/python3 with numpy and matplotlib, and blender for the Blender peers. Each part runs
+# even if an earlier one failed; the script exits non-zero if any failed, naming it.
+set -u
+here="$(cd "$(dirname "$0")" && pwd)"
+repo="$(dirname "$here")"
+py=/usr/bin/python3
+full=()
+methods=()
+readme=0
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --full) full=(--full) ;;
+    --methods) methods=(--methods "$2"); shift ;;
+    --readme) readme=1 ;;
+    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
+    *) echo "run_all.sh: unknown option $1" >&2; exit 2 ;;
+  esac
+  shift
+done
+export CAPSCATTER_BUILD="${CAPSCATTER_BUILD:-$repo/build}"
+if [ ! -x "$CAPSCATTER_BUILD/bin/capscatter" ]; then
+  echo "run_all.sh: $CAPSCATTER_BUILD/bin/capscatter not found: build first (see README)" >&2
+  exit 1
+fi
+$py -c "import numpy, matplotlib" 2>/dev/null || {
+  echo "run_all.sh: /usr/bin/python3 needs numpy and matplotlib (apt-get install python3-numpy python3-matplotlib)" >&2
+  exit 1
+}
+mkdir -p "$here/results"
+cd "$here"
+failed=()
+step() {
+  echo "== $*"
+  "$@" || failed+=("$*")
+}
+step $py rpd_bench.py "${full[@]}"
+step $py run_quality.py "${full[@]}" "${methods[@]}"
+step $py spectral.py $([ ${#full[@]} -gt 0 ] && echo --seeds 10)
+step $py plot_quality.py
+if [ $readme = 1 ]; then
+  step $py make_readme_tables.py --readme "$repo/README.md"
+else
+  $py make_readme_tables.py > "$here/results/README_block.md" && echo "== tables: bench/results/README_block.md"
+fi
+if [ ${#failed[@]} -gt 0 ]; then
+  printf 'run_all.sh: FAILED: %s\n' "${failed[@]}" >&2
+  exit 1
+fi
+echo "run_all.sh: done; results in bench/results/"
