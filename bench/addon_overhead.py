@@ -99,7 +99,7 @@ def main():
 
     t = time.perf_counter()
     job = cs.api.prepare(obj, depsgraph=dg, counts_total=None, specs=specs,
-                         density=("VERTEX_GROUP", "density"), tolerance=1e-2, max_rounds=4,
+                         density=("VERTEX_GROUP", "density"), tolerance=1e-2, max_rounds=1,
                          randomness=False)
     read_vgroup = time.perf_counter() - t
 
