@@ -164,7 +164,7 @@ def build_terrain():
     col.data.foreach_set("color", rgba.ravel())
 
     rocks = hidden_collection("Rocks")
-    stone = material("Stone", (0.35, 0.33, 0.3), 0.7)
+    stone = material("Stone", (0.2, 0.19, 0.17), 0.7)
     small = rock_object("RockSmall", 0.12, 1, stone, rocks)
     medium = rock_object("RockMedium", 0.3, 2, stone, rocks)
     large = rock_object("RockLarge", 0.7, 3, stone, rocks)
@@ -217,7 +217,7 @@ def build_sculpture():
     pts = cs.scatter(head, count=2500, density=("VERTEX_GROUP", "paint"),
                      density_exponent=1.0, seed=2,
                      groups=[dict(name="studs", instance=studs, scale=(0.8, 1.2))])
-    camera_and_light((1.6, -5.5, 1.4), (0.0, 0.0, 0.1), (math.radians(40), 0.0,
+    camera_and_light((2.0, -6.8, 1.3), (0.0, 0.0, 0.0), (math.radians(40), 0.0,
                                                          math.radians(20)), lens=50.0)
     return pts
 
