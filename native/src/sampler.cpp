@@ -1,12 +1,16 @@
 // sampler.cpp — Algorithm 1 of Zhang et al. 2016 with capacity groups and warm start.
 //
 // Implementation notes
-//  * Budget. One RPD evaluation is the unit of cost. Every Newton iteration needs one (plus
-//    rejected line-search trials, rare), and the evaluation at the accepted weights also gives
-//    the barycenters, so a Lloyd step after a weight solve costs no extra evaluation. Weights
-//    are kept between rounds (option warm_start_weights): after a Lloyd step the cells move
-//    little, so one or two Newton steps restore the loose round tolerance, where the paper's
-//    reset to W = 0 needs five to seven (paper 4.2).
+//  * Budget. One RPD evaluation is the unit of cost. Each round of Algorithm 1 (weights, then
+//    positions) is done with ONE evaluation: at (X, W) it gives the Newton direction dw for
+//    the weights and the barycenters b_i; the sites move to proj(b_i) and W += alpha dw at once,
+//    and the next evaluation checks the new state. alpha is a trust region: a power bisector
+//    moves by (dw_i - dw_j) / (2 |x_i - x_j|), kept below a quarter of the site distance, so no
+//    cell collapses (if one does anyway, the weight update is dropped, and if that is not
+//    enough a damped solve restarts from W = 0). Exact capacities come from the damped
+//    Newton (weight_solver.h) at the end only. Keeping W between rounds instead of the paper's
+//    reset to 0 is what makes one evaluation per round enough (the reset schedule is kept
+//    behind warm_start_weights = 0 for comparison).
 //  * Rounds stop when the RMS Lloyd displacement drops below 2% of the mean spacing (a
 //    scale-free form of the paper's delta_x test) or after max_rounds.
 //  * Initialization (paper 4.1): each group is drawn separately, density-proportionally. Counts
@@ -44,7 +48,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-constexpr double kRoundTolerance = 5e-3;      // Newton tolerance inside the rounds
+constexpr double kRoundTolerance = 5e-2;      // Newton tolerance of the fallback/paper-schedule solves
 constexpr double kRoundMoveStop = 0.02;       // stop rounds: RMS move < this * spacing
 constexpr double kNoiseSigma = 0.3;           // randomness: Gaussian sigma / local spacing
 constexpr double kNoiseSeparation = 0.7;      // randomness: min distance / local spacing
@@ -238,7 +242,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
 
   // ---- bookkeeping ------------------------------------------------------------------------
   int evaluations = 0, newton_iterations = 0, rounds = 0, merges = 0;
-  double t_init = 0, t_weights = 0, t_positions = 0, t_random = 0;
+  double t_init = 0, t_weights = 0, t_positions = 0, t_random = 0, t_solve = 0, t_rpd_newton = 0;
   const int expected_evals = 8 + opt.lloyd_init_steps + 3 * opt.max_rounds;
   const char* current_phase = "init";
   const Checkpoint checkpoint = [&](const char* phase) {
@@ -308,6 +312,8 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
     for (int attempt = 0;; ++attempt) {
       st = solve_weights(mesh, positions_of(points), targets, wo, checkpoint, weights, rpd);
       newton_iterations += st.iterations;
+      t_solve += st.solve_seconds;
+      t_rpd_newton += st.rpd_seconds;
       merges += st.component_merges;
       if (st.converged || st.iterations > 0 || attempt >= 8) break;
       if (*std::min_element(rpd.mass.begin(), rpd.mass.end()) > 0) break;  // stalled, not empty
@@ -338,13 +344,74 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
 
   // ---- interleaved optimization (Algorithm 1, lines 5-11) --------------------------------------
   int32_t warm_relaxed = 0;
+  std::vector<uint8_t> regular_flags;  // randomness: regular regions seen by the last round
+  int32_t regular = 0;
+  double v6_before = -1;
+  auto note_regularity = [&] {
+    regular_flags = detect_regular_regions(rpd, &regular);
+    v6_before = valence6_share(rpd);
+  };
   if (!warm) {
-    for (rounds = 0; rounds < opt.max_rounds;) {
-      if (!opt.warm_start_weights) std::fill(weights.begin(), weights.end(), 0.0);
-      newton(std::max(opt.tolerance, kRoundTolerance));
-      const LloydStepStats s = lloyd(nullptr);
-      ++rounds;
-      if (s.rms_move < kRoundMoveStop * spacing) break;
+    if (!opt.warm_start_weights) {
+      // The paper's schedule: W reset to 0 and a full weight optimization in every round.
+      for (rounds = 0; rounds < opt.max_rounds;) {
+        std::fill(weights.begin(), weights.end(), 0.0);
+        newton(std::max(opt.tolerance, kRoundTolerance));
+        note_regularity();
+        const LloydStepStats s = lloyd(nullptr);
+        ++rounds;
+        if (s.rms_move < kRoundMoveStop * spacing) break;
+      }
+    } else if (opt.max_rounds > 0) {
+      // Combined rounds: one evaluation gives both the Newton direction for the weights and the
+      // barycenters for the Lloyd move, applied together; the next evaluation checks the state
+      // (an empty cell sends us back to a damped solve). The first solve from W = 0 is damped.
+      std::vector<double> dw;
+      checkpoint("rpd");
+      evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
+      for (rounds = 0; rounds < opt.max_rounds;) {
+        note_regularity();
+        current_phase = "positions";
+        const auto tw = Clock::now();
+        newton_direction(rpd, targets, dw);
+        // Trust region: a power bisector moves by (dw_i - dw_j) / (2 |x_i - x_j|); keeping
+        // that below a quarter of the site distance keeps cells from collapsing.
+        double alpha = 1;
+        for (int32_t i = 0; i < n; ++i)
+          for (int32_t s = rpd.adj_offset[i]; s < rpd.adj_offset[i + 1]; ++s) {
+            const int32_t j = rpd.adj_index[s];
+            if (j <= i || !(rpd.boundary_length[s] > 0)) continue;
+            const double dd = std::abs(dw[i] - dw[j]);
+            const double lim = 0.5 * norm2(points[i].position - points[j].position);
+            if (dd * alpha > lim) alpha = lim / dd;
+          }
+        for (double& d : dw) d *= alpha;
+        t_weights += since(tw);
+        const LloydStepStats s = lloyd(nullptr);
+        const std::vector<double> w_prev = weights;
+        for (int32_t i = 0; i < n; ++i) weights[i] += dw[i];
+        ++rounds;
+        if (s.rms_move < kRoundMoveStop * spacing || rounds >= opt.max_rounds) break;
+        current_phase = "positions";
+        const auto te = Clock::now();
+        checkpoint("rpd");
+        evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
+        if (*std::min_element(rpd.mass.begin(), rpd.mass.end()) <= 0) {
+          // The combined step emptied a cell: drop its weight update and, if that is not
+          // enough, fall back to a damped solve from W = 0.
+          weights = w_prev;
+          checkpoint("rpd");
+          evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
+          if (*std::min_element(rpd.mass.begin(), rpd.mass.end()) <= 0) {
+            std::fill(weights.begin(), weights.end(), 0.0);
+            rpd = RpdResult();
+            t_weights += since(te);
+            newton(std::max(opt.tolerance, kRoundTolerance));
+            continue;
+          }
+        }
+        t_weights += since(te);
+      }
     }
   } else {
     current_phase = "weights";
@@ -371,18 +438,17 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
       rpd = RpdResult();  // newton() recovers from the empty cells
     }
   }
-  WeightSolverStats fin = newton(opt.tolerance);
-  if (!fin.converged)
-    fail(CAPSCATTER_ERROR_NOT_CONVERGED, "weight optimization stopped at max relative capacity error " +
-                                             fmt(fin.max_rel_error) + " (tolerance " + fmt(opt.tolerance) + ")");
-
   // ---- randomness improvement (paper 4.4) ------------------------------------------------------
-  const double v6_before = valence6_share(rpd);
-  int32_t regular = 0, perturbed = 0;
+  // Regular regions are detected on the last round's diagram (the final Lloyd move is small) and
+  // perturbed before the final weight solve, which then serves both (Algorithm 1, lines 11-12).
+  int32_t perturbed = 0;
   if (opt.randomness && !warm) {
     current_phase = "randomness";
     const auto tr = Clock::now();
-    const std::vector<uint8_t> flags = detect_regular_regions(rpd, &regular);
+    if (regular_flags.empty()) {  // no round ran: look at the current diagram
+      if (rpd.n != n) { checkpoint("rpd"); evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd); }
+      note_regularity();
+    }
     std::vector<double> sigma(n), sep(n);
     for (int32_t i = 0; i < n; ++i) {
       // Local spacing of a hexagonal packing of cells of area t_i / rho(x_i).
@@ -396,16 +462,17 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
       sep[i] = kNoiseSeparation * local;
     }
     Rng rng(derive_seed(opt.seed, 0xa11ce5ull));
-    perturbed = perturb_samples(projector, flags, sigma, sep, rng, points).moved;
+    perturbed = perturb_samples(projector, regular_flags, sigma, sep, rng, points).moved;
+    if (perturbed > 0) rpd = RpdResult();  // sites moved
     t_random += since(tr);
-    if (perturbed > 0) {
-      rpd = RpdResult();  // sites moved
-      fin = newton(opt.tolerance);
-      if (!fin.converged)
-        fail(CAPSCATTER_ERROR_NOT_CONVERGED, "weight optimization after randomness stopped at max relative "
-                                             "capacity error " + fmt(fin.max_rel_error));
-    }
   }
+  const int evals_before_final = evaluations;
+  const WeightSolverStats fin = newton(opt.tolerance);
+  const int final_evals = evaluations - evals_before_final;
+  if (!fin.converged)
+    fail(CAPSCATTER_ERROR_NOT_CONVERGED, "weight optimization stopped at max relative capacity error " +
+                                             fmt(fin.max_rel_error) + " (tolerance " + fmt(opt.tolerance) + ")");
+  if (v6_before < 0) v6_before = valence6_share(rpd);
 
   // ---- outputs ------------------------------------------------------------------------------
   SamplerResult res;
@@ -425,9 +492,10 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
   std::ostringstream js;
   js << "{\"n\": " << n << ", \"groups\": " << K << ", \"warm_start\": " << (warm ? "true" : "false")
      << ", \"rounds\": " << rounds << ", \"newton_iterations\": " << newton_iterations
-     << ", \"rpd_evaluations\": " << evaluations << ", \"component_merges\": " << merges
+     << ", \"rpd_evaluations\": " << evaluations << ", \"final_solve_evaluations\": " << final_evals << ", \"component_merges\": " << merges
      << ", \"time_seconds\": {\"init\": " << fmt(t_init) << ", \"weights\": " << fmt(t_weights)
-     << ", \"positions\": " << fmt(t_positions) << ", \"randomness\": " << fmt(t_random)
+     << ", \"weights_rpd\": " << fmt(t_rpd_newton)
+     << ", \"weights_linear_solve\": " << fmt(t_solve) << ", \"positions\": " << fmt(t_positions) << ", \"randomness\": " << fmt(t_random)
      << ", \"total\": " << fmt(since(t_start)) << "}"
      << ", \"max_rel_capacity_error\": " << fmt(max_err) << ", \"rms_rel_capacity_error\": " << fmt(rms_err)
      << ", \"empty_cells\": " << empty << ", \"hidden_sites\": " << hidden << ", \"valence_histogram\": [";

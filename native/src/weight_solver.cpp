@@ -24,6 +24,7 @@
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/Sparse>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <numeric>
 
@@ -124,6 +125,19 @@ void newton_direction(const RpdResult& rpd, const Eigen::VectorXd& rhs, Eigen::V
 
 }  // namespace
 
+void newton_direction(const RpdResult& rpd, const std::vector<double>& targets, std::vector<double>& dw) {
+  const int32_t n = rpd.n;
+  std::vector<int32_t> comp;
+  const int32_t ncomp = coupling_components(rpd, comp);
+  std::vector<double> gsum(ncomp, 0.0);
+  std::vector<int32_t> cnt(ncomp, 0);
+  for (int32_t i = 0; i < n; ++i) { gsum[comp[i]] += targets[i] - rpd.mass[i]; ++cnt[comp[i]]; }
+  Eigen::VectorXd rhs(n), x(n);
+  for (int32_t i = 0; i < n; ++i) rhs[i] = targets[i] - rpd.mass[i] - gsum[comp[i]] / cnt[comp[i]];
+  newton_direction(rpd, rhs, x);
+  dw.assign(x.data(), x.data() + n);
+}
+
 WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
                                 const std::vector<double>& targets, const WeightSolverOptions& options,
                                 const Checkpoint& checkpoint, std::vector<double>& weights,
@@ -135,7 +149,9 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
   ropt.want_hessian = true;
   auto evaluate = [&](const std::vector<double>& w, RpdResult& out) {
     if (checkpoint) checkpoint("weights");
+    const auto t0 = std::chrono::steady_clock::now();
     evaluate_rpd(mesh, sites, w, ropt, out);
+    stats.rpd_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ++stats.evaluations;
   };
   if (weights.size() != (size_t)n) weights.assign(n, 0.0);
@@ -147,6 +163,7 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
   const double min_target = min_of(targets);
   const double area_per_site = mesh.total_area / std::max(1, n);
   RpdResult trial;
+  double last_alpha = 1;
   std::vector<int32_t> comp;
   std::vector<double> wtrial(n);
   Eigen::VectorXd rhs(n), dw(n);
@@ -198,9 +215,13 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
       }
       if (accepted) ++stats.component_merges;
     } else {
+      const auto t0 = std::chrono::steady_clock::now();
       newton_direction(rpd, rhs, dw);
+      stats.solve_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const double pnorm = std::sqrt(within2);
-      double alpha = 1;
+      // Start from twice the last accepted step: on strongly nonlinear states (thin parts of
+      // a mesh) the full step keeps failing, and each rejected trial costs one evaluation.
+      double alpha = std::min(1.0, 2 * last_alpha);
       for (int k = 0; k < 40; ++k, alpha *= 0.5) {
         for (int32_t i = 0; i < n; ++i) wtrial[i] = weights[i] + alpha * dw[i];
         evaluate(wtrial, trial);
@@ -209,7 +230,7 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
         // gradient when the coupling graph is connected).
         const double tnorm = ncomp > 1 ? projected_norm(trial, targets, comp, ncomp)
                                        : gradient_norm(trial, targets);
-        if (tnorm <= (1 - 0.5 * alpha) * (ncomp > 1 ? pnorm : gnorm)) { accepted = true; break; }
+        if (tnorm <= (1 - 0.5 * alpha) * (ncomp > 1 ? pnorm : gnorm)) { accepted = true; last_alpha = alpha; break; }
       }
     }
     if (!accepted) return stats;

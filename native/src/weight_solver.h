@@ -32,12 +32,20 @@ struct WeightSolverStats {
   int evaluations = 0;         // RPD evaluations (including rejected line-search trials)
   int component_merges = 0;    // disconnected coupling components joined (see .cpp)
   double max_rel_error = 0;    // at return
+  double solve_seconds = 0;    // time in the sparse linear solves
+  double rpd_seconds = 0;      // time in RPD evaluations
   bool converged = false;
 };
 
 // Relative capacity errors of an RPD: max_i and RMS of |m_i - t_i| / t_i.
 void capacity_errors(const RpdResult& rpd, const std::vector<double>& targets, double* max_rel,
                      double* rms_rel);
+
+// One undamped Newton direction at the evaluated state `rpd` (L dw = t - m, right-hand side
+// projected per connected component of the coupling graph). Used by the sampler's combined
+// rounds, where the step is applied together with a Lloyd move and checked by the next
+// evaluation instead of a line search.
+void newton_direction(const RpdResult& rpd, const std::vector<double>& targets, std::vector<double>& dw);
 
 // Solve for the weights (in/out) of the sites; on entry `rpd` may hold the evaluation at
 // (sites, weights) (rpd.n == sites.size()), otherwise it is computed. On return `rpd` is the
