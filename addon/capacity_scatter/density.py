@@ -98,7 +98,8 @@ def read_surface(obj, depsgraph, source="NONE", name="", channel="VALUE", expone
         nv = len(mesh.vertices)
         co = np.empty(nv * 3, np.float32)
         mesh.vertices.foreach_get("co", co)
-        mesh.calc_loop_triangles()
+        if hasattr(mesh, "calc_loop_triangles"):  # 4.1+ computes them on demand
+            mesh.calc_loop_triangles()
         nt = len(mesh.loop_triangles)
         if nt == 0:
             raise InputError("object '%s' has no faces to scatter on" % obj.name)
