@@ -7,10 +7,11 @@
 //    boost::rand48, so the insertion order is a pure function of the input. The regular
 //    triangulation is unique in general position; with degeneracies (e.g. co-spherical lattices)
 //    the fixed order still gives the same result every run.
-//  - Adjacency comes from the finite cells (6 edges each, bucketed per vertex, then sorted and
-//    deduplicated), which is several times cheaper than CGAL's edge iterator (it circulates
-//    around every edge to pick a canonical cell); in dimension 2 the edge iterator is used.
-//    Per-vertex circulators are avoided: they mark cells as visited, so are not thread-safe.
+//  - Adjacency in dimension 3 comes from finite_adjacent_vertices per vertex (a walk over the
+//    incident cells, deduplicated by CGAL's per-vertex flags, so not thread-safe: it runs on
+//    one thread). Measured several times cheaper than CGAL's edge iterator (which circulates
+//    around every edge to pick a canonical cell) and than bucketing the 6 edges of every cell
+//    (32 MB of scattered writes at 100K sites). In dimension 2 the edge iterator is used.
 #include "power_triangulation.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
@@ -21,6 +22,7 @@
 #include <limits>
 
 #include "surface_mesh.h"
+#include "trace.h"
 
 namespace capscatter {
 
@@ -75,7 +77,9 @@ PowerTriangulation build_power_triangulation(const std::vector<Vec3>& sites,
     const double w = weights.empty() ? 0.0 : weights[i];
     input[i] = {WPoint(K::Point_3(sites[i].x, sites[i].y, sites[i].z), w), SiteId{i}};
   }
+  TraceTimer timer;
   Rt rt(input.begin(), input.end());
+  timer.lap("rpd: CGAL insertion");
 
   std::vector<int32_t> alive;
   for (auto v = rt.finite_vertices_begin(); v != rt.finite_vertices_end(); ++v) {
@@ -85,31 +89,30 @@ PowerTriangulation build_power_triangulation(const std::vector<Vec3>& sites,
   std::sort(alive.begin(), alive.end());
 
   if (rt.dimension() == 3) {
-    // Count 3 neighbour entries per incident finite cell, bucket, then sort + unique per row.
-    std::vector<int32_t> bucket_offset(n + 1, 0);
-    for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c)
-      for (int k = 0; k < 4; ++k) bucket_offset[c->vertex(k)->info().id + 1] += 3;
-    for (int32_t i = 0; i < n; ++i) bucket_offset[i + 1] += bucket_offset[i];
-    std::vector<int32_t> bucket(bucket_offset[n]);
-    std::vector<int32_t> fill(bucket_offset.begin(), bucket_offset.end() - 1);
-    for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) {
-      int32_t id[4];
-      for (int k = 0; k < 4; ++k) id[k] = c->vertex(k)->info().id;
-      for (int k = 0; k < 4; ++k)
-        for (int l = 0; l < 4; ++l)
-          if (l != k) bucket[fill[id[k]]++] = id[l];
+    // Per vertex, in CGAL's (spatially coherent) vertex order: CGAL deduplicates the adjacent
+    // vertices with per-vertex flags, so each row costs one walk over its incident cells.
+    std::vector<int32_t> flat;
+    flat.reserve(static_cast<size_t>(n) * 16);
+    std::vector<std::pair<int32_t, int32_t>> row_of;  // (site id, start in flat)
+    row_of.reserve(alive.size());
+    std::vector<Rt::Vertex_handle> around;
+    for (auto v = rt.finite_vertices_begin(); v != rt.finite_vertices_end(); ++v) {
+      around.clear();
+      rt.finite_adjacent_vertices(v, std::back_inserter(around));
+      const int32_t id = v->info().id;
+      row_of.emplace_back(id, static_cast<int32_t>(flat.size()));
+      pt.adj_offset[id + 1] = static_cast<int32_t>(around.size());
+      for (const auto& u : around) flat.push_back(u->info().id);
     }
-    for (int32_t i = 0; i < n; ++i) {
-      auto b = bucket.begin() + bucket_offset[i], e = bucket.begin() + bucket_offset[i + 1];
-      std::sort(b, e);
-      const auto u = std::unique(b, e);
-      pt.adj_offset[i + 1] = pt.adj_offset[i] + static_cast<int32_t>(u - b);
+    timer.lap("rpd: adjacent vertices");
+    for (int32_t i = 0; i < n; ++i) pt.adj_offset[i + 1] += pt.adj_offset[i];
+    pt.adj_index.resize(flat.size());
+    for (const auto& r : row_of) {
+      const int32_t len = pt.adj_offset[r.first + 1] - pt.adj_offset[r.first];
+      auto dst = pt.adj_index.begin() + pt.adj_offset[r.first];
+      std::copy(flat.begin() + r.second, flat.begin() + r.second + len, dst);
+      std::sort(dst, dst + len);
     }
-    pt.adj_index.resize(pt.adj_offset[n]);
-    for (int32_t i = 0; i < n; ++i)
-      std::copy(bucket.begin() + bucket_offset[i],
-                bucket.begin() + bucket_offset[i] + (pt.adj_offset[i + 1] - pt.adj_offset[i]),
-                pt.adj_index.begin() + pt.adj_offset[i]);
     return pt;
   }
 

@@ -148,18 +148,28 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
   const std::vector<int32_t>& adj_offset = pt.adj_offset;
   const std::vector<int32_t>& adj_index = pt.adj_index;
 
-  // Per site, the slots of its neighbours ordered by distance: clipping by the nearest
-  // bisectors first shrinks the polygon early, so most later half-spaces are rejected fast.
+  // Per site, the slots of its neighbours ordered by distance (the security radius below needs
+  // that order), with the largest neighbour weight.
   std::vector<int32_t> clip_order(adj_index.size());
-  for (int32_t i = 0; i < n; ++i) {
-    const int32_t b = adj_offset[i], e = adj_offset[i + 1];
-    for (int32_t s = b; s < e; ++s) clip_order[s] = s;
-    std::sort(clip_order.begin() + b, clip_order.begin() + e, [&](int32_t s, int32_t t) {
-      const double ds = norm2(sites[adj_index[s]] - sites[i]);
-      const double dt = norm2(sites[adj_index[t]] - sites[i]);
-      return ds < dt || (ds == dt && s < t);
-    });
-  }
+  std::vector<double> clip_distance(adj_index.size());  // |x_j - x_i| in clip order
+  std::vector<double> max_neighbour_weight(n, -std::numeric_limits<double>::infinity());
+  parallel_chunks(n, 4096, options.threads, [&](int64_t, int64_t begin, int64_t end) {
+    std::vector<std::pair<double, int32_t>> row;
+    for (int64_t i = begin; i < end; ++i) {
+      const int32_t b = adj_offset[i], e = adj_offset[i + 1];
+      row.clear();
+      for (int32_t s = b; s < e; ++s) {
+        const int32_t j = adj_index[s];
+        row.emplace_back(norm2(sites[j] - sites[i]), s);
+        max_neighbour_weight[i] = std::max(max_neighbour_weight[i], weight(j));
+      }
+      std::sort(row.begin(), row.end());
+      for (int32_t k = 0; k < e - b; ++k) {
+        clip_order[b + k] = row[k].second;
+        clip_distance[b + k] = std::sqrt(row[k].first);
+      }
+    }
+  });
 
   // Point location start: the site nearest in Morton order, skipping hidden ones.
   std::vector<int32_t> alive_order;
@@ -229,7 +239,16 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
         S.poly.clear();
         for (int v = 0; v < 3; ++v)
           S.poly.push_back({mesh.vertices[tri[v]], mesh.density[tri[v]], -1 - v});
+        // Security radius (as in Levy's kNN-based Voronoi cells): the polygon lies within R of
+        // x_i, so neighbour j can only cut it if 2 R |d| >= |d|^2 + w_i - w_j. With neighbours
+        // by increasing |d| and w_j <= w_max, no later neighbour can cut once
+        // |d| > R + sqrt(R^2 + w_max - w_i).
+        double radius2 = 0;
+        for (const ClipVertex& v : S.poly) radius2 = std::max(radius2, norm2(v.p - xi));
+        const double slack = std::max(0.0, max_neighbour_weight[i] - wi);
+        double reach = std::sqrt(radius2) + std::sqrt(radius2 + slack);
         for (int32_t s = adj_offset[i]; s < adj_offset[i + 1] && S.poly.size() >= 3; ++s) {
+          if (clip_distance[s] > reach * (1 + 1e-12)) break;
           const int32_t slot = clip_order[s];
           const int32_t j = adj_index[slot];
           const Vec3 d = sites[j] - xi;
@@ -244,6 +263,9 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
           if (all_inside) continue;
           clip_by_bisector(S.poly, S.next, xi, d, offset, slot);
           S.poly.swap(S.next);
+          radius2 = 0;
+          for (const ClipVertex& v : S.poly) radius2 = std::max(radius2, norm2(v.p - xi));
+          reach = std::sqrt(radius2) + std::sqrt(radius2 + slack);
         }
         if (S.poly.size() < 3) continue;
 
