@@ -1,0 +1,95 @@
+"""Run in a *windowed* Blender (under Xvfb) by test_modal.py: drives the modal Scatter operator
+with real window events -- a full run, then a run cancelled with a simulated Esc -- and exits
+0 if the result is right and the cancelled run changed nothing (1 otherwise, 3 on timeout)."""
+
+import json
+import os
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+from conftest import ADDON_DIR, clear_data, cube_object, grid_object, snapshot  # noqa: E402
+
+import bpy  # noqa: E402
+
+import capacity_scatter as cs  # noqa: E402
+
+cs.register()
+clear_data()
+plane = grid_object("Ground", 30, 30, -5, 5, -5, 5)
+rock = cube_object("Rock")
+st = plane.capacity_scatter
+st.count = 500
+g = st.groups.add()
+g.name = "rock"
+g.instance_object = rock
+bpy.context.view_layer.objects.active = plane
+log = []
+state = {"step": 0, "ticks": 0, "cleanups": 0}
+
+_cleanup = cs.operators.CAPSCATTER_OT_scatter._cleanup
+
+
+def _logged_cleanup(self, context):
+    job = self._job
+    log.append({"cancelled": job.cancelled, "error": job.error, "phase": job.phase,
+                "fraction": job.fraction})
+    state["cleanups"] += 1
+    return _cleanup(self, context)
+
+
+cs.operators.CAPSCATTER_OT_scatter._cleanup = _logged_cleanup
+
+
+def _override():
+    win = bpy.context.window_manager.windows[0]
+    area = next(a for a in win.screen.areas if a.type == "VIEW_3D")
+    region = next(r for r in area.regions if r.type == "WINDOW")
+    return dict(window=win, area=area, region=region, object=plane, active_object=plane)
+
+
+def _finish(ok, **extra):
+    print("MODAL_RESULT " + json.dumps(dict(ok=ok, log=log, **extra)))
+    sys.stdout.flush()
+    os._exit(0 if ok else 1)
+
+
+def tick():
+    state["ticks"] += 1
+    if state["ticks"] > 1200:
+        print("MODAL_RESULT " + json.dumps(dict(ok=False, timeout=True, log=log)))
+        sys.stdout.flush()
+        os._exit(3)
+    step = state["step"]
+    if step == 0:
+        with bpy.context.temp_override(**_override()):
+            ret = bpy.ops.capacity_scatter.scatter("INVOKE_DEFAULT")
+        if ret != {"RUNNING_MODAL"}:
+            _finish(False, invoke=list(ret))
+        state["step"] = 1
+    elif step == 1 and state["cleanups"] == 1:
+        if st.result is None or len(st.result.data.vertices) != 500:
+            _finish(False, reason="first run gave no 500-sample result")
+        state["snapshot"] = snapshot()
+        st.count = 20000
+        with bpy.context.temp_override(**_override()):
+            bpy.ops.capacity_scatter.scatter("INVOKE_DEFAULT")
+        state["step"] = 2
+    elif step == 2 and cs_job_running():
+        win = bpy.context.window_manager.windows[0]
+        win.event_simulate(type="ESC", value="PRESS")
+        win.event_simulate(type="ESC", value="RELEASE")
+        state["step"] = 3
+    elif step == 3 and state["cleanups"] == 2:
+        st.count = 500   # the only change made by this script, not by the operator
+        same = snapshot() == state["snapshot"]
+        _finish(same and log[-1]["cancelled"], unchanged=same)
+    return 0.05
+
+
+def cs_job_running():
+    """True once the second run's sampler has reported progress (it is mid-run)."""
+    return any(t.name == "capacity_scatter" for t in __import__("threading").enumerate())
+
+
+bpy.app.timers.register(tick, first_interval=0.5)

@@ -1,0 +1,27 @@
+"""The modal Scatter operator in a real window (Xvfb): runs, applies, and Esc cancels with the
+scene unchanged. Needs xvfb-run (Debian package xvfb); skipped without it."""
+
+import json
+import os
+import shutil
+import subprocess
+
+import pytest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+@pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="xvfb-run not installed (xvfb)")
+def test_modal_operator_runs_and_esc_cancels():
+    cmd = ["xvfb-run", "-a", "-s", "-screen 0 1280x800x24",
+           os.environ.get("BLENDER", "blender"), "--factory-startup", "--enable-event-simulate",
+           "-P", os.path.join(HERE, "modal_session.py")]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    lines = [l for l in proc.stdout.splitlines() if l.startswith("MODAL_RESULT ")]
+    assert lines, (proc.returncode, proc.stdout[-2000:], proc.stderr[-2000:])
+    result = json.loads(lines[-1][len("MODAL_RESULT "):])
+    assert result["ok"], result
+    first, second = result["log"][0], result["log"][-1]
+    assert not first["cancelled"] and first["error"] is None
+    assert second["cancelled"] and second["fraction"] < 1.0
+    assert proc.returncode == 0
