@@ -33,6 +33,8 @@ const char* kHelp =
     "  --threads T       worker threads, 0 = all cores; the output does not depend on it\n"
     "  --tolerance E     max relative capacity error |m_i - t_i| / t_i (default 1e-4)\n"
     "  --no-randomness   skip the randomness improvement (paper section 4.4)\n"
+    "  --max-rounds R    cap on the interleaved (weights, positions) rounds (default 12;\n"
+    "                    more rounds relax the layout further at one evaluation each)\n"
     "  --init PREV.ply   warm start from a previous OUT.ply (x y z, optional weight, group,\n"
     "                    capacity): only samples whose cells changed are relaxed. Without\n"
     "                    --groups, the groups and their relative capacities come from PREV.ply.\n"
@@ -85,6 +87,7 @@ int cmd_sample(int argc, char** argv) {
     int threads = 0;
     double tolerance = -1;
     bool randomness = true;
+    int64_t max_rounds = -1;
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
       if (a == "-h" || a == "--help") {
@@ -113,6 +116,9 @@ int cmd_sample(int argc, char** argv) {
           throw UsageError("--tolerance must be in (0, 1)");
       } else if (a == "--no-randomness") {
         randomness = false;
+      } else if (a == "--max-rounds") {
+        max_rounds = parse_int(a, flag_value(argc, argv, i));
+        if (max_rounds < 0 || max_rounds > 10000) throw UsageError("--max-rounds must be in [0, 10000]");
       } else if (a == "--init") {
         init_path = flag_value(argc, argv, i);
       } else if (a == "--stats") {
@@ -203,6 +209,7 @@ int cmd_sample(int argc, char** argv) {
     opt.seed = static_cast<uint64_t>(seed);
     if (tolerance > 0) opt.tolerance = tolerance;
     opt.randomness = randomness ? 1 : 0;
+    if (max_rounds >= 0) opt.max_rounds = static_cast<int32_t>(max_rounds);
     capscatter_result* result = nullptr;
     check_status(capscatter_sample(mesh.mesh, static_cast<int32_t>(counts.size()), counts.data(), theta.data(),
                                    init_xyz.empty() ? nullptr : init_xyz.data(),

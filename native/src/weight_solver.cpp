@@ -13,8 +13,11 @@
 //    that reaches across the gap (a cell split into pieces). When the remaining error is mostly
 //    such an aggregate imbalance, a "merge" step raises (or lowers) all weights of the worst
 //    component by one offset s, found by growing s geometrically until its cells grab mass from
-//    elsewhere and then bisecting until the KMT conditions hold. The graph is then connected
-//    there and Newton continues. Each merge joins two components, so there are at most
+//    elsewhere and then bisecting until the mass moved across is between 1/4 and 3/2 of the
+//    component's imbalance with no cell below the KMT threshold. A barely touching contact
+//    would leave a near-singular L (tiny coupling) and Newton would crawl through hundreds of
+//    damped steps; a contact of the right size gives ordinary couplings. The graph is then
+//    connected there and Newton continues. Each merge joins two components, so there are at most
 //    (number of components - 1) merges.
 //  * Hidden sites (empty 3D power cell) and empty restricted cells only ever occur in rejected
 //    line-search trials: the KMT test rejects any state whose smallest cell is below half of the
@@ -205,11 +208,14 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
         double m = 0;
         for (int32_t i = 0; i < n; ++i) if (comp[i] == worst) m += trial.mass[i];
         const bool crossed = std::abs(m - msum[worst]) > 1e-10 * std::max(msum[worst], min_target);
-        if (crossed && min_of(trial.mass) >= threshold && gradient_norm(trial, targets) < gnorm) {
+        // Mass moved into the component (positive in the wanted direction), against its need.
+        const double moved = sign * (m - msum[worst]), need = std::abs(gsum[worst]);
+        const bool keeps_cells = min_of(trial.mass) >= threshold;
+        if (crossed && keeps_cells && moved >= 0.25 * need && moved <= 1.5 * need) {
           accepted = true;
           break;
         }
-        if (crossed) hi = s; else lo = s;
+        if (crossed && (!keeps_cells || moved > 1.5 * need)) hi = s; else lo = s;
         if (hi < 0) s *= 4;
         if (hi > 0 && hi - lo <= 1e-15 * hi) break;
       }
