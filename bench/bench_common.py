@@ -28,6 +28,7 @@ RESULTS = os.path.join(BENCH, "results")
 TMP = os.path.join(RESULTS, "tmp")
 CGAL_DATA = "/usr/share/doc/libcgal-dev/data.tar.gz"
 PYTHON = "/usr/bin/python3"
+GNU_TIME = "/usr/bin/time"
 
 
 class BenchError(RuntimeError):
@@ -109,33 +110,40 @@ class Case:
 
 
 def run_measured(cmd, timeout=3600):
-    """Run cmd; return dict(wall, peak_rss_mb, returncode, stdout, stderr). The child is reaped
-    with os.wait4, whose rusage gives the peak resident set of that process (and of its own
-    waited-for children). Output goes through files, so no pipe must be drained meanwhile."""
+    """Run cmd; return dict(wall, peak_rss_mb, returncode, stdout, stderr).
+
+    Peak memory is GNU time's %M (maximum resident set size of the command, Debian package
+    `time`). Not os.wait4 on a child of this process: Linux carries the high-water mark of the
+    forked Python image over exec, so every child would report at least this interpreter's
+    size. Output goes through files, so no pipe must be drained meanwhile."""
     os.makedirs(TMP, exist_ok=True)
-    fo = open(os.path.join(TMP, "last_stdout.txt"), "w+")
-    fe = open(os.path.join(TMP, "last_stderr.txt"), "w+")
+    if not os.path.exists(GNU_TIME):
+        raise BenchError(f"{GNU_TIME} missing (Debian package 'time')")
+    rss_file = os.path.join(TMP, f"rss_{os.getpid()}.txt")
+    fo = open(os.path.join(TMP, f"stdout_{os.getpid()}.txt"), "w+")
+    fe = open(os.path.join(TMP, f"stderr_{os.getpid()}.txt"), "w+")
     t0 = time.perf_counter()
-    p = subprocess.Popen([str(c) for c in cmd], stdout=fo, stderr=fe, text=True)
-    deadline = t0 + timeout
-    while True:
-        pid, status, ru = os.wait4(p.pid, os.WNOHANG)
-        if pid:
-            break
-        if time.perf_counter() > deadline:
-            p.kill()
-            os.wait4(p.pid, 0)
-            raise BenchError(f"timeout after {timeout}s: {' '.join(map(str, cmd))}")
-        time.sleep(0.002)
+    p = subprocess.Popen([GNU_TIME, "-f", "%M", "-o", rss_file, *[str(c) for c in cmd]],
+                         stdout=fo, stderr=fe, text=True)
+    try:
+        p.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        p.wait()
+        raise BenchError(f"timeout after {timeout}s: {' '.join(map(str, cmd))}")
     wall = time.perf_counter() - t0
-    p.returncode = os.waitstatus_to_exitcode(status)
     fo.seek(0)
     fe.seek(0)
     out, err = fo.read(), fe.read()
     fo.close()
     fe.close()
-    return dict(wall=wall, returncode=p.returncode, stdout=out, stderr=err,
-                peak_rss_mb=ru.ru_maxrss / 1024.0)
+    rss = None
+    try:
+        with open(rss_file) as f:
+            rss = float(f.read().strip().splitlines()[-1]) / 1024.0
+    except (OSError, ValueError, IndexError):
+        pass
+    return dict(wall=wall, returncode=p.returncode, stdout=out, stderr=err, peak_rss_mb=rss)
 
 
 def check(res, what):
