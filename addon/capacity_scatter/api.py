@@ -328,6 +328,8 @@ class ScatterJob:
                     bpy.data.meshes.remove(old_mesh)
                 if old_ng is not None and old_ng.users == 0:
                     bpy.data.node_groups.remove(old_ng)
+                mesh.name = base
+                ng.name = "CapacityScatter %s" % base
         except Exception as ex:
             for kind, idb in reversed(created):
                 try:

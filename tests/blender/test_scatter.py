@@ -223,6 +223,10 @@ def test_rescatter_warm_start_keeps_object_and_ids():
     assert len(st.result.data.vertices) == 250
     assert instances_by_object(st.result) == {"Rock": 250}
     assert len([o for o in bpy.data.objects if o.name.startswith("Ground_scatter")]) == 1
+    # Replacing the result leaves no orphaned meshes or node trees behind.
+    assert [m.name for m in bpy.data.meshes if m.name.startswith("Ground_scatter")] == \
+        ["Ground_scatter"]
+    assert [g.name for g in bpy.data.node_groups] == ["CapacityScatter Ground_scatter"]
 
 
 def test_operator_from_panel_settings_total_mode():
