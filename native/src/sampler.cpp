@@ -22,8 +22,9 @@
 //    sample (this keeps delta_min), then Newton restores exact capacities without moving the
 //    samples (a Lloyd step would recrystallize them).
 //  * Warm start: the cells of the previous layout are evaluated with the previous weights;
-//    only samples whose relative capacity error exceeds 1% (and their one-ring) are relaxed,
-//    for two rounds, before the final Newton. Everything else keeps its position exactly.
+//    only samples whose relative capacity error exceeds 1% (and their one-ring) get one
+//    combined round (Lloyd move + trusted Newton direction), then the final Newton. Everything
+//    else keeps its position exactly; the randomness improvement is not re-applied.
 //  * Determinism: all random draws happen sequentially from seeded streams; parallel parts
 //    (RPD, projection, Lloyd) write per-site outputs only.
 #include "sampler.h"
@@ -53,7 +54,6 @@ constexpr double kRoundMoveStop = 0.02;       // stop rounds: RMS move < this * 
 constexpr double kNoiseSigma = 0.3;           // randomness: Gaussian sigma / local spacing
 constexpr double kNoiseSeparation = 0.7;      // randomness: min distance / local spacing
 constexpr double kWarmErrorThreshold = 1e-2;  // warm start: relax cells off by more than this
-constexpr int kWarmRounds = 2;
 
 // Connected components of the massive triangles (sharing a vertex) with per-component mass CDF.
 struct MeshComponents {
@@ -149,6 +149,25 @@ double valence6_share(const RpdResult& rpd) {
   for (int32_t i = 0; i < rpd.n; ++i)
     if (rpd.mass[i] > 0) { ++nonempty; six += rpd.valence[i] == 6; }
   return nonempty ? (double)six / nonempty : 0;
+}
+
+// Newton direction at the evaluated state, scaled by the trust region of the combined rounds
+// (see the implementation notes): |alpha (dw_i - dw_j)| <= |x_i - x_j|^2 / 2 on every RRT edge.
+std::vector<double> trusted_newton_direction(const RpdResult& rpd, const std::vector<double>& targets,
+                                             const std::vector<SurfacePoint>& points) {
+  std::vector<double> dw;
+  newton_direction(rpd, targets, dw);
+  double alpha = 1;
+  for (int32_t i = 0; i < rpd.n; ++i)
+    for (int32_t s = rpd.adj_offset[i]; s < rpd.adj_offset[i + 1]; ++s) {
+      const int32_t j = rpd.adj_index[s];
+      if (j <= i || !(rpd.boundary_length[s] > 0)) continue;
+      const double dd = std::abs(dw[i] - dw[j]);
+      const double lim = 0.5 * norm2(points[i].position - points[j].position);
+      if (dd * alpha > lim) alpha = lim / dd;
+    }
+  for (double& d : dw) d *= alpha;
+  return dw;
 }
 
 std::string fmt(double x) {
@@ -373,19 +392,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
         note_regularity();
         current_phase = "positions";
         const auto tw = Clock::now();
-        newton_direction(rpd, targets, dw);
-        // Trust region: a power bisector moves by (dw_i - dw_j) / (2 |x_i - x_j|); keeping
-        // that below a quarter of the site distance keeps cells from collapsing.
-        double alpha = 1;
-        for (int32_t i = 0; i < n; ++i)
-          for (int32_t s = rpd.adj_offset[i]; s < rpd.adj_offset[i + 1]; ++s) {
-            const int32_t j = rpd.adj_index[s];
-            if (j <= i || !(rpd.boundary_length[s] > 0)) continue;
-            const double dd = std::abs(dw[i] - dw[j]);
-            const double lim = 0.5 * norm2(points[i].position - points[j].position);
-            if (dd * alpha > lim) alpha = lim / dd;
-          }
-        for (double& d : dw) d *= alpha;
+        dw = trusted_newton_direction(rpd, targets, points);
         t_weights += since(tw);
         const LloydStepStats s = lloyd(nullptr);
         const std::vector<double> w_prev = weights;
@@ -429,11 +436,13 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
           for (int32_t s = rpd.adj_offset[i]; s < rpd.adj_offset[i + 1]; ++s)
             if (rpd.boundary_length[s] > 0) ring[rpd.adj_index[s]] = 1;
       warm_relaxed = (int32_t)std::count(ring.begin(), ring.end(), 1);
-      if (warm_relaxed > 0)
-        for (int r = 0; r < kWarmRounds && r < opt.max_rounds; ++r, ++rounds) {
-          newton(std::max(opt.tolerance, kRoundTolerance));
-          lloyd(&ring);
-        }
+      // One combined round (as in the cold schedule) restricted to the affected samples.
+      if (warm_relaxed > 0 && opt.max_rounds > 0) {
+        const std::vector<double> dw = trusted_newton_direction(rpd, targets, points);
+        lloyd(&ring);
+        for (int32_t i = 0; i < n; ++i) weights[i] += dw[i];
+        ++rounds;
+      }
     } else {
       rpd = RpdResult();  // newton() recovers from the empty cells
     }

@@ -98,8 +98,11 @@ double projected_norm(const RpdResult& rpd, const std::vector<double>& targets,
   return std::sqrt(s);
 }
 
-// Newton direction: L dw = rhs (rhs already projected onto the range of L).
-void newton_direction(const RpdResult& rpd, const Eigen::VectorXd& rhs, Eigen::VectorXd& dw) {
+// Newton direction: L dw = rhs (rhs already projected onto the range of L), solved by CG to a
+// relative residual `forcing` (inexact Newton: a loose solve far from the solution, a tight one
+// near it, keeps the fast local convergence at a fraction of the CG iterations).
+void newton_direction(const RpdResult& rpd, const Eigen::VectorXd& rhs, Eigen::VectorXd& dw,
+                      double forcing) {
   const int32_t n = rpd.n;
   std::vector<Eigen::Triplet<double>> trip;
   trip.reserve(rpd.adj_index.size() + n);
@@ -120,7 +123,7 @@ void newton_direction(const RpdResult& rpd, const Eigen::VectorXd& rhs, Eigen::V
   Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper,
                            Eigen::DiagonalPreconditioner<double>>
       cg;
-  cg.setTolerance(1e-8);
+  cg.setTolerance(forcing);
   cg.setMaxIterations(std::max(200, 4 * (int)std::sqrt((double)n) * 10));
   cg.compute(L);
   dw = cg.solve(rhs);
@@ -137,7 +140,7 @@ void newton_direction(const RpdResult& rpd, const std::vector<double>& targets, 
   for (int32_t i = 0; i < n; ++i) { gsum[comp[i]] += targets[i] - rpd.mass[i]; ++cnt[comp[i]]; }
   Eigen::VectorXd rhs(n), x(n);
   for (int32_t i = 0; i < n; ++i) rhs[i] = targets[i] - rpd.mass[i] - gsum[comp[i]] / cnt[comp[i]];
-  newton_direction(rpd, rhs, x);
+  newton_direction(rpd, rhs, x, 1e-3);
   dw.assign(x.data(), x.data() + n);
 }
 
@@ -222,7 +225,7 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
       if (accepted) ++stats.component_merges;
     } else {
       const auto t0 = std::chrono::steady_clock::now();
-      newton_direction(rpd, rhs, dw);
+      newton_direction(rpd, rhs, dw, std::min(1e-2, std::max(1e-10, 0.01 * stats.max_rel_error)));
       stats.solve_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const double pnorm = std::sqrt(within2);
       // Start from twice the last accepted step: on strongly nonlinear states (thin parts of
