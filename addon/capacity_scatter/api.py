@@ -529,7 +529,7 @@ def _store_settings(st, obj, result_obj, job, density, density_channel, density_
 def scatter(obj, count=None, density=None, groups=None, seed=0, *, density_channel="VALUE",
             density_exponent=1.0, density_invert=False, tolerance=None, max_rounds=None,
             randomness=None, threads=0, display="FULL", collection=None, progress=None,
-            depsgraph=None):
+            cancel_event=None, depsgraph=None):
     """Scatter capacity-constrained blue-noise samples on ``obj`` and instance the groups.
 
     obj       a mesh object; its evaluated mesh (modifiers applied) in world space is used
@@ -540,6 +540,7 @@ def scatter(obj, count=None, density=None, groups=None, seed=0, *, density_chann
               scale_to_footprint=bool, name=str); None: one group, points only
     seed      RNG seed
     progress  optional callable(phase, fraction) -> True to cancel
+    cancel_event  optional threading.Event: set it (from another thread) to cancel
     Returns the new point object. Raises ScatterError (ScatterCancelled on cancel) with the
     scene unchanged.
     """
@@ -553,6 +554,12 @@ def scatter(obj, count=None, density=None, groups=None, seed=0, *, density_chann
                   density_invert=density_invert, seed=seed, tolerance=tolerance,
                   max_rounds=max_rounds, randomness=randomness, threads=threads,
                   display=display, collection=collection)
+    if cancel_event is not None:
+        user_progress = progress
+
+        def progress(phase, fraction):
+            stop = bool(user_progress(phase, fraction)) if user_progress is not None else False
+            return stop or cancel_event.is_set()
     job.run(progress)
     result_obj = job.apply()
     try:

@@ -170,3 +170,21 @@ def test_cancel_worker_thread_like_the_modal_operator(scene):
     with pytest.raises(cs.ScatterCancelled):
         job.apply()
     assert snapshot() == before
+
+
+def test_cancel_event_from_another_thread(scene):
+    plane, rock = scene
+    cancel = threading.Event()
+    seen = []
+
+    def progress(phase, fraction):
+        seen.append(phase)
+        cancel.set()     # stands in for another thread setting the event mid-run
+        return False
+
+    before = snapshot()
+    with pytest.raises(cs.ScatterCancelled):
+        cs.scatter(plane, count=500, groups=[dict(instance=rock)], tolerance=TOL,
+                   progress=progress, cancel_event=cancel)
+    assert seen
+    assert snapshot() == before
