@@ -28,7 +28,35 @@ def load(name):
 
 
 def fmt_time(t):
+    if t < 0.01:
+        return f"{t * 1e3:.1f} ms"
     return f"{t * 1e3:.0f} ms" if t < 1 else f"{t:.2f} s"
+
+
+def headline(q, mesh="bunny00", n=10000):
+    """Side by side on one mesh and count: worst cell, time, blue-noise measures."""
+    recs = [r for r in q["records"] if r["mesh"] == mesh and r["n"] == n and "metrics" in r]
+    if not recs:
+        return []
+    out = [f"**{mesh}, n = {n}** (the full table below has every mesh and count):", "",
+           "| method | density | worst cell rel. capacity error | time | delta_min | valence 6 |",
+           "|---|---|---:|---:|---:|---:|"]
+    for density in ("uniform", "painted"):
+        for m in ORDER:
+            r = next((r for r in recs if r["method"] == m and r["density"] == density), None)
+            if r:
+                x = r["metrics"]
+                out.append(f"| {LABELS[m]} | {density} | {x['max_rel_capacity_error']:.1e} | {fmt_time(r['time'])} | "
+                           f"{x['delta_min']:.3f} | {x['valence_percent'].get('6', 0.0):.1f}% |")
+    ours = [r for r in recs if r["method"] == "ours"]
+    peers = [r for r in recs if not r["method"].startswith("ours")]
+    if ours and peers:
+        worst_ours = max(r["metrics"]["max_rel_capacity_error"] for r in ours)
+        best_peer = min(r["metrics"]["max_rel_capacity_error"] for r in peers)
+        out += ["", f"Our worst cell over both densities: {worst_ours:.1e}; the best peer's worst cell: "
+                f"{best_peer:.1e} ({best_peer / max(worst_ours, 1e-300):.0e} times larger)."]
+    out.append("")
+    return out
 
 
 def quality_tables(q):
@@ -42,6 +70,8 @@ def quality_tables(q):
                "sample` process; Blender: one node-tree evaluation, after tuning its parameter to "
                "the same count); peak memory is the process's maximum resident set.")
     out.append("")
+    out += headline(q)
+    out += ["<details><summary>All meshes, densities and counts</summary>", ""]
     cases = []
     for r in recs:
         key = (r["mesh"], r["density"], r["n"])
@@ -65,7 +95,7 @@ def quality_tables(q):
                 f"| {mesh} | {density} | {n} | {LABELS[m]} | {fmt_time(r['time'])} | {r['peak_rss_mb']:.0f} | "
                 f"{x['max_rel_capacity_error']:.1e} | {x['capacity_variance']:.1e} | {x['empty_cells']} | "
                 f"{x['delta_min']:.3f} | {x['delta_avg']:.3f} | {x['valence_percent'].get('6', 0.0):.1f}% |")
-    out.append("")
+    out += ["", "</details>", ""]
     return out
 
 

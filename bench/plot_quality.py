@@ -105,12 +105,16 @@ def plot_error_picture(records, out, mesh, n):
     _, _, Wt = np.linalg.svd(Vc[:: max(1, len(Vc) // 20000)], full_matrices=False)
     lo = 1e-9
     hi = max(max(e.max() for _, _, e in panels), 1e-3)
-    fig, axs = plt.subplots(1, len(panels), figsize=(3.2 * len(panels), 3.8))
-    axs = np.atleast_1d(axs)
+    cols = min(3, len(panels))
+    rows = (len(panels) + cols - 1) // cols
+    fig, axs = plt.subplots(rows, cols, figsize=(4.2 * cols, 4.0 * rows), squeeze=False)
+    for ax in axs.ravel()[len(panels):]:
+        ax.axis("off")
+    axs = axs.ravel()[:len(panels)]
     for ax, (m, P, e) in zip(axs, panels):
         Q = (P - case.V.mean(axis=0)) @ Wt.T
         idx = np.argsort(Q[:, 2])
-        sc = ax.scatter(Q[idx, 0], Q[idx, 1], c=np.clip(e[idx], lo, None), s=1.2, cmap="turbo",
+        sc = ax.scatter(Q[idx, 0], Q[idx, 1], c=np.clip(e[idx], lo, None), s=0.8, cmap="turbo",
                         norm=LogNorm(vmin=lo, vmax=hi), linewidths=0)
         ax.set_aspect("equal")
         ax.axis("off")
