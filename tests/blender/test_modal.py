@@ -25,3 +25,18 @@ def test_modal_operator_runs_and_esc_cancels():
     assert not first["cancelled"] and first["error"] is None
     assert second["cancelled"] and second["fraction"] < 1.0
     assert proc.returncode == 0
+
+
+@pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="xvfb-run not installed (xvfb)")
+def test_panels_draw_without_errors():
+    cmd = ["xvfb-run", "-a", "-s", "-screen 0 1280x800x24",
+           os.environ.get("BLENDER", "blender"), "--factory-startup",
+           "-P", os.path.join(HERE, "panel_session.py")]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    lines = [l for l in proc.stdout.splitlines() if l.startswith("PANEL_RESULT ")]
+    assert lines, (proc.returncode, proc.stdout[-2000:], proc.stderr[-2000:])
+    result = json.loads(lines[-1][len("PANEL_RESULT "):])
+    assert {"CAPSCATTER_PT_scatter", "CAPSCATTER_PT_groups",
+            "CAPSCATTER_PT_run"} <= set(result["drawn"]), result
+    assert "not found" in result["load_error"]
+    assert "Traceback" not in proc.stderr and "Traceback" not in proc.stdout, proc.stderr[-3000:]
