@@ -156,6 +156,19 @@ def block():
         lines += spectral_table(s)
         if os.path.exists(os.path.join(bc.RESULTS, "spectral.png")):
             lines += ["![spectra](bench/results/spectral.png)", ""]
+    p = load("pcf.json")
+    if p:
+        lines += [f"On the surface ({p['mesh']}, n = {p['n']}, uniform; `bench/pcf.py`): pair correlation "
+                  "g(r), r in units of the hexagonal spacing (g = 1 for independent points; blue noise: "
+                  "g ~ 0 below the minimum distance, a peak near 1):", "",
+                  "| method | g > 0.5 from r = | peak g | at r = |", "|---|---:|---:|---:|"]
+        for m in ORDER:
+            if m in p["methods"]:
+                d = p["methods"][m]
+                lines.append(f"| {LABELS[m]} | {d['r_half']:.2f} | {d['peak']:.2f} | {d['peak_r']:.2f} |")
+        lines.append("")
+        if os.path.exists(os.path.join(bc.RESULTS, "pcf.png")):
+            lines += ["![pair correlation on bunny00](bench/results/pcf.png)", ""]
     lines.append(END)
     return "\n".join(lines) + "\n"
 

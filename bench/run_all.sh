@@ -46,6 +46,7 @@ step $py rpd_bench.py "${full[@]}"
 step $py run_quality.py "${full[@]}" "${methods[@]}"
 step $py spectral.py $([ ${#full[@]} -gt 0 ] && echo --seeds 10)
 step $py plot_quality.py
+step $py pcf.py
 if [ $readme = 1 ]; then
   step $py make_readme_tables.py --readme "$repo/README.md"
 else
