@@ -20,4 +20,10 @@ case " $* " in
   *" --scene "*) ;;
   *) set -- --scene terrain "$@" ;;
 esac
+# The preview goes next to the .blend in blend_examples/out/ (gitignored), so running the main
+# job never touches the committed previews; regenerate those with make_examples.py directly.
+case " $* " in
+  *" --preview-dir "*) ;;
+  *) set -- --preview-dir "$HERE/out" "$@" ;;
+esac
 exec "$BLENDER" -b --factory-startup --python-exit-code 1 -P "$HERE/make_examples.py" -- "$@"
