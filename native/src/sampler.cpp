@@ -50,6 +50,8 @@ using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 constexpr double kRoundTolerance = 5e-2;      // Newton tolerance of the fallback/paper-schedule solves
+constexpr double kFirstSolveTolerance = 0.2;  // damped solve before the combined rounds...
+constexpr int kFirstSolveIterations = 3;      // ...capped: the rounds finish the job
 constexpr double kRoundMoveStop = 0.02;       // stop rounds: RMS move < this * spacing
 constexpr double kNoiseSigma = 0.3;           // randomness: Gaussian sigma / local spacing
 constexpr double kNoiseSeparation = 0.7;      // randomness: min distance / local spacing
@@ -261,6 +263,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
 
   // ---- bookkeeping ------------------------------------------------------------------------
   int evaluations = 0, newton_iterations = 0, rounds = 0, merges = 0;
+  int round_fallbacks = 0, round_resets = 0;  // combined rounds that emptied a cell (see notes)
   double t_init = 0, t_weights = 0, t_positions = 0, t_random = 0, t_solve = 0, t_rpd_newton = 0;
   const int expected_evals = 8 + opt.lloyd_init_steps + 3 * opt.max_rounds;
   const char* current_phase = "init";
@@ -317,15 +320,17 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
   std::vector<double> targets(n);
   for (int32_t i = 0; i < n; ++i) targets[i] = theta[groups[i]] * mesh.total_mass / theta_sum;
   t_init += since(t0);
+  const int init_evals = evaluations;
 
   // ---- weight optimization with recovery from empty starting cells ----------------------------
   Rng fix_rng(derive_seed(opt.seed, 0x5eedull));
-  auto newton = [&](double tol) {
+  auto newton = [&](double tol, int max_iterations = -1) {
     current_phase = "weights";
     const auto tw = Clock::now();
     WeightSolverOptions wo;
     wo.tolerance = tol;
-    wo.max_iterations = opt.max_newton_iterations;
+    wo.max_iterations = max_iterations > 0 ? std::min(max_iterations, opt.max_newton_iterations)
+                                           : opt.max_newton_iterations;
     wo.threads = opt.threads;
     WeightSolverStats st;
     for (int attempt = 0;; ++attempt) {
@@ -384,10 +389,9 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
     } else if (opt.max_rounds > 0) {
       // Combined rounds: one evaluation gives both the Newton direction for the weights and the
       // barycenters for the Lloyd move, applied together; the next evaluation checks the state
-      // (an empty cell sends us back to a damped solve). The first solve from W = 0 is damped.
+      // (an emptied cell sends us back to a damped solve). The first solve from W = 0 is damped.
       std::vector<double> dw;
-      checkpoint("rpd");
-      evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
+      newton(kFirstSolveTolerance, kFirstSolveIterations);
       for (rounds = 0; rounds < opt.max_rounds;) {
         note_regularity();
         current_phase = "positions";
@@ -404,18 +408,19 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
         checkpoint("rpd");
         evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
         if (*std::min_element(rpd.mass.begin(), rpd.mass.end()) <= 0) {
-          // The combined step emptied a cell: drop its weight update and, if that is not
-          // enough, fall back to a damped solve from W = 0.
+          // The combined step emptied a cell: drop its weight update.
+          ++round_fallbacks;
           weights = w_prev;
           checkpoint("rpd");
           evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
-          if (*std::min_element(rpd.mass.begin(), rpd.mass.end()) <= 0) {
-            std::fill(weights.begin(), weights.end(), 0.0);
-            rpd = RpdResult();
-            t_weights += since(te);
-            newton(std::max(opt.tolerance, kRoundTolerance));
-            continue;
-          }
+        }
+        if (*std::min_element(rpd.mass.begin(), rpd.mass.end()) <= 0) {
+          ++round_resets;  // last resort: a damped solve from W = 0 (every cell non-empty)
+          std::fill(weights.begin(), weights.end(), 0.0);
+          rpd = RpdResult();
+          t_weights += since(te);
+          newton(kFirstSolveTolerance, kFirstSolveIterations);
+          continue;
         }
         t_weights += since(te);
       }
@@ -501,7 +506,8 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
   std::ostringstream js;
   js << "{\"n\": " << n << ", \"groups\": " << K << ", \"warm_start\": " << (warm ? "true" : "false")
      << ", \"rounds\": " << rounds << ", \"newton_iterations\": " << newton_iterations
-     << ", \"rpd_evaluations\": " << evaluations << ", \"final_solve_evaluations\": " << final_evals << ", \"component_merges\": " << merges
+     << ", \"rpd_evaluations\": " << evaluations << ", \"final_solve_evaluations\": " << final_evals << ", \"component_merges\": " << merges << ", \"round_fallbacks\": " << round_fallbacks
+     << ", \"round_resets\": " << round_resets << ", \"init_evaluations\": " << init_evals
      << ", \"time_seconds\": {\"init\": " << fmt(t_init) << ", \"weights\": " << fmt(t_weights)
      << ", \"weights_rpd\": " << fmt(t_rpd_newton)
      << ", \"weights_linear_solve\": " << fmt(t_solve) << ", \"positions\": " << fmt(t_positions) << ", \"randomness\": " << fmt(t_random)

@@ -28,7 +28,7 @@ struct SamplerOptions {
   double tolerance = 1e-4;       // max relative capacity error of the result
   int max_rounds = 12;           // interleaved (weights, positions) rounds
   int max_newton_iterations = 100;
-  int lloyd_init_steps = 4;
+  int lloyd_init_steps = 3;
   bool randomness = true;
   bool warm_start_weights = true;  // keep the weights between rounds (the paper resets them)
   ProgressFn progress;
