@@ -128,9 +128,9 @@ typedef struct capscatter_sampler_options {
   int32_t threads;               /* 0 = all cores */
   uint64_t seed;                 /* RNG seed for initialization and randomness improvement */
   double tolerance;              /* max relative capacity error |m_i - t_i| / t_i; default 1e-4 */
-  int32_t max_rounds;            /* outer rounds of (weights, positions); default 40 */
+  int32_t max_rounds;            /* outer rounds of (weights, positions); default 12 */
   int32_t max_newton_iterations; /* per weight optimization; default 100 */
-  int32_t lloyd_init_steps;      /* Lloyd steps after random initialization; default 4 */
+  int32_t lloyd_init_steps;      /* Lloyd steps after random initialization; default 3 */
   int32_t randomness;            /* non-zero: randomness improvement (paper 4.4); default 1 */
   int32_t warm_start_weights;    /* non-zero: keep weights between rounds; default 1 */
   capscatter_progress_fn progress; /* may be NULL */
