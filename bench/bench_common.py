@@ -210,3 +210,22 @@ def save_json(path, data):
     with open(tmp, "w") as f:
         json.dump(data, f, indent=1, sort_keys=True)
     os.replace(tmp, path)
+
+
+def quality_results():
+    """All quality records of bench/results/quality_quick.json and quality_full.json (the full
+    run's record wins for the same mesh, density, n and method), and the runs they came from."""
+    merged, runs = {}, []
+    for name in ("quality_quick.json", "quality_full.json"):
+        p = os.path.join(RESULTS, name)
+        if not os.path.exists(p):
+            continue
+        with open(p) as f:
+            d = json.load(f)
+        runs.append(dict(file=name, machine=d.get("machine"), commit=d.get("commit"), command=d.get("command"),
+                         lloyd_iterations=d.get("lloyd_iterations")))
+        for r in d["records"]:
+            merged[(r["mesh"], r["density"], r["n"], r["method"])] = r
+    order = {"elk": 0, "bunny00": 1, "armadillo": 2, "fandisk": 3}
+    recs = sorted(merged.values(), key=lambda r: (order.get(r["mesh"], 9), r["mesh"], r["density"] != "uniform", r["n"]))
+    return recs, runs

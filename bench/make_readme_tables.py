@@ -59,12 +59,12 @@ def headline(q, mesh="bunny00", n=10000):
     return out
 
 
-def quality_tables(q):
+def quality_tables(recs, runs):
     out = []
-    recs = q["records"]
-    out.append(f"Quality and speed against peers (`{q.get('command', 'bench/run_all.sh')}`, commit "
-               f"`{q.get('commit', '?')}`, seed {recs[0]['seed'] if recs else '?'}; Lloyd: "
-               f"{q.get('lloyd_iterations', '?')} iterations). Capacity errors are those of the "
+    q = {"records": recs}
+    src = "; ".join(f"`{r['command']}` at commit `{r['commit']}`" for r in runs)
+    out.append(f"Quality and speed against peers ({src}; seed {recs[0]['seed'] if recs else '?'}; Lloyd: "
+               f"{runs[0].get('lloyd_iterations', '?')} iterations). Capacity errors are those of the "
                "restricted power cells (weights of our samples; Voronoi cells for the peers) against "
                "equal targets; time is the method's own computation (ours: the whole `capscatter "
                "sample` process; Blender: one node-tree evaluation, after tuning its parameter to "
@@ -134,13 +134,13 @@ def spectral_table(s):
 
 def block():
     lines = [BEGIN, ""]
-    q = load("quality_full.json") or load("quality_quick.json")
-    machines = {x["machine"] for x in (q, load("rpd.json"), load("spectral.json")) if x}
+    recs, runs = bc.quality_results()
+    machines = {x["machine"] for x in (load("rpd.json"), load("spectral.json")) if x} | {r["machine"] for r in runs}
     lines.append("Machine: " + "; ".join(sorted(machines)) + ". Regenerate everything with "
                  "`bench/run_all.sh` (quick) or `bench/run_all.sh --full`.")
     lines.append("")
-    if q:
-        lines += quality_tables(q)
+    if recs:
+        lines += quality_tables(recs, runs)
         for png, cap in (("capacity_variance.png", "capacity variance vs n"), ("time.png", "time vs n"),
                          ("capacity_error.png", "per-sample cell capacity error")):
             if os.path.exists(os.path.join(bc.RESULTS, png)):

@@ -76,9 +76,12 @@ def main():
     ap.add_argument("--mesh", default="bunny00")
     ap.add_argument("--n", type=int, default=10000)
     args = ap.parse_args()
-    with open(args.input or pq.default_input()) as f:
-        data = json.load(f)
-    recs = [r for r in data["records"] if r["mesh"] == args.mesh and r["n"] == args.n
+    if args.input:
+        with open(args.input) as f:
+            allrecs = json.load(f)["records"]
+    else:
+        allrecs = bc.quality_results()[0]
+    recs = [r for r in allrecs if r["mesh"] == args.mesh and r["n"] == args.n
             and r["density"] == "uniform" and "samples" in r]
     if not recs:
         raise SystemExit(f"pcf: no uniform {args.mesh} n={args.n} results in the quality JSON")

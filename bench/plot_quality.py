@@ -26,14 +26,6 @@ LABELS = {"ours": "ours", "ours_norandom": "ours, no randomness", "random": "ran
           "blender_poisson": "Blender GN Poisson disk"}
 
 
-def default_input():
-    for name in ("quality_full.json", "quality_quick.json"):
-        p = os.path.join(bc.RESULTS, name)
-        if os.path.exists(p):
-            return p
-    raise SystemExit("plot_quality: no bench/results/quality_*.json (run bench/run_all.sh)")
-
-
 def ok(records):
     return [r for r in records if "metrics" in r]
 
@@ -133,9 +125,13 @@ def main():
     args = ap.parse_args()
     import matplotlib
     matplotlib.use("Agg")
-    with open(args.input or default_input()) as f:
-        data = json.load(f)
-    recs = ok(data["records"])
+    if args.input:
+        with open(args.input) as f:
+            recs = ok(json.load(f)["records"])
+    else:
+        recs = ok(bc.quality_results()[0])
+        if not recs:
+            raise SystemExit("plot_quality: no bench/results/quality_*.json (run bench/run_all.sh)")
     plot_variance(recs, os.path.join(bc.RESULTS, "capacity_variance.png"))
     plot_time(recs, os.path.join(bc.RESULTS, "time.png"))
     plot_error_picture(recs, os.path.join(bc.RESULTS, "capacity_error.png"), args.picture_mesh, args.picture_n)

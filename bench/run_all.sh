@@ -4,7 +4,10 @@
 #   bench/run_all.sh            quick set (a few minutes): elk + bunny00, n = 1K and 10K
 #   bench/run_all.sh --full     elk, bunny00, armadillo, fandisk; n = 1K .. 100K (long)
 #   bench/run_all.sh --methods ours,random     only these methods (others' results are kept)
+#   bench/run_all.sh --full --meshes bunny00 --counts 1000,100000   a subset of the full set
 #   bench/run_all.sh --readme   also rewrite the README block between the BENCH markers
+# Quality results of the quick and the full set are kept in separate files and merged for the
+# tables and plots (the full run's record wins for the same mesh, density, n and method).
 #
 # Needs the build (build/bin/capscatter, build/lib/libcapscatter.so; CAPSCATTER_BUILD overrides),
 # /usr/bin/python3 with numpy and matplotlib, and blender for the Blender peers. Each part runs
@@ -19,9 +22,11 @@ readme=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --full) full=(--full) ;;
-    --methods) methods=(--methods "$2"); shift ;;
+    --methods) methods+=(--methods "$2"); shift ;;
+    --meshes) methods+=(--meshes "$2"); shift ;;
+    --counts) methods+=(--counts "$2"); shift ;;
     --readme) readme=1 ;;
-    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
     *) echo "run_all.sh: unknown option $1" >&2; exit 2 ;;
   esac
   shift

@@ -103,11 +103,12 @@ def main():
     commit = subprocess.run(["git", "-C", bc.REPO, "rev-parse", "--short", "HEAD"], capture_output=True,
                             text=True).stdout.strip()
     records, failures = [], []
-    # keep earlier records of methods not rerun (so one method can be rerun alone)
+    # keep earlier records this run does not redo (so one method or mesh can be rerun alone)
     if os.path.exists(out_path):
         with open(out_path) as f:
             old = json.load(f)
-        records = [r for r in old.get("records", []) if r["method"] not in methods]
+        records = [r for r in old.get("records", [])
+                   if not (r["method"] in methods and r["mesh"] in meshes and r["n"] in counts)]
     for mesh in meshes:
         for density in ("uniform", "painted"):
             case = bc.Case(mesh, density)
@@ -115,7 +116,7 @@ def main():
                 for method in methods:
                     t0 = time.perf_counter()
                     base = dict(mesh=mesh, density=density, n=n, method=method, seed=args.seed,
-                                triangles=int(len(case.F)))
+                                triangles=int(len(case.F)), commit=commit)
                     try:
                         rec, samples = run_method(method, case, n, args.seed, work)
                         m = bc.metrics(case, samples)
@@ -134,7 +135,7 @@ def main():
                     records.append(base)
                     bc.save_json(out_path, dict(machine=bc.machine(), commit=commit, mode=mode,
                                                 lloyd_iterations=LLOYD_ITERATIONS, records=records,
-                                                command="bench/run_all.sh" + (" --full" if args.full else "")))
+                                                command=" ".join(["bench/run_quality.py", *sys.argv[1:]])))
     if failures:
         print("\nrun_quality: FAILED runs:\n  " + "\n  ".join(failures), file=sys.stderr)
         sys.exit(1)
