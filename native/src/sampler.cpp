@@ -52,6 +52,7 @@ double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock:
 constexpr double kRoundTolerance = 5e-2;      // Newton tolerance of the fallback/paper-schedule solves
 constexpr double kFirstSolveTolerance = 0.2;  // damped solve before the combined rounds...
 constexpr int kFirstSolveIterations = 3;      // ...capped: the rounds finish the job
+constexpr double kFinalToleranceFactor = 0.5;  // final solve target / requested tolerance
 constexpr double kRoundMoveStop = 0.02;       // stop rounds: RMS move < this * spacing
 constexpr double kNoiseSigma = 0.3;           // randomness: Gaussian sigma / local spacing
 constexpr double kNoiseSeparation = 0.7;      // randomness: min distance / local spacing
@@ -481,7 +482,9 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
     t_random += since(tr);
   }
   const int evals_before_final = evaluations;
-  const WeightSolverStats fin = newton(opt.tolerance);
+  // Half the requested tolerance: an independent evaluation of the same diagram differs in
+  // rounding, and a result sitting at 0.99 tolerance must not fail it.
+  const WeightSolverStats fin = newton(kFinalToleranceFactor * opt.tolerance);
   const int final_evals = evaluations - evals_before_final;
   if (!fin.converged)
     fail(CAPSCATTER_ERROR_NOT_CONVERGED, "weight optimization stopped at max relative capacity error " +
