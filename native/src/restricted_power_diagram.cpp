@@ -19,6 +19,8 @@
 //    triangulation slot of the bisector that produced it. Points on a bisector belong to both
 //    sides; an edge exactly on it (constructed inputs: lattices on grids) is labelled with it, so
 //    the boundary, the valence and the Hessian term are seen from each side's own triangle.
+//  * Polygons are kept relative to x_i: the half-space test is then 2 q.d > offset, and the
+//    moment is integrated for q and shifted by m_i x_i, which loses no digits far from the origin.
 //  * Integrals are closed form over a fan of the clipped polygon, with rho linear:
 //        mass    = A (r0 + r1 + r2) / 3
 //        moment  = A / 12 [ (2 r0 + r1 + r2) p0 + (r0 + 2 r1 + r2) p1 + (r0 + r1 + 2 r2) p2 ]
@@ -52,8 +54,9 @@ namespace {
 
 constexpr int64_t kTrianglesPerChunk = 512;
 
-// A vertex of a polygon being clipped. `label` names the edge from this vertex to the next one:
-// < 0 for a piece of the triangle's own boundary, else the adjacency slot of the bisector.
+// A vertex of a polygon being clipped, relative to the site x_i of the cell (q = p - x_i).
+// `label` names the edge from this vertex to the next one: < 0 for a piece of the triangle's own
+// boundary, else the adjacency slot of the bisector.
 struct ClipVertex {
   Vec3 p;
   double rho;
@@ -85,17 +88,18 @@ struct ThreadScratch {
 
 inline double power(const Vec3& p, const Vec3& x, double w) { return norm2(p - x) - w; }
 
-// Clip `poly` by h_ij (slot s); result in `out`. f(p) = 2 (p - x_i).d - |d|^2 - w_i + w_j <= 0.
+// Clip `poly` (relative to x_i) by h_ij (slot s); result in `out`.
+// f(q) = 2 q.d - |d|^2 - w_i + w_j <= 0 with q = p - x_i, d = x_j - x_i.
 inline void clip_by_bisector(const std::vector<ClipVertex>& poly, std::vector<ClipVertex>& out,
-                             const Vec3& xi, const Vec3& d, double offset, int32_t slot) {
+                             const Vec3& d, double offset, int32_t slot) {
   out.clear();
   const size_t n = poly.size();
   double f_first = 0, f_prev = 0;
   for (size_t k = 0; k < n; ++k) {
     const ClipVertex& P = poly[k];
-    const double fP = k == 0 ? (f_first = 2 * dot(P.p - xi, d) - offset) : f_prev;
+    const double fP = k == 0 ? (f_first = 2 * dot(P.p, d) - offset) : f_prev;
     const ClipVertex& Q = poly[k + 1 == n ? 0 : k + 1];
-    const double fQ = k + 1 == n ? f_first : 2 * dot(Q.p - xi, d) - offset;
+    const double fQ = k + 1 == n ? f_first : 2 * dot(Q.p, d) - offset;
     f_prev = fQ;
     if (fP <= 0) {
       // An edge lying exactly on the bisector (e.g. a mesh edge on a lattice's bisector) is
@@ -227,6 +231,10 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
       const Vec3& nrm = mesh.face_normal[f];
       const Vec3 centroid =
           (1.0 / 3.0) * (mesh.vertices[tri[0]] + mesh.vertices[tri[1]] + mesh.vertices[tri[2]]);
+      double bounding_radius = 0;  // of the sphere about the centroid holding the triangle
+      for (int v = 0; v < 3; ++v)
+        bounding_radius = std::max(bounding_radius, norm(mesh.vertices[tri[v]] - centroid));
+      bounding_radius *= 1 + 1e-12;
       hint = owner_of(centroid, hint < 0 ? morton_start(centroid) : hint);
       const int64_t stamp = k + 1;
       S.queue.clear();
@@ -238,13 +246,14 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
         const double wi = weight(i);
         S.poly.clear();
         for (int v = 0; v < 3; ++v)
-          S.poly.push_back({mesh.vertices[tri[v]], mesh.density[tri[v]], -1 - v});
+          S.poly.push_back({mesh.vertices[tri[v]] - xi, mesh.density[tri[v]], -1 - v});
+        const Vec3 centre = centroid - xi;
         // Security radius (as in Levy's kNN-based Voronoi cells): the polygon lies within R of
         // x_i, so neighbour j can only cut it if 2 R |d| >= |d|^2 + w_i - w_j. With neighbours
         // by increasing |d| and w_j <= w_max, no later neighbour can cut once
         // |d| > R + sqrt(R^2 + w_max - w_i).
         double radius2 = 0;
-        for (const ClipVertex& v : S.poly) radius2 = std::max(radius2, norm2(v.p - xi));
+        for (const ClipVertex& v : S.poly) radius2 = std::max(radius2, norm2(v.p));
         const double slack = std::max(0.0, max_neighbour_weight[i] - wi);
         double reach = std::sqrt(radius2) + std::sqrt(radius2 + slack);
         for (int32_t s = adj_offset[i]; s < adj_offset[i + 1] && S.poly.size() >= 3; ++s) {
@@ -253,18 +262,20 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
           const int32_t j = adj_index[slot];
           const Vec3 d = sites[j] - xi;
           const double offset = norm2(d) + wi - weight(j);
-          // Quick reject: every vertex strictly inside the half-space, nothing to clip or label.
+          // Quick rejects: the triangle's bounding sphere, then every vertex, strictly inside
+          // the half-space: nothing to clip or label.
+          if (2 * dot(centre, d) + 2 * bounding_radius * clip_distance[s] - offset < 0) continue;
           bool all_inside = true;
           for (const ClipVertex& v : S.poly)
-            if (2 * dot(v.p - xi, d) - offset >= 0) {
+            if (2 * dot(v.p, d) - offset >= 0) {
               all_inside = false;
               break;
             }
           if (all_inside) continue;
-          clip_by_bisector(S.poly, S.next, xi, d, offset, slot);
+          clip_by_bisector(S.poly, S.next, d, offset, slot);
           S.poly.swap(S.next);
           radius2 = 0;
-          for (const ClipVertex& v : S.poly) radius2 = std::max(radius2, norm2(v.p - xi));
+          for (const ClipVertex& v : S.poly) radius2 = std::max(radius2, norm2(v.p));
           reach = std::sqrt(radius2) + std::sqrt(radius2 + slack);
         }
         if (S.poly.size() < 3) continue;
@@ -284,9 +295,9 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
                                            (v0.rho + 2 * v1.rho + v2.rho) * v1.p +
                                            (v0.rho + v1.rho + 2 * v2.rho) * v2.p);
           if (want_energy)
-            piece.energy += energy_of_triangle(area, v0.p - xi, v1.p - xi, v2.p - xi, v0.rho,
-                                               v1.rho, v2.rho);
+            piece.energy += energy_of_triangle(area, v0.p, v1.p, v2.p, v0.rho, v1.rho, v2.rho);
         }
+        piece.moment += piece.mass * xi;  // the fan integrated q = p - x_i
         // A piece of zero area (the cell touches t along an edge or at a point) has no boundary
         // of its own: record nothing, but still flood through it (it may be the start cell).
         const bool has_area = piece_area > 0;
