@@ -7,7 +7,7 @@
 //    and the next evaluation checks the new state. alpha is a trust region: a power bisector
 //    moves by (dw_i - dw_j) / (2 |x_i - x_j|), kept below a quarter of the site distance, so no
 //    cell collapses (if one does anyway, the weight update is dropped, and if that is not
-//    enough a damped solve restarts from W = 0). Exact capacities come from the damped
+//    enough the rounds continue from W = 0). Exact capacities come from the damped
 //    Newton (weight_solver.h) at the end only. Keeping W between rounds instead of the paper's
 //    reset to 0 is what makes one evaluation per round enough (the reset schedule is kept
 //    behind warm_start_weights = 0 for comparison).
@@ -21,10 +21,14 @@
 //    Gaussian of 0.3 local spacings, rejecting moves closer than 0.7 local spacings to another
 //    sample (this keeps delta_min), then Newton restores exact capacities without moving the
 //    samples (a Lloyd step would recrystallize them).
-//  * Warm start: the cells of the previous layout are evaluated with the previous weights;
-//    only samples whose relative capacity error exceeds 1% (and their one-ring) get one
-//    combined round (Lloyd move + trusted Newton direction), then the final Newton. Everything
-//    else keeps its position exactly; the randomness improvement is not re-applied.
+//  * Warm start: the cells of the previous layout are evaluated with the previous weights. If
+//    every cell is within 10% of its new target (a touch-up of the density; relative to the
+//    median error), the weights alone
+//    absorb the change: no sample moves and the final Newton starts from that evaluation (about
+//    3 evaluations instead of about 20). Otherwise the samples whose error exceeds 1% (and
+//    their one-ring; errors are taken relative to their median, since a change of the total
+//    mass rescales all targets alike) get three combined rounds (Lloyd move + trusted Newton direction) before
+//    the final Newton; the rest stay exactly in place. Randomness is not re-applied.
 //  * Determinism: all random draws happen sequentially from seeded streams; parallel parts
 //    (RPD, projection, Lloyd) write per-site outputs only.
 #include "sampler.h"
@@ -56,7 +60,9 @@ constexpr double kFinalToleranceFactor = 0.5;  // final solve target / requested
 constexpr double kRoundMoveStop = 0.02;       // stop rounds: RMS move < this * spacing
 constexpr double kNoiseSigma = 0.3;           // randomness: Gaussian sigma / local spacing
 constexpr double kNoiseSeparation = 0.7;      // randomness: min distance / local spacing
-constexpr double kWarmErrorThreshold = 1e-2;  // warm start: relax cells off by more than this
+constexpr double kWarmKeepLayout = 0.1;       // warm start: weights only below this max error
+constexpr double kWarmErrorThreshold = 1e-2;  // warm start: else relax cells off by more than this
+constexpr int kWarmRounds = 3;
 
 // Connected components of the massive triangles (sharing a vertex) with per-component mass CDF.
 struct MeshComponents {
@@ -416,12 +422,18 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
           evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
         }
         if (*std::min_element(rpd.mass.begin(), rpd.mass.end()) <= 0) {
-          ++round_resets;  // last resort: a damped solve from W = 0 (every cell non-empty)
+          // Last resort: W = 0 (every site on S owns a neighbourhood of itself); the trusted
+          // rounds grow the weights back.
+          ++round_resets;
           std::fill(weights.begin(), weights.end(), 0.0);
-          rpd = RpdResult();
-          t_weights += since(te);
-          newton(kFirstSolveTolerance, kFirstSolveIterations);
-          continue;
+          checkpoint("rpd");
+          evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
+          if (*std::min_element(rpd.mass.begin(), rpd.mass.end()) <= 0) {
+            rpd = RpdResult();
+            t_weights += since(te);
+            newton(kFirstSolveTolerance, kFirstSolveIterations);  // separates duplicates
+            continue;
+          }
         }
         t_weights += since(te);
       }
@@ -431,19 +443,35 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
     checkpoint("rpd");
     evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
     if (*std::min_element(rpd.mass.begin(), rpd.mass.end()) > 0) {
+      // A small edit (every cell within kWarmKeepLayout of its new target) is absorbed by the
+      // weights alone: the layout stays exactly in place and the final Newton starts from this
+      // very evaluation. A larger edit relaxes the affected samples (error above
+      // kWarmErrorThreshold, and their one-ring) with kWarmRounds combined rounds.
+      // Errors are measured against their median: a change of the total mass rescales every
+      // target alike, which the weights absorb without any move.
+      std::vector<double> err(n);
+      for (int32_t i = 0; i < n; ++i) err[i] = rpd.mass[i] / targets[i] - 1;
+      std::vector<double> sorted = err;
+      std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
+      const double median = sorted[n / 2];
+      double start_error = 0;
+      for (int32_t i = 0; i < n; ++i) start_error = std::max(start_error, std::abs(err[i] - median));
       std::vector<uint8_t> mask(n, 0);
-      for (int32_t i = 0; i < n; ++i)
-        if (std::abs(rpd.mass[i] - targets[i]) > kWarmErrorThreshold * targets[i]) {
-          mask[i] = 1;
-        }
+      if (start_error > kWarmKeepLayout)
+        for (int32_t i = 0; i < n; ++i)
+          if (std::abs(err[i] - median) > kWarmErrorThreshold) mask[i] = 1;
       std::vector<uint8_t> ring = mask;
       for (int32_t i = 0; i < n; ++i)
         if (mask[i])
           for (int32_t s = rpd.adj_offset[i]; s < rpd.adj_offset[i + 1]; ++s)
             if (rpd.boundary_length[s] > 0) ring[rpd.adj_index[s]] = 1;
       warm_relaxed = (int32_t)std::count(ring.begin(), ring.end(), 1);
-      // One combined round (as in the cold schedule) restricted to the affected samples.
-      if (warm_relaxed > 0 && opt.max_rounds > 0) {
+      for (int r = 0; warm_relaxed > 0 && r < kWarmRounds && r < opt.max_rounds; ++r) {
+        if (rpd.n != n) {
+          checkpoint("rpd");
+          evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
+          if (*std::min_element(rpd.mass.begin(), rpd.mass.end()) <= 0) { rpd = RpdResult(); break; }
+        }
         const std::vector<double> dw = trusted_newton_direction(rpd, targets, points);
         lloyd(&ring);
         for (int32_t i = 0; i < n; ++i) weights[i] += dw[i];

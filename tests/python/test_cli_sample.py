@@ -236,6 +236,28 @@ def test_warm_start_after_density_edit(tmp_path):
     assert (np.abs(m - sb["capacity"]) / sb["capacity"]).max() <= 1e-4
 
 
+def test_warm_start_after_large_density_edit_relaxes_the_affected_samples(tmp_path):
+    V, F = icosphere(4)
+    cols = [("x", "double", V[:, 0]), ("y", "double", V[:, 1]), ("z", "double", V[:, 2])]
+    base, edit = tmp_path / "base.ply", tmp_path / "edit.ply"
+    ref.write_ply_points(str(base), cols + [("density", "double", np.ones(len(V)))], faces=F)
+    ref.write_ply_points(str(edit), cols + [("density", "double", np.where(V[:, 2] > 0.7, 3.0, 1.0))], faces=F)
+    a, b = tmp_path / "a.ply", tmp_path / "b.ply"
+    assert run("sample", base, "-n", 800, "--density", "density", "-o", a).returncode == 0
+    r = run("sample", edit, "--density", "density", "--init", a, "-o", b, "--stats", tmp_path / "s.json")
+    assert r.returncode == 0, r.stderr
+    import json
+    st = json.load(open(tmp_path / "s.json"))
+    assert st["warm_start"] and 0 < st["warm_relaxed_samples"] < 800
+    sa, sb = samples(a), samples(b)
+    Xa = np.stack([sa["x"], sa["y"], sa["z"]], 1)
+    Xb = np.stack([sb["x"], sb["y"], sb["z"]], 1)
+    moved = np.linalg.norm(Xa - Xb, axis=1) > 1e-12  # re-projection may touch the last bits
+    assert moved.sum() == st["warm_relaxed_samples"]  # exactly the relaxed samples moved
+    m = cells_masses(tmp_path, edit, b, ("--density", "density"))
+    assert (np.abs(m - sb["capacity"]) / sb["capacity"]).max() <= 1e-4
+
+
 def error_line(r):
     lines = r.stderr.strip().splitlines()
     return len(lines) == 1 and lines[0].startswith("capscatter sample: error: ")
