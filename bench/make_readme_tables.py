@@ -69,6 +69,12 @@ def quality_tables(recs, runs):
                "equal targets; time is the method's own computation (ours: the whole `capscatter "
                "sample` process; Blender: one node-tree evaluation, after tuning its parameter to "
                "the same count); peak memory is the process's maximum resident set.")
+    loads = [r["load_average"] for r in recs if "load_average" in r]
+    if loads:
+        out.append("")
+        out.append(f"The machine was shared while measuring: 1-minute load average {min(loads):.1f} to "
+                   f"{max(loads):.1f} on {os.cpu_count()} cores at the start of the runs (times of a "
+                   "quiet machine are lower).")
     out.append("")
     out += headline(q)
     out += ["<details><summary>All meshes, densities and counts</summary>", ""]
@@ -107,6 +113,10 @@ def rpd_table(r):
            "|---:|---:|---:|---:|"]
     for h in r["headline"]:
         out.append(f"| {h['n']} | {h['threads']} | {fmt_time(h['evaluate'])} | {fmt_time(h['full'])} |")
+    loads = [h["load_average"] for h in r["headline"] if "load_average" in h]
+    if loads:
+        out.append("")
+        out.append(f"(1-minute load average of the shared machine: {min(loads):.1f} to {max(loads):.1f}.)")
     out.append("")
     out.append("Scaling (all cores): " + ", ".join(f"{s['n']} sites {fmt_time(s['full'])}" for s in r["scaling_sites"])
                + "; 10K sites on " + ", ".join(f"{t['triangles']} triangles {fmt_time(t['full'])}"

@@ -126,7 +126,7 @@ def main():
         X = bc.sample_by_density(V, F, ones, n, rng)
         for threads in (0, 1):
             r = time_case(eng, X, threads, args.repeats)
-            r.update(n=n, threads=threads if threads else os.cpu_count())
+            r.update(n=n, threads=threads if threads else os.cpu_count(), load_average=os.getloadavg()[0])
             out["headline"].append(r)
             print(f"rpd bunny00 n={n:<7} threads={r['threads']}  evaluate {r['evaluate'] * 1e3:8.1f} ms  "
                   f"full (with Hessian) {r['full'] * 1e3:8.1f} ms", flush=True)

@@ -116,7 +116,8 @@ def main():
                 for method in methods:
                     t0 = time.perf_counter()
                     base = dict(mesh=mesh, density=density, n=n, method=method, seed=args.seed,
-                                triangles=int(len(case.F)), commit=commit)
+                                triangles=int(len(case.F)), commit=commit,
+                                load_average=os.getloadavg()[0])  # other jobs skew the times
                     try:
                         rec, samples = run_method(method, case, n, args.seed, work)
                         m = bc.metrics(case, samples)
