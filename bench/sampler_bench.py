@@ -195,10 +195,13 @@ def blue_noise_case(runner, mesh, V, F, n, tmp):
     p = os.path.join(tmp, "lloyd.xyz")
     write_xyz(p, plain_lloyd(runner, V, F, n, 30))
     out["plain_lloyd_30"] = quality(runner, mesh, p)
-    for label, extra in (("ours_no_randomness", ("--no-randomness",)), ("ours", ())):
+    for label, extra in (("ours_no_randomness", ("--no-randomness",)), ("ours", ()),
+                         ("ours_paper_weight_reset", ("--reset-weights",))):
         p = os.path.join(tmp, f"{label}.ply")
-        runner.sample(mesh, n, p, *extra)
+        wall, st = runner.sample(mesh, n, p, *extra)
         out[label] = quality(runner, mesh, p)
+        out[label].update({"library_seconds": st["time_seconds"]["total"], "rpd_evaluations": st["rpd_evaluations"],
+                           "rounds": st["rounds"]})
     return out
 
 

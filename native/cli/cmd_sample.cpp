@@ -35,6 +35,8 @@ const char* kHelp =
     "  --no-randomness   skip the randomness improvement (paper section 4.4)\n"
     "  --max-rounds R    cap on the interleaved (weights, positions) rounds (default 12;\n"
     "                    more rounds relax the layout further at one evaluation each)\n"
+    "  --reset-weights   the paper's schedule: weights reset to 0 and solved in every round\n"
+    "                    (slower; default keeps them between rounds)\n"
     "  --init PREV.ply   warm start from a previous OUT.ply (x y z, optional weight, group,\n"
     "                    capacity): only samples whose cells changed are relaxed. Without\n"
     "                    --groups, the groups and their relative capacities come from PREV.ply.\n"
@@ -88,6 +90,7 @@ int cmd_sample(int argc, char** argv) {
     double tolerance = -1;
     bool randomness = true;
     int64_t max_rounds = -1;
+    bool reset_weights = false;
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
       if (a == "-h" || a == "--help") {
@@ -119,6 +122,8 @@ int cmd_sample(int argc, char** argv) {
       } else if (a == "--max-rounds") {
         max_rounds = parse_int(a, flag_value(argc, argv, i));
         if (max_rounds < 0 || max_rounds > 10000) throw UsageError("--max-rounds must be in [0, 10000]");
+      } else if (a == "--reset-weights") {
+        reset_weights = true;
       } else if (a == "--init") {
         init_path = flag_value(argc, argv, i);
       } else if (a == "--stats") {
@@ -210,6 +215,7 @@ int cmd_sample(int argc, char** argv) {
     if (tolerance > 0) opt.tolerance = tolerance;
     opt.randomness = randomness ? 1 : 0;
     if (max_rounds >= 0) opt.max_rounds = static_cast<int32_t>(max_rounds);
+    if (reset_weights) opt.warm_start_weights = 0;
     capscatter_result* result = nullptr;
     check_status(capscatter_sample(mesh.mesh, static_cast<int32_t>(counts.size()), counts.data(), theta.data(),
                                    init_xyz.empty() ? nullptr : init_xyz.data(),

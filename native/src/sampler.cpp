@@ -7,7 +7,8 @@
 //    and the next evaluation checks the new state. alpha is a trust region: a power bisector
 //    moves by (dw_i - dw_j) / (2 |x_i - x_j|), kept below a quarter of the site distance, so no
 //    cell collapses (if one does anyway, the weight update is dropped, and if that is not
-//    enough the rounds continue from W = 0). Exact capacities come from the damped
+//    enough the rounds continue from W = 0). Before the first round, a damped Newton capped at
+//    3 iterations takes W from 0 to the right magnitude; exact capacities come from the damped
 //    Newton (weight_solver.h) at the end only. Keeping W between rounds instead of the paper's
 //    reset to 0 is what makes one evaluation per round enough (the reset schedule is kept
 //    behind warm_start_weights = 0 for comparison).
@@ -21,14 +22,14 @@
 //    Gaussian of 0.3 local spacings, rejecting moves closer than 0.7 local spacings to another
 //    sample (this keeps delta_min), then Newton restores exact capacities without moving the
 //    samples (a Lloyd step would recrystallize them).
-//  * Warm start: the cells of the previous layout are evaluated with the previous weights. If
-//    every cell is within 10% of its new target (a touch-up of the density; relative to the
-//    median error), the weights alone
-//    absorb the change: no sample moves and the final Newton starts from that evaluation (about
-//    3 evaluations instead of about 20). Otherwise the samples whose error exceeds 1% (and
-//    their one-ring; errors are taken relative to their median, since a change of the total
-//    mass rescales all targets alike) get three combined rounds (Lloyd move + trusted Newton direction) before
-//    the final Newton; the rest stay exactly in place. Randomness is not re-applied.
+//  * Warm start: the cells of the previous layout are evaluated with the previous weights and
+//    the relative errors taken against their median (a change of the total mass rescales all
+//    targets alike, which the weights absorb). If every cell is within 10% (a touch-up of the
+//    density), the weights alone absorb the change: no sample moves and the final Newton
+//    starts from that evaluation (about 4 evaluations instead of about 20). Otherwise the
+//    samples off by more than 1%, and their one-ring, get three combined rounds (Lloyd move +
+//    trusted Newton direction) before the final Newton; the others stay exactly in place.
+//    Randomness is not re-applied.
 //  * Determinism: all random draws happen sequentially from seeded streams; parallel parts
 //    (RPD, projection, Lloyd) write per-site outputs only.
 #include "sampler.h"
