@@ -225,7 +225,13 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
       if (accepted) ++stats.component_merges;
     } else {
       const auto t0 = std::chrono::steady_clock::now();
-      newton_direction(rpd, rhs, dw, std::min(1e-2, std::max(1e-10, 0.01 * stats.max_rel_error)));
+      // Forcing term: the inexact solve adds about forcing * e to the next error, next to the
+      // quadratic term ~e^2, so forcing = max(e, tolerance / (20 e)) (capped at 1e-2) costs no
+      // iteration: loose far away, where e^2 dominates, and near the end, where the step only
+      // has to go below the tolerance.
+      const double e = std::max(stats.max_rel_error, 1e-300);
+      const double forcing = std::min(1e-2, std::max(1e-10, std::max(e, 0.05 * options.tolerance / e)));
+      newton_direction(rpd, rhs, dw, forcing);
       stats.solve_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const double pnorm = std::sqrt(within2);
       // Start from twice the last accepted step: on strongly nonlinear states (thin parts of
