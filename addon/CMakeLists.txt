@@ -10,9 +10,14 @@ set(ADDON_ZIP ${ADDON_DIST}/capacity_scatter-${PROJECT_VERSION}.zip)
 file(GLOB ADDON_PY CONFIGURE_DEPENDS ${ADDON_SRC}/*.py)
 set(ADDON_FILES ${ADDON_PY} ${ADDON_SRC}/blender_manifest.toml)
 
+# Copy then rename: a Blender that has the old library loaded keeps its (unlinked) file instead
+# of seeing the mapped code rewritten under it (which crashes or hangs it).
 add_custom_target(addon_lib ALL
   COMMAND ${CMAKE_COMMAND} -E make_directory ${ADDON_SRC}/lib
-  COMMAND ${CMAKE_COMMAND} -E copy $<TARGET_FILE:capscatter> ${ADDON_SRC}/lib/
+  COMMAND ${CMAKE_COMMAND} -E copy $<TARGET_FILE:capscatter>
+          ${ADDON_SRC}/lib/$<TARGET_FILE_NAME:capscatter>.tmp
+  COMMAND ${CMAKE_COMMAND} -E rename ${ADDON_SRC}/lib/$<TARGET_FILE_NAME:capscatter>.tmp
+          ${ADDON_SRC}/lib/$<TARGET_FILE_NAME:capscatter>
   DEPENDS capscatter
   COMMENT "Copying libcapscatter into the add-on folder")
 
