@@ -95,7 +95,7 @@ PerturbStats perturb_samples(const SurfaceProjector& projector, const std::vecto
     const Vec3 t2 = cross(nrm, t1);
     for (int attempt = 0; attempt < 4; ++attempt) {
       const double a = rng.normal() * sigma[i], b = rng.normal() * sigma[i];
-      const SurfacePoint cand = projector.project(points[i].position + a * t1 + b * t2);
+      const SurfacePoint cand = projector.project(points[i].position + a * t1 + b * t2, points[i]);
       if (grid.any_within(cand.position, min_separation[i], i, points)) continue;
       grid.erase(i, points[i].position);
       points[i] = cand;

@@ -111,6 +111,17 @@ SurfacePoint SurfaceProjector::project(const Vec3& q) const {
   return at(f, u, v);
 }
 
+SurfacePoint SurfaceProjector::project(const Vec3& q, const SurfacePoint& hint) const {
+  if (hint.face < 0 || !(mesh_.face_mass[hint.face] > 0 && mesh_.face_area[hint.face] > 0)) return project(q);
+  const Point h(hint.position.x, hint.position.y, hint.position.z);
+  const auto hit = tree_->tree.closest_point_and_primitive(Point(q.x, q.y, q.z), std::make_pair(h, hint.face));
+  const int32_t f = hit.second;
+  const auto& t = mesh_.faces[f];
+  double u, v;
+  closest_point_on_triangle(q, mesh_.vertices[t[0]], mesh_.vertices[t[1]], mesh_.vertices[t[2]], u, v);
+  return at(f, u, v);
+}
+
 void SurfaceProjector::project_all(const std::vector<Vec3>& queries, int threads,
                                    std::vector<SurfacePoint>& out) const {
   out.resize(queries.size());

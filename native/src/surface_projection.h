@@ -33,6 +33,9 @@ class SurfaceProjector {
 
   // Closest point of the massive part of S to q (ties: CGAL's deterministic traversal order).
   SurfacePoint project(const Vec3& q) const;
+  // Same answer, with a point already on S near q as the starting bound of the tree search
+  // (a Lloyd target lies near its site, so this prunes most of the traversal).
+  SurfacePoint project(const Vec3& q, const SurfacePoint& hint) const;
   // The point at barycentric (u, v) of face f, with its normal (no search).
   SurfacePoint at(int32_t f, double u, double v) const;
   // Project many points in parallel (deterministic: each output depends only on its input).
