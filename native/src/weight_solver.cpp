@@ -140,7 +140,7 @@ void newton_direction(const RpdResult& rpd, const std::vector<double>& targets, 
   for (int32_t i = 0; i < n; ++i) { gsum[comp[i]] += targets[i] - rpd.mass[i]; ++cnt[comp[i]]; }
   Eigen::VectorXd rhs(n), x(n);
   for (int32_t i = 0; i < n; ++i) rhs[i] = targets[i] - rpd.mass[i] - gsum[comp[i]] / cnt[comp[i]];
-  newton_direction(rpd, rhs, x, 1e-3);
+  newton_direction(rpd, rhs, x, 1e-2);  // a round only needs the direction roughly
   dw.assign(x.data(), x.data() + n);
 }
 
