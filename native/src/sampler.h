@@ -49,7 +49,14 @@ struct SamplerResult {
   std::vector<double> targets;       // [n] target capacities t_i
   std::vector<double> masses;        // [n] achieved cell masses
   std::vector<int32_t> groups;       // [n]
-  std::string stats_json;            // run statistics (see sampler.cpp)
+  // Run statistics, one JSON object: n, groups, warm_start, rounds, newton_iterations,
+  // rpd_evaluations (init_evaluations, final_solve_evaluations), component_merges,
+  // round_fallbacks/round_resets (combined rounds that emptied a cell), time_seconds {init,
+  // weights (weights_rpd, weights_linear_solve), positions, randomness, total},
+  // max/rms_rel_capacity_error, empty_cells, hidden_sites, valence_histogram[16] (15 = ">= 15"),
+  // valence6_share_before_randomness, valence6_share, regular_samples, perturbed_samples,
+  // warm_relaxed_samples.
+  std::string stats_json;
 };
 
 // Largest number of samples accepted for a mesh (see the .cpp for the rule).
