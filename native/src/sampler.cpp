@@ -415,8 +415,10 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
         const auto te = Clock::now();
         checkpoint("rpd");
         evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
-        if (*std::min_element(rpd.mass.begin(), rpd.mass.end()) <= 0) {
-          // The combined step emptied a cell: drop its weight update.
+        // The combined step emptied a cell. After a large move (the first round after the solve
+        // from W = 0 moves sites by about half a spacing) the previous weights empty it too, so
+        // only small moves try them before the reset below.
+        if (*std::min_element(rpd.mass.begin(), rpd.mass.end()) <= 0 && s.rms_move < 0.1 * spacing) {
           ++round_fallbacks;
           weights = w_prev;
           checkpoint("rpd");
