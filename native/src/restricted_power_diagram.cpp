@@ -219,6 +219,7 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
     return s;
   });
   const bool want_energy = options.want_energy;
+  const bool want_hessian = options.want_hessian;
 
   parallel_chunks(n_tri, kTrianglesPerChunk, options.threads, [&](int64_t c, int64_t begin,
                                                                   int64_t end) {
@@ -312,10 +313,12 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
           const int32_t j = adj_index[a.label];
           const double length = norm(b.p - a.p);
           if (has_area && length > 0) {
-            const Vec3 d = sites[j] - xi;
-            const Vec3 d_t = d - dot(d, nrm) * nrm;
-            const double proj = norm(d_t);
-            const double coupling = proj > 0 ? length * 0.5 * (a.rho + b.rho) / (2 * proj) : 0.0;
+            double coupling = 0;
+            if (want_hessian) {
+              const Vec3 d = sites[j] - xi;
+              const double proj = norm(d - dot(d, nrm) * nrm);
+              if (proj > 0) coupling = length * 0.5 * (a.rho + b.rho) / (2 * proj);
+            }
             C.edges.push_back({a.label, coupling, length});
           }
           if (S.visited_by[j] != stamp) {
@@ -371,7 +374,6 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
     }
   }
   timer.lap("rpd: reduction");
-  if (!options.want_hessian) std::fill(out.coupling.begin(), out.coupling.end(), 0.0);
   out.adj_offset = std::move(pt.adj_offset);
   out.adj_index = std::move(pt.adj_index);
 }
