@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -30,6 +31,21 @@ struct MeshHandle {
   MeshHandle(const MeshHandle&) = delete;
   MeshHandle& operator=(const MeshHandle&) = delete;
 };
+
+// Run a subcommand's body: a UsageError prints "capscatter <name>: error: ..." and exits 2,
+// any other exception the same line and exits 1 (one line, never a crash).
+template <class Body>
+int run_command(const char* name, Body&& body) {
+  try {
+    return body();
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "capscatter %s: error: %s\n", name, e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "capscatter %s: error: %s\n", name, e.what());
+    return 1;
+  }
+}
 
 // Throw std::runtime_error(capscatter_last_error()) if status != OK.
 void check_status(int status);

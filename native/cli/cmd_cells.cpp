@@ -30,7 +30,7 @@ const char* kHelp =
 }  // namespace
 
 int cmd_cells(int argc, char** argv) {
-  try {
+  return run_command("cells", [&]() -> int {
     std::vector<std::string> positional;
     std::string output, density;
     int threads = 0;
@@ -96,13 +96,7 @@ int cmd_cells(int argc, char** argv) {
     cols[8].values.assign(valence.begin(), valence.end());
     write_ply_points(output, cols);
     return 0;
-  } catch (const UsageError& e) {
-    std::fprintf(stderr, "capscatter cells: error: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "capscatter cells: error: %s\n", e.what());
-    return 1;
-  }
+  });
 }
 
 }  // namespace capscatter_cli

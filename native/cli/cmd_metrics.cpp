@@ -106,7 +106,7 @@ std::string num(double v) {
 }  // namespace
 
 int cmd_metrics(int argc, char** argv) {
-  try {
+  return run_command("metrics", [&]() -> int {
     std::vector<std::string> positional;
     std::string density, cells;
     bool json = false;
@@ -218,13 +218,7 @@ int cmd_metrics(int argc, char** argv) {
       std::printf("\n");
     }
     return 0;
-  } catch (const UsageError& e) {
-    std::fprintf(stderr, "capscatter metrics: error: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "capscatter metrics: error: %s\n", e.what());
-    return 1;
-  }
+  });
 }
 
 }  // namespace capscatter_cli

@@ -81,7 +81,7 @@ std::vector<Group> parse_groups(const std::string& text) {
 }  // namespace
 
 int cmd_sample(int argc, char** argv) {
-  try {
+  return run_command("sample", [&]() -> int {
     std::vector<std::string> positional;
     std::string output, stats_path, density, init_path, groups_text;
     int64_t n = -1;
@@ -269,13 +269,7 @@ int cmd_sample(int argc, char** argv) {
       }
     }
     return 0;
-  } catch (const UsageError& e) {
-    std::fprintf(stderr, "capscatter sample: error: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "capscatter sample: error: %s\n", e.what());
-    return 1;
-  }
+  });
 }
 
 }  // namespace capscatter_cli
