@@ -213,13 +213,13 @@ def save_json(path, data):
 
 
 def quality_results():
-    """All quality records of bench/results/quality_quick.json and quality_full.json (the full
-    run's record wins for the same mesh, density, n and method), and the runs they came from."""
+    """All quality records of bench/results/quality_quick.json and quality_full.json (for the same
+    mesh, density, n and method, the record of the file written last wins), and the runs they
+    came from."""
     merged, runs = {}, []
-    for name in ("quality_quick.json", "quality_full.json"):
-        p = os.path.join(RESULTS, name)
-        if not os.path.exists(p):
-            continue
+    files = [os.path.join(RESULTS, n) for n in ("quality_quick.json", "quality_full.json")]
+    for p in sorted((f for f in files if os.path.exists(f)), key=os.path.getmtime):
+        name = os.path.basename(p)
         with open(p) as f:
             d = json.load(f)
         runs.append(dict(file=name, machine=d.get("machine"), commit=d.get("commit"), command=d.get("command"),

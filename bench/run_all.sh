@@ -7,7 +7,7 @@
 #   bench/run_all.sh --full --meshes bunny00 --counts 1000,100000   a subset of the full set
 #   bench/run_all.sh --readme   also rewrite the README block between the BENCH markers
 # Quality results of the quick and the full set are kept in separate files and merged for the
-# tables and plots (the full run's record wins for the same mesh, density, n and method).
+# tables and plots (for the same mesh, density, n and method the file written last wins).
 #
 # Needs the build (build/bin/capscatter, build/lib/libcapscatter.so; CAPSCATTER_BUILD overrides),
 # /usr/bin/python3 with numpy and matplotlib, and blender for the Blender peers. Each part runs
