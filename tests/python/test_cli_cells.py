@@ -3,55 +3,27 @@ rpd_reference.py (issue 2, acceptance 2, 4 and 6): random sites on real meshes (
 fandisk) and on a generated open, multi-component surface, with and without random weights, with
 a per-vertex density, hidden and far-away sites; bad input; thread-count independence.
 
-The CLI is $CAPSCATTER_BUILD/bin/capscatter (CAPSCATTER_BUILD defaults to <repo>/build)."""
+The CLI is $CAPSCATTER_BUILD/bin/capscatter (see cli_common.py)."""
 
 import os
-import subprocess
 import sys
-import tarfile
 
 import numpy as np
 import pytest
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, HERE)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import rpd_reference as ref  # noqa: E402
-
-REPO = os.path.dirname(os.path.dirname(HERE))
-BUILD = os.environ.get("CAPSCATTER_BUILD", os.path.join(REPO, "build"))
-CLI = os.path.join(BUILD, "bin", "capscatter")
-CGAL_DATA = "/usr/share/doc/libcgal-dev/data.tar.gz"
-
-
-def run(*args):
-    assert os.path.exists(CLI), f"{CLI} not built (set CAPSCATTER_BUILD)"
-    return subprocess.run([CLI, *map(str, args)], capture_output=True, text=True, timeout=300)
-
-
-def cgal_mesh(tmp_path_factory, name):
-    d = tmp_path_factory.mktemp("cgal")
-    with tarfile.open(CGAL_DATA) as t:
-        t.extract(f"data/meshes/{name}", d)
-    return str(d / "data" / "meshes" / name)
+from cli_common import cgal_mesh, run, surface_points, write_off  # noqa: E402
 
 
 @pytest.fixture(scope="module")
 def elk(tmp_path_factory):
-    return cgal_mesh(tmp_path_factory, "elk.off")
+    return cgal_mesh(tmp_path_factory.mktemp("cgal"), "elk.off")
 
 
 @pytest.fixture(scope="module")
 def fandisk(tmp_path_factory):
-    return cgal_mesh(tmp_path_factory, "fandisk.off")
-
-
-def write_off(path, V, F):
-    with open(path, "w") as f:
-        f.write(f"OFF\n{len(V)} {len(F)} 0\n")
-        for v in V:
-            f.write("%.17g %.17g %.17g\n" % tuple(v))
-        for t in F:
-            f.write("3 %d %d %d\n" % tuple(t))
+    return cgal_mesh(tmp_path_factory.mktemp("cgal"), "fandisk.off")
 
 
 def open_multi_component_mesh():
@@ -75,16 +47,6 @@ def open_multi_component_mesh():
     V = np.concatenate(Vs)
     F = np.concatenate(Fs + [np.array([[0, 1, 2]])])  # vertices 0, 1, 2 are collinear
     return V, F
-
-
-def surface_points(V, F, n, rng, offset=0.0):
-    a = ref._face_areas(V, F)
-    f = rng.choice(len(F), n, p=a / a.sum())
-    u, v = rng.random(n), rng.random(n)
-    flip = u + v > 1
-    u[flip], v[flip] = 1 - u[flip], 1 - v[flip]
-    P = V[F[f, 0]] * (1 - u - v)[:, None] + V[F[f, 1]] * u[:, None] + V[F[f, 2]] * v[:, None]
-    return P + offset * rng.standard_normal((n, 3))
 
 
 def run_cells(tmp_path, mesh, X, W, extra=(), tag="c"):

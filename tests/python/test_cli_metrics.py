@@ -3,56 +3,31 @@ evaluator rpd_reference.py, on point sets it has not seen: random sites on a rea
 elk, 3290 triangles) and on a generated open surface, with and without weights, targets and a
 per-vertex density, from our PLY and from plain `x y z` text.
 
-The CLI is $CAPSCATTER_BUILD/bin/capscatter (CAPSCATTER_BUILD defaults to <repo>/build)."""
+The CLI is $CAPSCATTER_BUILD/bin/capscatter (see cli_common.py)."""
 
 import json
 import math
 import os
-import subprocess
 import sys
-import tarfile
 
 import numpy as np
 import pytest
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, HERE)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import cli_common  # noqa: E402
 import rpd_reference as ref  # noqa: E402
-
-REPO = os.path.dirname(os.path.dirname(HERE))
-BUILD = os.environ.get("CAPSCATTER_BUILD", os.path.join(REPO, "build"))
-CLI = os.path.join(BUILD, "bin", "capscatter")
-CGAL_DATA = "/usr/share/doc/libcgal-dev/data.tar.gz"
+from cli_common import CLI, surface_points  # noqa: E402,F401
 
 
 def run(*args, check=True):
-    assert os.path.exists(CLI), f"{CLI} not built (set CAPSCATTER_BUILD)"
-    p = subprocess.run([CLI, *map(str, args)], capture_output=True, text=True, timeout=300)
-    if check and p.returncode != 0:
-        raise AssertionError(f"capscatter {' '.join(map(str, args))} failed: {p.stderr}")
-    return p
+    return cli_common.run(*args, check=check)
 
 
 @pytest.fixture(scope="module")
 def elk(tmp_path_factory):
-    d = tmp_path_factory.mktemp("cgal")
-    with tarfile.open(CGAL_DATA) as t:
-        t.extract("data/meshes/elk.off", d)
-    path = d / "data" / "meshes" / "elk.off"
-    V, F = ref.read_off(str(path))
-    return str(path), V, F
-
-
-def surface_points(V, F, n, rng, rho=None):
-    """n points on the mesh, uniform by area (or by mass when rho is given)."""
-    a = ref._face_areas(V, F)
-    if rho is not None:
-        a = a * rho[F].mean(axis=1)
-    t = rng.choice(len(F), n, p=a / a.sum())
-    u = rng.random((n, 2))
-    flip = u.sum(axis=1) > 1
-    u[flip] = 1 - u[flip]
-    return V[F[t, 0]] * (1 - u.sum(axis=1))[:, None] + V[F[t, 1]] * u[:, :1] + V[F[t, 2]] * u[:, 1:]
+    path = cli_common.cgal_mesh(tmp_path_factory.mktemp("cgal"), "elk.off")
+    V, F = ref.read_off(path)
+    return path, V, F
 
 
 def compare(cli_json, cells_ply, r, n):

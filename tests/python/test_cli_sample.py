@@ -6,25 +6,14 @@ The CLI is $CAPSCATTER_BUILD/bin/capscatter (CAPSCATTER_BUILD defaults to <repo>
 
 import ctypes as C
 import os
-import subprocess
 import sys
 
 import numpy as np
 import pytest
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, HERE)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import rpd_reference as ref  # noqa: E402
-
-REPO = os.path.dirname(os.path.dirname(HERE))
-BUILD = os.environ.get("CAPSCATTER_BUILD", os.path.join(REPO, "build"))
-CLI = os.path.join(BUILD, "bin", "capscatter")
-LIB = os.path.join(BUILD, "lib", "libcapscatter.so")
-
-
-def run(*args):
-    assert os.path.exists(CLI), f"{CLI} not built (set CAPSCATTER_BUILD)"
-    return subprocess.run([CLI, *map(str, args)], capture_output=True, text=True, timeout=300)
+from cli_common import LIB, run, write_off  # noqa: E402
 
 
 def icosphere(levels, radius=1.0, center=(0, 0, 0)):
@@ -50,15 +39,6 @@ def icosphere(levels, radius=1.0, center=(0, 0, 0)):
         F = G
     V = np.array([v / np.linalg.norm(v) for v in V]) * radius + np.asarray(center, float)
     return V, np.array(F)
-
-
-def write_off(path, V, F):
-    with open(path, "w") as f:
-        f.write(f"OFF\n{len(V)} {len(F)} 0\n")
-        for v in V:
-            f.write("%.17g %.17g %.17g\n" % tuple(v))
-        for t in F:
-            f.write(f"{len(t)} " + " ".join(map(str, t)) + "\n")
 
 
 def holed_grid(n=16, z_wave=0.2):
