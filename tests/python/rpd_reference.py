@@ -56,7 +56,6 @@ ASCII/binary PLY point reader/writer, so tests never depend on the C++ I/O code.
 from __future__ import annotations
 
 import math
-import struct
 import sys
 
 import numpy as np

@@ -6,7 +6,6 @@ per-vertex density, from our PLY and from plain `x y z` text.
 The CLI is $CAPSCATTER_BUILD/bin/capscatter (see cli_common.py)."""
 
 import json
-import math
 import os
 import sys
 
@@ -16,7 +15,7 @@ import pytest
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import cli_common  # noqa: E402
 import rpd_reference as ref  # noqa: E402
-from cli_common import CLI, surface_points  # noqa: E402,F401
+from cli_common import surface_points  # noqa: E402
 
 
 def run(*args, check=True):

@@ -6,7 +6,6 @@ import os
 import sys
 
 import numpy as np
-import pytest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import rpd_reference as ref  # noqa: E402
