@@ -117,7 +117,8 @@ def main():
                     t0 = time.perf_counter()
                     base = dict(mesh=mesh, density=density, n=n, method=method, seed=args.seed,
                                 triangles=int(len(case.F)), commit=commit,
-                                load_average=os.getloadavg()[0])  # other jobs skew the times
+                                load_average=os.getloadavg()[0],  # other jobs skew the times
+                                measured_at=time.strftime("%Y-%m-%d %H:%M:%S"))
                     try:
                         rec, samples = run_method(method, case, n, args.seed, work)
                         m = bc.metrics(case, samples)
