@@ -225,6 +225,7 @@ def quality_results():
         runs.append(dict(file=name, machine=d.get("machine"), commit=d.get("commit"), command=d.get("command"),
                          lloyd_iterations=d.get("lloyd_iterations")))
         for r in d["records"]:
+            r["_file"] = name
             merged[(r["mesh"], r["density"], r["n"], r["method"])] = r
     order = {"elk": 0, "bunny00": 1, "armadillo": 2, "fandisk": 3}
     recs = sorted(merged.values(), key=lambda r: (order.get(r["mesh"], 9), r["mesh"], r["density"] != "uniform", r["n"]))

@@ -62,7 +62,21 @@ def headline(q, mesh="bunny00", n=10000):
 def quality_tables(recs, runs):
     out = []
     q = {"records": recs}
-    src = "; ".join(f"`{r['command']}` at commit `{r['commit']}`" for r in runs)
+    parts = []
+    for run in runs:
+        mine = [r for r in recs if r.get("_file") == run["file"]]
+        if not mine:
+            continue
+        meshes = sorted({r["mesh"] for r in mine})
+        counts = sorted({r["n"] for r in mine})
+        commits = sorted({r.get("commit") or run["commit"] for r in mine})
+        if run["file"] == "quality_full.json":
+            cmd = f"bench/run_all.sh --full --meshes {','.join(meshes)} --counts {','.join(str(c) for c in counts)}"
+        else:
+            cmd = "bench/run_all.sh"
+        parts.append(f"{', '.join(meshes)} with n = {', '.join(str(c) for c in counts)}: "
+                     f"`{cmd}`, commit {', '.join('`' + c + '`' for c in commits)}")
+    src = "; ".join(parts)
     out.append(f"Quality and speed against peers ({src}; seed {recs[0]['seed'] if recs else '?'}; Lloyd: "
                f"{runs[0].get('lloyd_iterations', '?')} iterations). Capacity errors are those of the "
                "restricted power cells (weights of our samples; Voronoi cells for the peers) against "

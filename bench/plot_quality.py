@@ -1,7 +1,7 @@
 """plot_quality.py -- plots of bench/results/quality_*.json:
 
-  capacity_variance.png  relative capacity variance vs n, per density (the paper's Fig. 13),
-                         one line per method (geometric mean over the meshes)
+  capacity_variance.png  relative capacity variance vs n on bunny00, per density (the paper's
+                         Fig. 13), one line per method
   time.png               time vs n per method (bunny00)
   capacity_error.png     sampled points on a mesh coloured by their cell's relative capacity
                          error |m_i - t_i| / t_i (log colour scale, shared by all panels), for
@@ -30,12 +30,12 @@ def ok(records):
     return [r for r in records if "metrics" in r]
 
 
-def plot_variance(records, out):
+def plot_variance(records, out, mesh="bunny00"):
     import matplotlib.pyplot as plt
     fig, axs = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
     for ax, density in zip(axs, ("uniform", "painted")):
         for method in COLORS:
-            rs = [r for r in records if r["method"] == method and r["density"] == density]
+            rs = [r for r in records if r["method"] == method and r["density"] == density and r["mesh"] == mesh]
             ns = sorted({r["n"] for r in rs})
             if not ns:
                 continue
@@ -47,7 +47,7 @@ def plot_variance(records, out):
         ax.grid(True, which="both", lw=0.3)
     axs[0].set_ylabel("relative capacity variance\n(1/M) sqrt(mean (m_i - t_i)^2)")
     axs[0].legend(fontsize=7)
-    fig.suptitle("capacity variance vs n (geometric mean over meshes; paper Fig. 13)", fontsize=10)
+    fig.suptitle(f"capacity variance vs n on {mesh} (paper Fig. 13)", fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
 
