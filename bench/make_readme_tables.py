@@ -156,6 +156,33 @@ def spectral_table(s):
     return out
 
 
+def sampler_tables(sm):
+    """Full-pipeline timings, warm start and blue noise from bench/sampler_bench.py."""
+    lines = ["Full sampler pipeline (`bench/sampler_bench.py`: wall time of `capscatter sample`, default "
+             "tolerance 1e-4, best of the repeats):", "",
+             "| mesh | n | time | goal | RPD evaluations | worst cell rel. error | valence 6 |",
+             "|---|---:|---:|---:|---:|---:|---:|"]
+    goals = sm.get("targets_seconds", {})
+    for t in sm["timings"]:
+        goal = goals.get(f"{t['mesh']}/{t['n']}")
+        lines.append(f"| {t['mesh'].replace('.off', '')} | {t['n']} | {fmt_time(t['wall_seconds'])} | "
+                     f"{fmt_time(goal) if goal else ''} | {t['rpd_evaluations']} | "
+                     f"{t['max_rel_capacity_error']:.1e} | {100 * t['valence6_share']:.1f}% |")
+    lines.append("")
+    w = sm.get("warm_start")
+    if w:
+        lines += [f"Warm start (n = {w['n']}, density x1.05 on {100 * w['edited_area_fraction']:.0f}% of the "
+                  f"surface, re-run with `--init`): {fmt_time(w['warm_seconds'])} against "
+                  f"{fmt_time(w['cold_seconds_edited_mesh'])} cold (ratio {w['time_ratio']:.2f}, goal <= 0.25), "
+                  f"{w['warm_rpd_evaluations']} RPD evaluations; median displacement outside the edit "
+                  f"{w['median_displacement_outside_over_spacing']:.1e} spacings (goal < 0.1); worst cell "
+                  f"{w['max_rel_capacity_error']:.1e}.", ""]
+    if "machine" in sm and isinstance(sm["machine"], dict) and "load_average_at_start" in sm["machine"]:
+        la = sm["machine"]["load_average_at_start"][0]
+        lines += [f"(1-minute load average at the start of the sampler benchmark: {la:.1f}.)", ""]
+    return lines
+
+
 def block():
     lines = [BEGIN, ""]
     recs, runs = bc.quality_results()
@@ -180,6 +207,19 @@ def block():
         lines += spectral_table(s)
         if os.path.exists(os.path.join(bc.RESULTS, "spectral.png")):
             lines += ["![spectra](bench/results/spectral.png)", ""]
+    sm = load("sampler.json")
+    if sm:
+        lines += sampler_tables(sm)
+    ad = load("addon.json")
+    if ad:
+        sec = ad["seconds"]
+        lines += [f"Add-on overhead (`bench/addon_overhead.py`, Blender {ad['blender']}): the add-on's own Python "
+                  f"work around one {ad['samples']:,}-sample scatter on a {ad['surface_vertices']:,}-vertex "
+                  f"terrain (reading the mesh and a vertex-group density, writing the point object, building "
+                  f"the node tree) is {fmt_time(ad['addon_overhead_seconds'])} (target "
+                  f"{fmt_time(ad['target_seconds'])}); reading a CORNER color attribute instead takes "
+                  f"{fmt_time(sec['read_color_corner'])}. Not overhead: the native sampler itself, "
+                  f"{fmt_time(sec['native_sampler (not overhead)'])} for that scene.", ""]
     p = load("pcf.json")
     if p:
         lines += [f"On the surface ({p['mesh']}, n = {p['n']}, uniform; `bench/pcf.py`): pair correlation "

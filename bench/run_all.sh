@@ -52,6 +52,10 @@ step $py run_quality.py "${full[@]}" "${methods[@]}"
 step $py spectral.py $([ ${#full[@]} -gt 0 ] && echo --seeds 10)
 step $py plot_quality.py
 step $py pcf.py
+step $py sampler_bench.py $([ ${#full[@]} -gt 0 ] || echo --quick)
+if command -v blender >/dev/null; then
+  step blender -b --factory-startup --python-exit-code 1 -P "$here/addon_overhead.py"
+fi
 if [ $readme = 1 ]; then
   step $py make_readme_tables.py --readme "$repo/README.md"
 else
