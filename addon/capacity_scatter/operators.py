@@ -192,16 +192,20 @@ def remove_result(res):
         bpy.data.node_groups.remove(ng)
 
 
-class CAPSCATTER_OT_clear(bpy.types.Operator):
-    """Delete the scatter result (the point object and its node tree)"""
-    bl_idname = "capacity_scatter.clear"
-    bl_label = "Clear"
-    bl_options = {"REGISTER", "UNDO"}
+class _NeedsResult:
+    """Operators that act on an existing scatter result."""
 
     @classmethod
     def poll(cls, context):
         obj, res = _result_of(context)
         return res is not None
+
+
+class CAPSCATTER_OT_clear(_NeedsResult, bpy.types.Operator):
+    """Delete the scatter result (the point object and its node tree)"""
+    bl_idname = "capacity_scatter.clear"
+    bl_label = "Clear"
+    bl_options = {"REGISTER", "UNDO"}
 
     def execute(self, context):
         obj, res = _result_of(context)
@@ -210,17 +214,12 @@ class CAPSCATTER_OT_clear(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class CAPSCATTER_OT_make_real(bpy.types.Operator):
+class CAPSCATTER_OT_make_real(_NeedsResult, bpy.types.Operator):
     """Convert the instances into real objects (linked duplicates) and delete the point
     object. Slow and heavy for many instances"""
     bl_idname = "capacity_scatter.make_real"
     bl_label = "Make Real"
     bl_options = {"REGISTER", "UNDO"}
-
-    @classmethod
-    def poll(cls, context):
-        obj, res = _result_of(context)
-        return res is not None
 
     def execute(self, context):
         obj, res = _result_of(context)
@@ -309,12 +308,4 @@ class CAPSCATTER_OT_group_move(bpy.types.Operator):
 classes = (CAPSCATTER_OT_scatter, CAPSCATTER_OT_clear, CAPSCATTER_OT_make_real,
            CAPSCATTER_OT_group_add, CAPSCATTER_OT_group_remove, CAPSCATTER_OT_group_move)
 
-
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(classes)

@@ -163,12 +163,4 @@ def _wrap(text, width):
 
 classes = (CAPSCATTER_PT_scatter, CAPSCATTER_PT_groups, CAPSCATTER_PT_quality, CAPSCATTER_PT_run)
 
-
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(classes)

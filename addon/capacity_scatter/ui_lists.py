@@ -28,12 +28,4 @@ class CAPSCATTER_UL_groups(bpy.types.UIList):
 
 classes = (CAPSCATTER_UL_groups,)
 
-
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(classes)
