@@ -11,7 +11,8 @@
 //    incident cells, deduplicated by CGAL's per-vertex flags, so not thread-safe: it runs on
 //    one thread). Measured several times cheaper than CGAL's edge iterator (which circulates
 //    around every edge to pick a canonical cell) and than bucketing the 6 edges of every cell
-//    (32 MB of scattered writes at 100K sites). In dimension 2 the edge iterator is used.
+//    (32 MB of scattered writes at 100K sites). In dimensions 1 and 2 (collinear or coplanar
+//    sites) the edge iterator is used.
 #include "power_triangulation.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
@@ -117,7 +118,7 @@ PowerTriangulation build_power_triangulation(const std::vector<Vec3>& sites,
   }
 
   std::vector<std::pair<int32_t, int32_t>> edges;
-  if (rt.dimension() == 2) {
+  if (rt.dimension() >= 1) {  // 1 or 2: all sites collinear or coplanar
     edges.reserve(static_cast<size_t>(rt.number_of_finite_edges()) * 2);
     for (auto e = rt.finite_edges_begin(); e != rt.finite_edges_end(); ++e) {
       const int32_t a = e->first->vertex(e->second)->info().id;
@@ -125,13 +126,7 @@ PowerTriangulation build_power_triangulation(const std::vector<Vec3>& sites,
       edges.emplace_back(a, b);
       edges.emplace_back(b, a);
     }
-  } else {
-    // Dimension 0 or 1 (one site, or all sites collinear): every pair is a candidate neighbour;
-    // the clipping discards the redundant half-spaces.
-    for (int32_t a : alive)
-      for (int32_t b : alive)
-        if (a != b) edges.emplace_back(a, b);
-  }
+  }  // dimension 0: a single distinct site, no neighbours
   std::sort(edges.begin(), edges.end());
   edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
   for (const auto& e : edges) ++pt.adj_offset[e.first + 1];

@@ -114,6 +114,32 @@ TEST(Rpd, PlanarSquareMatches2DPowerDiagram) {
   }
 }
 
+TEST(Rpd, CollinearSitesMatch2DPowerDiagram) {
+  // All sites on one line: CGAL's triangulation has dimension 1; cells are slabs.
+  const SurfaceMesh m = build(grid_square(5));
+  std::vector<Vec3> x;
+  std::vector<double> w;
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> U(0.05, 0.95), W(-0.002, 0.002);
+  for (int i = 0; i < 40; ++i) {
+    const double t = U(rng);
+    x.emplace_back(t, 0.2 + 0.5 * t, 0.0);
+    w.push_back(W(rng));
+  }
+  const RpdResult r = rpd(m, x, w);
+  int nonempty = 0;
+  for (size_t i = 0; i < x.size(); ++i) {
+    const double ref = power_cell_in_square(x, w, i).area;
+    // Thin slabs (width ~1% of their length) lose about two digits in either evaluation.
+    EXPECT_NEAR(r.mass[i], ref, 1e-11 * ref) << "site " << i;
+    nonempty += ref > 0;
+  }
+  EXPECT_GT(nonempty, 20);
+  EXPECT_NEAR(sum(r.mass), 1.0, 1e-13);
+  const RpdResult one = rpd(m, {{0.3, 0.3, 0.0}}, {});  // dimension 0
+  EXPECT_NEAR(one.mass[0], 1.0, 1e-14);
+}
+
 TEST(Rpd, TotalMassWithDensityOnSphere) {
   const Arrays a = icosphere(3);
   std::vector<double> rho(a.nv());
