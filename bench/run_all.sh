@@ -52,7 +52,7 @@ step $py run_quality.py "${full[@]}" "${methods[@]}"
 step $py spectral.py $([ ${#full[@]} -gt 0 ] && echo --seeds 10)
 step $py plot_quality.py
 step $py pcf.py
-step $py sampler_bench.py $([ ${#full[@]} -gt 0 ] || echo --quick)
+step $py sampler_bench.py  # always whole: the README shows its 100K row
 if command -v blender >/dev/null; then
   step blender -b --factory-startup --python-exit-code 1 -P "$here/addon_overhead.py"
 fi
