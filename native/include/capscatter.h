@@ -108,7 +108,7 @@ CAPSCATTER_API int capscatter_rpd_evaluate(const capscatter_mesh* mesh, const do
                                            double* centroids, int32_t* valences, double* energy);
 
 /* Newton Hessian of the restricted cell masses with respect to the weights (paper, Appendix B,
- * Theorem 6), as the list of off-diagonal couplings c_ij = d m_i / d (-w_j) = d m_i / d w_i share:
+ * Theorem 6), as the list of off-diagonal couplings c_ij = -d m_i / d w_j (symmetric, >= 0):
  *   c_ij = sum over triangles t of (integral of density along the boundary piece of cells i, j
  *          in t) / (2 |x_j - x_i| projected onto the plane of t),   i < j, c_ij > 0 only.
  * Then d m_i / d w_j = -c_ij (j != i) and d m_i / d w_i = sum_j c_ij.
