@@ -184,7 +184,8 @@ typedef struct capscatter_metrics {
   double rms_rel_capacity_error; /* sqrt(mean_i ((m_i - t_i) / t_i)^2) */
   double capacity_variance;      /* (1 / m_total) sqrt(mean_i (m_i - t_i)^2)  (paper, Fig. 13) */
   double delta_min;              /* min nearest-neighbour distance / hexagonal packing spacing */
-  double delta_avg;              /* mean nearest-neighbour distance / hexagonal packing spacing */
+  double delta_avg;              /* mean nearest-neighbour distance / hexagonal packing spacing
+                                    (both delta values are 0 when there are fewer than 2 sites) */
   int32_t valence_histogram[16]; /* count of non-empty cells by RRT valence, 15 = ">= 15" */
 } capscatter_metrics;
 
