@@ -23,6 +23,12 @@ double parse_double(const std::string& flag, const std::string& text) {
   return v;
 }
 
+int parse_threads(const std::string& text) {
+  const int64_t t = parse_int("--threads", text);
+  if (t < 0 || t > 1024) throw UsageError("--threads must be in [0, 1024]");
+  return static_cast<int>(t);
+}
+
 std::string flag_value(int argc, char** argv, int& i) {
   if (i + 1 >= argc) throw UsageError(std::string(argv[i]) + " needs a value");
   return argv[++i];

@@ -19,6 +19,8 @@ struct UsageError : std::runtime_error {
 
 int64_t parse_int(const std::string& flag, const std::string& text);
 double parse_double(const std::string& flag, const std::string& text);
+// The value of --threads: 0 (all cores) to 1024.
+int parse_threads(const std::string& text);
 
 // Value of a flag that takes an argument: argv[i+1], advancing i; throws if missing.
 std::string flag_value(int argc, char** argv, int& i);

@@ -123,9 +123,7 @@ int cmd_metrics(int argc, char** argv) {
       } else if (a == "--cells") {
         cells = flag_value(argc, argv, i);
       } else if (a == "--threads") {
-        const int64_t t = parse_int(a, flag_value(argc, argv, i));
-        if (t < 0 || t > 1024) throw UsageError("--threads must be in [0, 1024]");
-        threads = static_cast<int>(t);
+        threads = parse_threads(flag_value(argc, argv, i));
       } else if (a.size() > 1 && a[0] == '-') {
         throw UsageError("unknown option '" + a + "' (try --help)");
       } else {

@@ -110,9 +110,7 @@ int cmd_sample(int argc, char** argv) {
         seed = parse_int(a, flag_value(argc, argv, i));
         if (seed < 0) throw UsageError("--seed must be >= 0");
       } else if (a == "--threads") {
-        const int64_t t = parse_int(a, flag_value(argc, argv, i));
-        if (t < 0 || t > 1024) throw UsageError("--threads must be in [0, 1024]");
-        threads = static_cast<int>(t);
+        threads = parse_threads(flag_value(argc, argv, i));
       } else if (a == "--tolerance") {
         tolerance = parse_double(a, flag_value(argc, argv, i));
         if (!(std::isfinite(tolerance) && tolerance > 0 && tolerance < 1))
