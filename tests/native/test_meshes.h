@@ -75,6 +75,15 @@ inline capscatter::SurfaceMesh build(const Arrays& a, const std::vector<double>*
                                        density ? density->data() : nullptr);
 }
 
+// n weights uniform in [-amplitude, amplitude] (seeded).
+inline std::vector<double> random_weights(size_t n, double amplitude, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> U(-amplitude, amplitude);
+  std::vector<double> w(n);
+  for (double& wi : w) wi = U(rng);
+  return w;
+}
+
 // n points uniformly by area on the mesh (seeded).
 inline std::vector<capscatter::Vec3> random_surface_points(const capscatter::SurfaceMesh& m, int n,
                                                            uint64_t seed) {

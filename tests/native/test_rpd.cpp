@@ -146,10 +146,7 @@ TEST(Rpd, TotalMassWithDensityOnSphere) {
   for (int v = 0; v < a.nv(); ++v) rho[v] = 0.2 + a.V[3 * v] * a.V[3 * v] + std::max(0.0, a.V[3 * v + 2]);
   const SurfaceMesh m = build(a, &rho);
   const auto x = random_surface_points(m, 500, 11);
-  std::vector<double> w(x.size());
-  std::mt19937_64 rng(5);
-  std::uniform_real_distribution<double> U(-0.01, 0.01);
-  for (double& wi : w) wi = U(rng);
+  const std::vector<double> w = random_weights(x.size(), 0.01, 5);
   const RpdResult r = rpd(m, x, w);
   EXPECT_NEAR(sum(r.mass) / m.total_mass, 1.0, 1e-12);
   // First moments partition too: sum of moments = integral of rho * p over the whole surface.
@@ -173,10 +170,7 @@ TEST(Rpd, HessianMatchesFiniteDifferences) {
   for (int v = 0; v < a.nv(); ++v) rho[v] = 1.0 + 0.5 * a.V[3 * v + 1];
   const SurfaceMesh m = build(a, &rho);
   const auto x = random_surface_points(m, 200, 21);
-  std::vector<double> w(x.size());
-  std::mt19937_64 rng(9);
-  std::uniform_real_distribution<double> U(-0.005, 0.005);
-  for (double& wi : w) wi = U(rng);
+  const std::vector<double> w = random_weights(x.size(), 0.005, 9);
   const RpdResult r = rpd(m, x, w);
   const double h = 1e-7;
   int checked = 0;
@@ -206,10 +200,7 @@ TEST(Rpd, PositionGradientMatchesFiniteDifferences) {
   for (int v = 0; v < a.nv(); ++v) rho[v] = 1.0 + 0.5 * a.V[3 * v];
   const SurfaceMesh m = build(a, &rho);
   const auto x = random_surface_points(m, 150, 31);
-  std::vector<double> w(x.size());
-  std::mt19937_64 rng(13);
-  std::uniform_real_distribution<double> U(-0.005, 0.005);
-  for (double& wi : w) wi = U(rng);
+  const std::vector<double> w = random_weights(x.size(), 0.005, 13);
   const double target = m.total_mass / x.size();
   auto F = [&](const std::vector<Vec3>& xs) {
     const RpdResult r = rpd(m, xs, w, true);
@@ -294,10 +285,7 @@ TEST(Rpd, BitIdenticalWhateverTheThreadCount) {
   const Arrays a = icosphere(4);
   const SurfaceMesh m = build(a);
   const auto x = random_surface_points(m, 3000, 3);
-  std::vector<double> w(x.size());
-  std::mt19937_64 rng(1);
-  std::uniform_real_distribution<double> U(-1e-4, 1e-4);
-  for (double& wi : w) wi = U(rng);
+  const std::vector<double> w = random_weights(x.size(), 1e-4, 1);
   const RpdResult r1 = rpd(m, x, w, true, 1), r2 = rpd(m, x, w, true, 2), r0 = rpd(m, x, w, true, 0);
   for (const RpdResult* o : {&r2, &r0}) {
     EXPECT_EQ(0, std::memcmp(r1.mass.data(), o->mass.data(), r1.mass.size() * sizeof(double)));
