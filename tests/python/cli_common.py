@@ -3,6 +3,7 @@ meshes (extracted at run time from Debian's libcgal-demo), an OFF writer and ran
 
 The CLI is $CAPSCATTER_BUILD/bin/capscatter (CAPSCATTER_BUILD defaults to <repo>/build)."""
 
+import ctypes as C
 import os
 import subprocess
 import tarfile
@@ -24,6 +25,18 @@ def run(*args, check=False):
     if check and p.returncode != 0:
         raise AssertionError(f"capscatter {' '.join(map(str, args))} failed: {p.stderr}")
     return p
+
+
+def load_library():
+    """libcapscatter.so through ctypes, with the signatures every ABI test needs (mesh handles and
+    the error message); tests add those of the functions they call."""
+    assert os.path.exists(LIB), f"{LIB} not built (set CAPSCATTER_BUILD)"
+    L = C.CDLL(LIB)
+    dp, ip = C.POINTER(C.c_double), C.POINTER(C.c_int32)
+    L.capscatter_mesh_create.argtypes = [dp, C.c_int32, ip, C.c_int32, dp, C.POINTER(C.c_void_p)]
+    L.capscatter_mesh_free.argtypes = [C.c_void_p]
+    L.capscatter_last_error.restype = C.c_char_p
+    return L
 
 
 def cgal_mesh(directory, name):

@@ -13,7 +13,7 @@ import pytest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import rpd_reference as ref  # noqa: E402
-from cli_common import LIB, run, write_off  # noqa: E402
+from cli_common import load_library, run, write_off  # noqa: E402
 
 
 def icosphere(levels, radius=1.0, center=(0, 0, 0)):
@@ -312,17 +312,13 @@ class SamplerOptions(C.Structure):
 
 @pytest.fixture(scope="module")
 def lib():
-    assert os.path.exists(LIB), f"{LIB} not built (set CAPSCATTER_BUILD)"
-    L = C.CDLL(LIB)
+    L = load_library()
     dp, ip = C.POINTER(C.c_double), C.POINTER(C.c_int32)
-    L.capscatter_mesh_create.argtypes = [dp, C.c_int32, ip, C.c_int32, dp, C.POINTER(C.c_void_p)]
-    L.capscatter_mesh_free.argtypes = [C.c_void_p]
     L.capscatter_sampler_options_defaults.argtypes = [C.POINTER(SamplerOptions)]
     L.capscatter_sample.argtypes = [C.c_void_p, C.c_int32, ip, dp, dp, dp, ip, C.POINTER(SamplerOptions),
                                     C.POINTER(C.c_void_p)]
     L.capscatter_result_count.argtypes = [C.c_void_p]
     L.capscatter_result_free.argtypes = [C.c_void_p]
-    L.capscatter_last_error.restype = C.c_char_p
     return L
 
 

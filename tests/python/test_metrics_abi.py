@@ -5,14 +5,13 @@ the fields it knows), and error codes + messages with outputs left untouched on 
 import ctypes as C
 import math
 import os
+import sys
 
 import numpy as np
 import pytest
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-REPO = os.path.dirname(os.path.dirname(HERE))
-BUILD = os.environ.get("CAPSCATTER_BUILD", os.path.join(REPO, "build"))
-LIB = os.path.join(BUILD, "lib", "libcapscatter.so")
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from cli_common import load_library  # noqa: E402
 
 OK, INVALID_ARGUMENT = 0, 1
 
@@ -30,14 +29,10 @@ class RpdOptions(C.Structure):
 
 @pytest.fixture(scope="module")
 def lib():
-    assert os.path.exists(LIB), f"{LIB} not built (set CAPSCATTER_BUILD)"
-    L = C.CDLL(LIB)
-    dp, ip = C.POINTER(C.c_double), C.POINTER(C.c_int32)
-    L.capscatter_mesh_create.argtypes = [dp, C.c_int32, ip, C.c_int32, dp, C.POINTER(C.c_void_p)]
-    L.capscatter_mesh_free.argtypes = [C.c_void_p]
+    L = load_library()
+    dp = C.POINTER(C.c_double)
     L.capscatter_metrics_evaluate.argtypes = [C.c_void_p, dp, dp, dp, C.c_int32, C.POINTER(RpdOptions),
                                               C.c_void_p]
-    L.capscatter_last_error.restype = C.c_char_p
     return L
 
 
