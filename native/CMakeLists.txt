@@ -16,7 +16,7 @@ endif()
 add_library(capscatter_core STATIC ${CORE_SOURCES})
 target_include_directories(capscatter_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                                   ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(capscatter_core PUBLIC CGAL::CGAL Eigen3::Eigen TBB::tbb)
+target_link_libraries(capscatter_core PUBLIC CGAL::CGAL Eigen3::Eigen TBB::tbb TBB::tbbmalloc)
 target_compile_options(capscatter_core PRIVATE -Wall -Wextra)
 set_target_properties(capscatter_core PROPERTIES CXX_VISIBILITY_PRESET hidden
                                                  VISIBILITY_INLINES_HIDDEN ON)

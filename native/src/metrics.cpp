@@ -38,7 +38,7 @@ Metrics metrics_from_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites
 
   Metrics m;
   m.n = static_cast<int32_t>(n);
-  m.mass = rpd.mass;
+  m.mass.assign(rpd.mass.begin(), rpd.mass.end());
   m.target = targets.empty() ? std::vector<double>(n, mesh.total_mass / static_cast<double>(n)) : targets;
   m.rel_error.resize(n);
   m.valence.resize(n);

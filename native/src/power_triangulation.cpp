@@ -15,6 +15,8 @@
 //    sites) the edge iterator is used.
 #include "power_triangulation.h"
 
+#include <tbb/scalable_allocator.h>
+#define CGAL_ALLOCATOR(T) tbb::scalable_allocator<T>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Regular_triangulation_3.h>
 #include <CGAL/Triangulation_vertex_base_with_info_3.h>
@@ -63,7 +65,7 @@ PowerTriangulation build_power_triangulation(const std::vector<Vec3>& sites,
   const double extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
   pt.key_lo = lo;
   pt.key_inv_extent = extent > 0 ? 1.0 / extent : 0.0;
-  std::vector<std::pair<uint64_t, int32_t>> keyed(n);
+  Buffer<std::pair<uint64_t, int32_t>> keyed(n);
   for (int32_t i = 0; i < n; ++i) keyed[i] = {morton_code(sites[i], lo, pt.key_inv_extent), i};
   std::sort(keyed.begin(), keyed.end());
   pt.morton_order.resize(n);
@@ -73,7 +75,7 @@ PowerTriangulation build_power_triangulation(const std::vector<Vec3>& sites,
     pt.morton_order[k] = keyed[k].second;
   }
 
-  std::vector<std::pair<WPoint, SiteId>> input(n);
+  Buffer<std::pair<WPoint, SiteId>> input(n);
   for (int32_t i = 0; i < n; ++i) {
     const double w = weights.empty() ? 0.0 : weights[i];
     input[i] = {WPoint(K::Point_3(sites[i].x, sites[i].y, sites[i].z), w), SiteId{i}};
@@ -82,7 +84,7 @@ PowerTriangulation build_power_triangulation(const std::vector<Vec3>& sites,
   Rt rt(input.begin(), input.end());
   timer.lap("rpd: CGAL insertion");
 
-  std::vector<int32_t> alive;
+  Buffer<int32_t> alive;
   for (auto v = rt.finite_vertices_begin(); v != rt.finite_vertices_end(); ++v) {
     pt.hidden[v->info().id] = 0;
     alive.push_back(v->info().id);
@@ -92,9 +94,9 @@ PowerTriangulation build_power_triangulation(const std::vector<Vec3>& sites,
   if (rt.dimension() == 3) {
     // Per vertex, in CGAL's (spatially coherent) vertex order: CGAL deduplicates the adjacent
     // vertices with per-vertex flags, so each row costs one walk over its incident cells.
-    std::vector<int32_t> flat;
+    Buffer<int32_t> flat;
     flat.reserve(static_cast<size_t>(n) * 16);
-    std::vector<std::pair<int32_t, int32_t>> row_of;  // (site id, start in flat)
+    Buffer<std::pair<int32_t, int32_t>> row_of;  // (site id, start in flat)
     row_of.reserve(alive.size());
     std::vector<Rt::Vertex_handle> around;
     for (auto v = rt.finite_vertices_begin(); v != rt.finite_vertices_end(); ++v) {
@@ -117,7 +119,7 @@ PowerTriangulation build_power_triangulation(const std::vector<Vec3>& sites,
     return pt;
   }
 
-  std::vector<std::pair<int32_t, int32_t>> edges;
+  Buffer<std::pair<int32_t, int32_t>> edges;
   if (rt.dimension() >= 1) {  // 1 or 2: all sites collinear or coplanar
     edges.reserve(static_cast<size_t>(rt.number_of_finite_edges()) * 2);
     for (auto e = rt.finite_edges_begin(); e != rt.finite_edges_end(); ++e) {

@@ -9,17 +9,18 @@
 #include <cstdint>
 #include <vector>
 
+#include "buffer.h"
 #include "vec3.h"
 
 namespace capscatter {
 
 struct PowerTriangulation {
   int32_t n = 0;
-  std::vector<uint8_t> hidden;        // [n]
-  std::vector<int32_t> adj_offset;    // [n+1] CSR rows
-  std::vector<int32_t> adj_index;     // neighbours, sorted increasingly within a row
-  std::vector<int32_t> morton_order;  // sites in Morton order (point location start hints)
-  std::vector<uint64_t> morton_key;     // Morton key of each entry of morton_order
+  Buffer<uint8_t> hidden;        // [n]
+  Buffer<int32_t> adj_offset;    // [n+1] CSR rows
+  Buffer<int32_t> adj_index;     // neighbours, sorted increasingly within a row
+  Buffer<int32_t> morton_order;  // sites in Morton order (point location start hints)
+  Buffer<uint64_t> morton_key;     // Morton key of each entry of morton_order
   Vec3 key_lo;                           // Morton frame: lower corner
   double key_inv_extent = 0;             // Morton frame: 1 / extent
 };

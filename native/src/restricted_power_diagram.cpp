@@ -43,6 +43,7 @@
 #include <limits>
 #include <string>
 
+#include "buffer.h"
 #include "error.h"
 #include "parallel.h"
 #include "power_triangulation.h"
@@ -76,21 +77,21 @@ struct EdgeRecord {
   double length;
 };
 struct ChunkOutput {
-  std::vector<PieceRecord> pieces;
-  std::vector<EdgeRecord> edges;
+  Buffer<PieceRecord> pieces;
+  Buffer<EdgeRecord> edges;
 };
 
 struct ThreadScratch {
-  std::vector<int64_t> visited_by;  // [n] last triangle (+1) that queued the site
-  std::vector<ClipVertex> poly, next;
-  std::vector<int32_t> queue;
+  Buffer<int64_t> visited_by;  // [n] last triangle (+1) that queued the site
+  Buffer<ClipVertex> poly, next;
+  Buffer<int32_t> queue;
 };
 
 inline double power(const Vec3& p, const Vec3& x, double w) { return norm2(p - x) - w; }
 
 // Clip `poly` (relative to x_i) by h_ij (slot s); result in `out`.
 // f(q) = 2 q.d - |d|^2 - w_i + w_j <= 0 with q = p - x_i, d = x_j - x_i.
-inline void clip_by_bisector(const std::vector<ClipVertex>& poly, std::vector<ClipVertex>& out,
+inline void clip_by_bisector(const Buffer<ClipVertex>& poly, Buffer<ClipVertex>& out,
                              const Vec3& d, double offset, int32_t slot) {
   out.clear();
   const size_t n = poly.size();
@@ -149,14 +150,14 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
   TraceTimer timer;
   PowerTriangulation pt = build_power_triangulation(sites, weights);
   timer.lap("rpd: regular triangulation");
-  const std::vector<int32_t>& adj_offset = pt.adj_offset;
-  const std::vector<int32_t>& adj_index = pt.adj_index;
+  const Buffer<int32_t>& adj_offset = pt.adj_offset;
+  const Buffer<int32_t>& adj_index = pt.adj_index;
 
   // Per site, the slots of its neighbours ordered by distance (the security radius below needs
   // that order), with the largest neighbour weight.
-  std::vector<int32_t> clip_order(adj_index.size());
-  std::vector<double> clip_distance(adj_index.size());  // |x_j - x_i| in clip order
-  std::vector<double> max_neighbour_weight(n, -std::numeric_limits<double>::infinity());
+  Buffer<int32_t> clip_order(adj_index.size());
+  Buffer<double> clip_distance(adj_index.size());  // |x_j - x_i| in clip order
+  Buffer<double> max_neighbour_weight(n, -std::numeric_limits<double>::infinity());
   parallel_chunks(n, 4096, options.threads, [&](int64_t, int64_t begin, int64_t end) {
     std::vector<std::pair<double, int32_t>> row;
     for (int64_t i = begin; i < end; ++i) {
@@ -176,8 +177,8 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
   });
 
   // Point location start: the site nearest in Morton order, skipping hidden ones.
-  std::vector<int32_t> alive_order;
-  std::vector<uint64_t> alive_key;
+  Buffer<int32_t> alive_order;
+  Buffer<uint64_t> alive_key;
   for (int32_t k = 0; k < n; ++k)
     if (!pt.hidden[pt.morton_order[k]]) {
       alive_order.push_back(pt.morton_order[k]);
@@ -212,7 +213,7 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
   const std::vector<int32_t>& order = mesh.spatial_order;
   const int64_t n_tri = static_cast<int64_t>(order.size());
   const int64_t n_chunks = chunk_count(n_tri, kTrianglesPerChunk);
-  std::vector<ChunkOutput> chunks(n_chunks);
+  Buffer<ChunkOutput> chunks(n_chunks);
   tbb::enumerable_thread_specific<ThreadScratch> scratch([&] {
     ThreadScratch s;
     s.visited_by.assign(n, 0);

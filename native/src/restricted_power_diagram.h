@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "buffer.h"
 #include "surface_mesh.h"
 #include "vec3.h"
 
@@ -24,19 +25,19 @@ struct RpdOptions {
 
 struct RpdResult {
   int32_t n = 0;
-  std::vector<double> mass;       // [n] integral of density over cell i restricted to S
-  std::vector<Vec3> moment;       // [n] integral of density * p over the cell
-  std::vector<double> energy;     // [n] integral of density * |p - x_i|^2 (if want_energy)
-  std::vector<uint8_t> hidden;    // [n] 1 if site i has an empty 3D power cell (not in the RT)
+  Buffer<double> mass;       // [n] integral of density over cell i restricted to S
+  Buffer<Vec3> moment;       // [n] integral of density * p over the cell
+  Buffer<double> energy;     // [n] integral of density * |p - x_i|^2 (if want_energy)
+  Buffer<uint8_t> hidden;    // [n] 1 if site i has an empty 3D power cell (not in the RT)
 
   // Neighbours of each site in the 3D regular triangulation, CSR, sorted by neighbour index.
   // Every pair of cells sharing a boundary on S appears here (both directions); most slots of a
   // site off the surface have zero boundary.
-  std::vector<int32_t> adj_offset;       // [n+1]
-  std::vector<int32_t> adj_index;        // [adj_offset[n]]
-  std::vector<double> coupling;          // per slot: Hessian coupling c_ij (Appendix B, Thm 6)
-  std::vector<double> boundary_length;   // per slot: length of the shared boundary on S
-  std::vector<int32_t> valence;          // [n] slots with boundary_length > 0 (RRT valence)
+  Buffer<int32_t> adj_offset;       // [n+1]
+  Buffer<int32_t> adj_index;        // [adj_offset[n]]
+  Buffer<double> coupling;          // per slot: Hessian coupling c_ij (Appendix B, Thm 6)
+  Buffer<double> boundary_length;   // per slot: length of the shared boundary on S
+  Buffer<int32_t> valence;          // [n] slots with boundary_length > 0 (RRT valence)
 
   // Weighted barycenter b_i = moment_i / mass_i (the site itself when the cell is empty).
   Vec3 centroid(int32_t i, const Vec3& site) const {

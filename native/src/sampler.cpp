@@ -527,7 +527,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
   res.points = points;
   res.weights = weights;
   res.targets = targets;
-  res.masses = rpd.mass;
+  res.masses.assign(rpd.mass.begin(), rpd.mass.end());
   res.groups = groups;
   double max_err = 0, rms_err = 0;
   capacity_errors(rpd, targets, &max_err, &rms_err);

@@ -75,7 +75,8 @@ int32_t coupling_components(const RpdResult& rpd, std::vector<int32_t>& comp) {
   return count;
 }
 
-double min_of(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }
+template <class Vector>
+double min_of(const Vector& v) { return *std::min_element(v.begin(), v.end()); }
 
 double gradient_norm(const RpdResult& rpd, const std::vector<double>& targets) {
   double s = 0;

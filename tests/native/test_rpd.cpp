@@ -70,7 +70,8 @@ RpdResult rpd(const SurfaceMesh& m, const std::vector<Vec3>& x, const std::vecto
   return r;
 }
 
-double sum(const std::vector<double>& v) {
+template <class Vector>
+double sum(const Vector& v) {
   double s = 0;
   for (double a : v) s += a;
   return s;

@@ -1,0 +1,21 @@
+// buffer.h — std::vector on TBB's scalable allocator, for the arrays of one RPD evaluation.
+//
+// Why: an evaluation allocates and frees tens of MB of short-lived arrays (triangulation cells,
+// clipping records, per-slot results), and the sampler runs dozens of evaluations. glibc's
+// malloc hands freed heap memory back to the kernel (heap trimming) and the next evaluation
+// page-faults it in again; on a virtual machine those faults cost about as much as the clipping
+// itself (bench/rpd_bench.py, bunny00 10K sites: 185 ms with std::allocator, see the README).
+// tbbmalloc keeps freed blocks in per-thread caches and hands them out again, whatever the host
+// process's malloc is (glibc for Python and the CLI, jemalloc in Blender).
+#pragma once
+
+#include <tbb/scalable_allocator.h>
+
+#include <vector>
+
+namespace capscatter {
+
+template <class T>
+using Buffer = std::vector<T, tbb::scalable_allocator<T>>;
+
+}  // namespace capscatter
