@@ -7,23 +7,41 @@
 //    boost::rand48, so the insertion order is a pure function of the input. The regular
 //    triangulation is unique in general position; with degeneracies (e.g. co-spherical lattices)
 //    the fixed order still gives the same result every run.
-//  - Adjacency in dimension 3 comes from finite_adjacent_vertices per vertex (a walk over the
-//    incident cells, deduplicated by CGAL's per-vertex flags, so not thread-safe: it runs on
-//    one thread). Measured several times cheaper than CGAL's edge iterator (which circulates
-//    around every edge to pick a canonical cell) and than bucketing the 6 edges of every cell
-//    (32 MB of scattered writes at 100K sites). In dimensions 1 and 2 (collinear or coplanar
-//    sites) the edge iterator is used.
+//  - Adjacency in dimension 3: every cell carries its index in one sequential pass over the
+//    cells; the row of a vertex is a walk over its incident cells, deduplicated with
+//    thread-local stamp arrays (per cell and per vertex), so rows are computed in parallel with
+//    read-only access to the triangulation. (CGAL's finite_adjacent_vertices marks visited cells
+//    inside the data structure and cannot run concurrently.) In dimensions 1 and 2 (collinear or
+//    coplanar sites) CGAL's edge iterator is used.
+//  - Reuse (PowerTriangulationCache). The weight solver changes the weights, never the sites.
+//    A triangulation is the regular triangulation of its vertices iff it is locally regular at
+//    every facet — the vertex opposite the facet in one cell lies outside the power sphere of
+//    the other cell (the lifting argument: locally convex lifted surface => convex; Edelsbrunner
+//    & Shah, "Incremental topological flipping works for regular triangulations", 1996). So the
+//    new weights are written into the old triangulation and every facet is tested with CGAL's
+//    exact power test, infinite cells included (there the test is the orientation against the
+//    hull facet, or the power circle for a coplanar hull facet). If every test is strict and
+//    every site is a vertex (no hidden point, whose status could change), the old triangulation
+//    IS the regular triangulation of the new weighted points — unique, since no test is
+//    degenerate — and its adjacency is returned as it is: bit-identical to a rebuild. Any
+//    degenerate or failed test, or any hidden point, rebuilds from scratch.
 #include "power_triangulation.h"
 
 #include <tbb/scalable_allocator.h>
+// CGAL's containers allocate through this macro: see buffer.h for why not std::allocator.
 #define CGAL_ALLOCATOR(T) tbb::scalable_allocator<T>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Regular_triangulation_3.h>
+#include <CGAL/Triangulation_cell_base_with_info_3.h>
 #include <CGAL/Triangulation_vertex_base_with_info_3.h>
+#include <tbb/enumerable_thread_specific.h>
 
 #include <algorithm>
+#include <atomic>
+#include <cstring>
 #include <limits>
 
+#include "parallel.h"
 #include "surface_mesh.h"
 #include "trace.h"
 
@@ -37,23 +55,130 @@ struct SiteId {
 };
 using Vb0 = CGAL::Regular_triangulation_vertex_base_3<K>;
 using Vb = CGAL::Triangulation_vertex_base_with_info_3<SiteId, K, Vb0>;
-// Hidden points are not needed afterwards: discarding them saves a list per cell.
-using Cb = CGAL::Regular_triangulation_cell_base_3<K, CGAL::Triangulation_cell_base_3<K>,
-                                                   CGAL::Discard_hidden_points>;
+// Cells carry their index (adjacency walk stamps). Hidden points are not needed afterwards:
+// discarding them saves a list per cell.
+using Cb0 = CGAL::Triangulation_cell_base_with_info_3<int32_t, K>;
+using Cb = CGAL::Regular_triangulation_cell_base_3<K, Cb0, CGAL::Discard_hidden_points>;
 using Tds = CGAL::Triangulation_data_structure_3<Vb, Cb>;
 using Rt = CGAL::Regular_triangulation_3<K, Tds>;
 using WPoint = K::Weighted_point_3;
 
+constexpr int64_t kVerticesPerChunk = 1024;
+constexpr int64_t kCellsPerChunk = 8192;
+
 }  // namespace
 
-PowerTriangulation build_power_triangulation(const std::vector<Vec3>& sites,
-                                             const std::vector<double>& weights) {
+struct PowerTriangulationCache::State {
+  Rt rt;
+  std::vector<Vec3> sites;                  // the sites `rt` was built for
+  Buffer<Rt::Vertex_handle> vertex_of;      // [n]
+  Buffer<Rt::Cell_handle> cells;            // every cell (infinite ones too), by index
+  bool reusable = false;                    // dimension 3 and every site a vertex
+  PowerTriangulation pt;                    // what the last call returned
+};
+
+PowerTriangulationCache::PowerTriangulationCache() = default;
+PowerTriangulationCache::~PowerTriangulationCache() = default;
+
+namespace {
+
+using State = PowerTriangulationCache::State;
+
+// Rows of the adjacency in dimension 3, in parallel (see the notes). The cells are first copied
+// into flat arrays (site ids, neighbour indices): the walks then stay in a few MB of memory
+// instead of chasing CGAL's handles.
+void adjacency_from_cells(State& st, const Buffer<int32_t>& alive, int threads) {
+  PowerTriangulation& pt = st.pt;
+  const Rt& rt = st.rt;
+  const int32_t n = pt.n;
+  const int64_t n_cells = static_cast<int64_t>(st.cells.size());
+  const int64_t n_alive = static_cast<int64_t>(alive.size());
+  const auto infinite = rt.infinite_vertex();
+  Buffer<int32_t> cell_site(4 * n_cells), cell_next(4 * n_cells), first_cell(n, -1);
+  parallel_chunks(n_cells, kCellsPerChunk, threads, [&](int64_t, int64_t begin, int64_t end) {
+    for (int64_t k = begin; k < end; ++k) {
+      const Rt::Cell_handle c = st.cells[k];
+      for (int i = 0; i < 4; ++i) {
+        const Rt::Vertex_handle u = c->vertex(i);
+        cell_site[4 * k + i] = u == infinite ? -1 : u->info().id;
+        cell_next[4 * k + i] = c->neighbor(i)->info();
+      }
+    }
+  });
+  for (int32_t id : alive) first_cell[id] = st.vertex_of[id]->cell()->info();
+
+  struct Marks {
+    Buffer<int32_t> cell, site, stack;
+  };
+  tbb::enumerable_thread_specific<Marks> marks([&] {
+    Marks m;
+    m.cell.assign(n_cells, -1);
+    m.site.assign(n, -1);
+    return m;
+  });
+  const int64_t n_chunks = chunk_count(n_alive, kVerticesPerChunk);
+  std::vector<Buffer<int32_t>> rows(n_chunks);
+  parallel_chunks(n_alive, kVerticesPerChunk, threads, [&](int64_t c, int64_t begin, int64_t end) {
+    Marks& M = marks.local();
+    Buffer<int32_t>& flat = rows[c];
+    for (int64_t a = begin; a < end; ++a) {
+      const int32_t id = alive[a];
+      const size_t row_begin = flat.size();
+      M.stack.clear();
+      M.stack.push_back(first_cell[id]);
+      M.cell[first_cell[id]] = id;
+      M.site[id] = id;
+      while (!M.stack.empty()) {
+        const int32_t cell = M.stack.back();
+        M.stack.pop_back();
+        const int32_t* vs = &cell_site[4 * static_cast<int64_t>(cell)];
+        const int32_t* ns = &cell_next[4 * static_cast<int64_t>(cell)];
+        for (int k = 0; k < 4; ++k) {
+          if (vs[k] == id) continue;
+          const int32_t u = vs[k];
+          if (u >= 0 && M.site[u] != id) {
+            M.site[u] = id;
+            flat.push_back(u);
+          }
+          // The cell across the facet opposite vertex k shares the other three, id among them.
+          if (M.cell[ns[k]] != id) {
+            M.cell[ns[k]] = id;
+            M.stack.push_back(ns[k]);
+          }
+        }
+      }
+      std::sort(flat.begin() + row_begin, flat.end());
+      pt.adj_offset[id + 1] = static_cast<int32_t>(flat.size() - row_begin);
+    }
+  });
+  for (int32_t i = 0; i < n; ++i) pt.adj_offset[i + 1] += pt.adj_offset[i];
+  pt.adj_index.resize(pt.adj_offset[n]);
+  parallel_chunks(n_alive, kVerticesPerChunk, threads, [&](int64_t c, int64_t begin, int64_t end) {
+    const int32_t* src = rows[c].data();
+    for (int64_t a = begin; a < end; ++a) {
+      const int32_t id = alive[a];
+      const int32_t len = pt.adj_offset[id + 1] - pt.adj_offset[id];
+      std::copy(src, src + len, pt.adj_index.begin() + pt.adj_offset[id]);
+      src += len;
+    }
+  });
+}
+
+void build(const std::vector<Vec3>& sites, const std::vector<double>& weights, int threads, State& st) {
   const int32_t n = static_cast<int32_t>(sites.size());
-  PowerTriangulation pt;
+  st.reusable = false;
+  st.rt.clear();
+  st.cells.clear();
+  st.sites = sites;
+  st.vertex_of.assign(n, Rt::Vertex_handle());
+  PowerTriangulation& pt = st.pt;
   pt.n = n;
   pt.hidden.assign(n, 1);
   pt.adj_offset.assign(n + 1, 0);
-  if (n == 0) return pt;
+  pt.adj_index.clear();
+  pt.morton_order.clear();
+  pt.morton_key.clear();
+  if (n == 0) return;
 
   // Morton order of the sites in their own bounding cube.
   Vec3 lo = sites[0], hi = sites[0];
@@ -81,42 +206,30 @@ PowerTriangulation build_power_triangulation(const std::vector<Vec3>& sites,
     input[i] = {WPoint(K::Point_3(sites[i].x, sites[i].y, sites[i].z), w), SiteId{i}};
   }
   TraceTimer timer;
-  Rt rt(input.begin(), input.end());
+  Rt& rt = st.rt;
+  rt.insert(input.begin(), input.end());
   timer.lap("rpd: CGAL insertion");
 
   Buffer<int32_t> alive;
+  alive.reserve(n);
   for (auto v = rt.finite_vertices_begin(); v != rt.finite_vertices_end(); ++v) {
     pt.hidden[v->info().id] = 0;
+    st.vertex_of[v->info().id] = v;
     alive.push_back(v->info().id);
   }
   std::sort(alive.begin(), alive.end());
 
   if (rt.dimension() == 3) {
-    // Per vertex, in CGAL's (spatially coherent) vertex order: CGAL deduplicates the adjacent
-    // vertices with per-vertex flags, so each row costs one walk over its incident cells.
-    Buffer<int32_t> flat;
-    flat.reserve(static_cast<size_t>(n) * 16);
-    Buffer<std::pair<int32_t, int32_t>> row_of;  // (site id, start in flat)
-    row_of.reserve(alive.size());
-    std::vector<Rt::Vertex_handle> around;
-    for (auto v = rt.finite_vertices_begin(); v != rt.finite_vertices_end(); ++v) {
-      around.clear();
-      rt.finite_adjacent_vertices(v, std::back_inserter(around));
-      const int32_t id = v->info().id;
-      row_of.emplace_back(id, static_cast<int32_t>(flat.size()));
-      pt.adj_offset[id + 1] = static_cast<int32_t>(around.size());
-      for (const auto& u : around) flat.push_back(u->info().id);
+    int32_t k = 0;
+    st.cells.reserve(rt.tds().number_of_cells());
+    for (auto c = rt.all_cells_begin(); c != rt.all_cells_end(); ++c) {
+      c->info() = k++;
+      st.cells.push_back(c);
     }
+    adjacency_from_cells(st, alive, threads);
+    st.reusable = static_cast<int32_t>(alive.size()) == n;
     timer.lap("rpd: adjacent vertices");
-    for (int32_t i = 0; i < n; ++i) pt.adj_offset[i + 1] += pt.adj_offset[i];
-    pt.adj_index.resize(flat.size());
-    for (const auto& r : row_of) {
-      const int32_t len = pt.adj_offset[r.first + 1] - pt.adj_offset[r.first];
-      auto dst = pt.adj_index.begin() + pt.adj_offset[r.first];
-      std::copy(flat.begin() + r.second, flat.begin() + r.second + len, dst);
-      std::sort(dst, dst + len);
-    }
-    return pt;
+    return;
   }
 
   Buffer<std::pair<int32_t, int32_t>> edges;
@@ -135,7 +248,61 @@ PowerTriangulation build_power_triangulation(const std::vector<Vec3>& sites,
   for (int32_t i = 0; i < n; ++i) pt.adj_offset[i + 1] += pt.adj_offset[i];
   pt.adj_index.resize(edges.size());
   for (size_t k = 0; k < edges.size(); ++k) pt.adj_index[k] = edges[k].second;  // already sorted
-  return pt;
+}
+
+// Is the cached triangulation, with `weights` written into it, the regular triangulation of
+// the weighted sites? (See the notes; the sites are known to be the cached ones.)
+bool certify(State& st, const std::vector<double>& weights, int threads) {
+  if (!st.reusable) return false;
+  Rt& rt = st.rt;
+  const int32_t n = st.pt.n;
+  for (int32_t i = 0; i < n; ++i) {
+    const Rt::Vertex_handle v = st.vertex_of[i];
+    v->set_point(WPoint(v->point().point(), weights.empty() ? 0.0 : weights[i]));
+  }
+  const int64_t n_cells = static_cast<int64_t>(st.cells.size());
+  std::atomic<bool> regular{true};
+  const auto infinite = rt.infinite_vertex();
+  parallel_chunks(n_cells, kCellsPerChunk, threads, [&](int64_t, int64_t begin, int64_t end) {
+    for (int64_t k = begin; k < end && regular.load(std::memory_order_relaxed); ++k) {
+      const Rt::Cell_handle c = st.cells[k];
+      for (int i = 0; i < 4; ++i) {
+        const Rt::Cell_handle d = c->neighbor(i);
+        if (d->info() < k) continue;  // each facet once, from its lower-index cell
+        const Rt::Vertex_handle mirror = d->vertex(d->index(c));
+        const bool ok = mirror == infinite
+                            ? rt.side_of_power_sphere(d, c->vertex(i)->point(), false) == CGAL::ON_UNBOUNDED_SIDE
+                            : rt.side_of_power_sphere(c, mirror->point(), false) == CGAL::ON_UNBOUNDED_SIDE;
+        if (!ok) {
+          regular.store(false, std::memory_order_relaxed);
+          break;
+        }
+      }
+    }
+  });
+  return regular.load();
+}
+
+bool same_sites(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)) == 0);
+}
+
+}  // namespace
+
+const PowerTriangulation& build_power_triangulation(const std::vector<Vec3>& sites,
+                                                    const std::vector<double>& weights, int threads,
+                                                    PowerTriangulationCache& cache) {
+  if (!cache.state) cache.state = std::make_unique<State>();
+  State& st = *cache.state;
+  TraceTimer timer;
+  if (same_sites(st.sites, sites) && certify(st, weights, threads)) {
+    ++cache.reuses;
+    timer.lap("rpd: triangulation reused (certified regular)");
+  } else {
+    ++cache.builds;
+    build(sites, weights, threads, st);
+  }
+  return st.pt;
 }
 
 }  // namespace capscatter

@@ -148,7 +148,10 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
   auto weight = [&](int32_t i) { return weights.empty() ? 0.0 : weights[i]; };
 
   TraceTimer timer;
-  PowerTriangulation pt = build_power_triangulation(sites, weights);
+  PowerTriangulationCache local_cache;
+  const PowerTriangulation& pt = build_power_triangulation(
+      sites, weights, options.threads,
+      options.triangulation_cache ? *options.triangulation_cache : local_cache);
   timer.lap("rpd: regular triangulation");
   const Buffer<int32_t>& adj_offset = pt.adj_offset;
   const Buffer<int32_t>& adj_index = pt.adj_index;
@@ -375,8 +378,8 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
     }
   }
   timer.lap("rpd: reduction");
-  out.adj_offset = std::move(pt.adj_offset);
-  out.adj_index = std::move(pt.adj_index);
+  out.adj_offset = adj_offset;
+  out.adj_index = adj_index;
 }
 
 }  // namespace capscatter

@@ -17,8 +17,14 @@
 
 namespace capscatter {
 
+class PowerTriangulationCache;
+
 struct RpdOptions {
   int threads = 0;           // 0 = all cores; results do not depend on it
+  // Optional: keeps the regular triangulation between evaluations, so that evaluations with the
+  // same sites and new weights (Newton steps) reuse it when it is still regular
+  // (power_triangulation.h). Never changes a result.
+  PowerTriangulationCache* triangulation_cache = nullptr;
   bool want_hessian = true;  // fill RpdResult::coupling
   bool want_energy = false;  // fill RpdResult::energy
 };

@@ -43,6 +43,7 @@
 
 #include "error.h"
 #include "position_relaxation.h"
+#include "power_triangulation.h"
 #include "randomness.h"
 #include "restricted_power_diagram.h"
 #include "weight_solver.h"
@@ -288,8 +289,12 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
   std::vector<int32_t> groups(n);
   std::vector<double> weights(n, 0.0);
   RpdResult rpd;
+  // Newton steps keep the sites: their evaluations reuse the triangulation when it is still
+  // regular (power_triangulation.h); it never changes a result.
+  PowerTriangulationCache triangulation_cache;
   RpdOptions ropt;
   ropt.threads = opt.threads;
+  ropt.triangulation_cache = &triangulation_cache;
 
   // ---- initialization (paper 4.1) ---------------------------------------------------------
   auto t0 = Clock::now();
@@ -340,6 +345,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
     wo.max_iterations = max_iterations > 0 ? std::min(max_iterations, opt.max_newton_iterations)
                                            : opt.max_newton_iterations;
     wo.threads = opt.threads;
+    wo.triangulation_cache = &triangulation_cache;
     WeightSolverStats st;
     for (int attempt = 0;; ++attempt) {
       st = solve_weights(mesh, positions_of(points), targets, wo, checkpoint, weights, rpd);
@@ -540,7 +546,9 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
   std::ostringstream js;
   js << "{\"n\": " << n << ", \"groups\": " << K << ", \"warm_start\": " << (warm ? "true" : "false")
      << ", \"rounds\": " << rounds << ", \"newton_iterations\": " << newton_iterations
-     << ", \"rpd_evaluations\": " << evaluations << ", \"final_solve_evaluations\": " << final_evals << ", \"component_merges\": " << merges << ", \"round_fallbacks\": " << round_fallbacks
+     << ", \"rpd_evaluations\": " << evaluations << ", \"final_solve_evaluations\": " << final_evals << ", \"triangulations_built\": " << triangulation_cache.builds
+     << ", \"triangulations_reused\": " << triangulation_cache.reuses
+     << ", \"component_merges\": " << merges << ", \"round_fallbacks\": " << round_fallbacks
      << ", \"round_resets\": " << round_resets << ", \"init_evaluations\": " << init_evals
      << ", \"time_seconds\": {\"init\": " << fmt(t_init) << ", \"weights\": " << fmt(t_weights)
      << ", \"weights_rpd\": " << fmt(t_rpd_newton)

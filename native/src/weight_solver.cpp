@@ -154,6 +154,7 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
   RpdOptions ropt;
   ropt.threads = options.threads;
   ropt.want_hessian = true;
+  ropt.triangulation_cache = options.triangulation_cache;
   auto evaluate = [&](const std::vector<double>& w, RpdResult& out) {
     if (checkpoint) checkpoint("weights");
     const auto t0 = std::chrono::steady_clock::now();

@@ -25,6 +25,7 @@ struct WeightSolverOptions {
   double tolerance = 1e-4;     // stop when max_i |m_i - t_i| / t_i <= tolerance
   int max_iterations = 100;    // Newton iterations (each one RPD evaluation + line search)
   int threads = 0;
+  PowerTriangulationCache* triangulation_cache = nullptr;  // see RpdOptions
 };
 
 struct WeightSolverStats {

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "error.h"
+#include "power_triangulation.h"
 #include "restricted_power_diagram.h"
 #include "test_meshes.h"
 
@@ -295,6 +296,54 @@ TEST(Rpd, BitIdenticalWhateverTheThreadCount) {
     EXPECT_EQ(0, std::memcmp(r1.coupling.data(), o->coupling.data(), r1.coupling.size() * sizeof(double)));
     EXPECT_EQ(r1.valence, o->valence);
   }
+}
+
+// The triangulation cache (Newton steps keep the sites) must never change a result: reused when
+// the old triangulation is certified regular for the new weights, rebuilt otherwise.
+TEST(Rpd, TriangulationCacheGivesTheSameBits) {
+  const SurfaceMesh m = build(icosphere(3));
+  const auto x = random_surface_points(m, 600, 17);
+  const std::vector<double> w0 = random_weights(x.size(), 1e-3, 2);
+  std::vector<double> tiny = w0, large = w0;
+  for (size_t i = 0; i < x.size(); ++i) {
+    tiny[i] += 1e-13 * double(i % 7);         // no power test can change sign
+    large[i] += 4e-3 * double((i * 7919) % 13) / 13.0;  // flips many facets
+  }
+  // A site at the centre with a very negative weight is hidden (sites on the sphere never are:
+  // they are all extreme points).
+  std::vector<Vec3> with_centre = x;
+  with_centre.emplace_back(0.0, 0.0, 0.0);
+  std::vector<double> hiding = w0;
+  hiding.push_back(-1.0);
+  PowerTriangulationCache cache;
+  RpdOptions o;
+  o.triangulation_cache = &cache;
+  auto expect_same = [&](const std::vector<Vec3>& sites, const std::vector<double>& w) {
+    RpdResult cached;
+    evaluate_rpd(m, sites, w, o, cached);
+    const RpdResult fresh = rpd(m, sites, w);
+    ASSERT_EQ(cached.adj_index, fresh.adj_index);
+    EXPECT_EQ(cached.adj_offset, fresh.adj_offset);
+    EXPECT_EQ(0, std::memcmp(cached.mass.data(), fresh.mass.data(), fresh.mass.size() * sizeof(double)));
+    EXPECT_EQ(0, std::memcmp(cached.coupling.data(), fresh.coupling.data(), fresh.coupling.size() * sizeof(double)));
+    EXPECT_EQ(cached.valence, fresh.valence);
+    EXPECT_EQ(cached.hidden, fresh.hidden);
+  };
+  expect_same(x, w0);
+  EXPECT_EQ(cache.builds, 1);
+  expect_same(x, tiny);
+  EXPECT_EQ(cache.reuses, 1) << "a change far below every power test's margin keeps the triangulation";
+  expect_same(x, large);
+  EXPECT_EQ(cache.builds, 2) << "large weight changes flip facets";
+  expect_same(with_centre, hiding);
+  expect_same(with_centre, hiding);
+  EXPECT_EQ(cache.builds, 4) << "a triangulation with a hidden site is never reused";
+  std::vector<Vec3> moved = x;
+  moved[3].x += 1e-9;
+  expect_same(moved, w0);
+  EXPECT_EQ(cache.builds, 5) << "moved sites always rebuild";
+  expect_same(moved, tiny);
+  EXPECT_EQ(cache.reuses, 2);
 }
 
 TEST(Rpd, RejectsNonFiniteSites) {
