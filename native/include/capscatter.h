@@ -78,6 +78,8 @@ typedef struct capscatter_mesh capscatter_mesh;
 CAPSCATTER_API int capscatter_mesh_create(const double* vertices, int32_t n_vertices,
                                           const int32_t* triangles, int32_t n_triangles,
                                           const double* density, capscatter_mesh** out_mesh);
+/* Frees the mesh, and hands back to the system the scratch memory that RPD evaluations keep
+ * cached between calls (tens of MB per 100K sites; capscatter_sample releases its own). */
 CAPSCATTER_API void capscatter_mesh_free(capscatter_mesh* mesh);
 /* Total area and total mass (integral of density); either pointer may be NULL. */
 CAPSCATTER_API int capscatter_mesh_measure(const capscatter_mesh* mesh, double* total_area,

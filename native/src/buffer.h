@@ -18,4 +18,12 @@ namespace capscatter {
 template <class T>
 using Buffer = std::vector<T, tbb::scalable_allocator<T>>;
 
+// tbbmalloc returns blocks above its "huge" threshold (about 8 MB) to the kernel at once, so at
+// 100K sites most arrays of an evaluation were page-faulted in afresh every time (70 ms just to
+// zero the per-slot results). Called before every evaluation: lowers the threshold so that
+// such blocks stay cached for the next evaluation (once per process). release_cached_buffers()
+// hands the cached memory back at the end of a run.
+void keep_large_buffers_cached();
+void release_cached_buffers();
+
 }  // namespace capscatter

@@ -3,6 +3,7 @@
 #include <string>
 #include <vector>
 
+#include "buffer.h"
 #include "capi_guard.h"
 #include "capi_handles.h"
 #include "capscatter.h"
@@ -57,7 +58,10 @@ int capscatter_mesh_create(const double* vertices, int32_t n_vertices, const int
   });
 }
 
-void capscatter_mesh_free(capscatter_mesh* mesh) { delete mesh; }
+void capscatter_mesh_free(capscatter_mesh* mesh) {
+  delete mesh;
+  release_cached_buffers();  // what RPD evaluations on it kept cached (buffer.h)
+}
 
 int capscatter_mesh_measure(const capscatter_mesh* mesh, double* total_area, double* total_mass) {
   return guarded([&] {

@@ -3,6 +3,7 @@
 #include <string>
 #include <vector>
 
+#include "buffer.h"
 #include "capi_guard.h"
 #include "capi_handles.h"
 #include "capscatter.h"
@@ -37,6 +38,11 @@ int capscatter_sample(const capscatter_mesh* mesh, int32_t n_groups, const int32
                       const double* group_capacity, const double* init_positions,
                       const double* init_weights, const int32_t* init_groups,
                       const capscatter_sampler_options* options, capscatter_result** out_result) {
+  // A run's evaluations keep their large buffers cached for the next one (buffer.h); the run is
+  // over when this returns, whatever its status: hand the memory back.
+  struct ReleaseOnReturn {
+    ~ReleaseOnReturn() { release_cached_buffers(); }
+  } release;
   return guarded([&] {
     if (!out_result) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "out_result is NULL");
     *out_result = nullptr;

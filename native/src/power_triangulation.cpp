@@ -84,7 +84,8 @@ namespace {
 
 using State = PowerTriangulationCache::State;
 
-// Rows of the adjacency in dimension 3, in parallel (see the notes). The cells are first copied
+// Rows of the adjacency in dimension 3, in parallel (see the notes), for the sites `alive` (any
+// order; the rows land at their site's offset). The cells are first copied
 // into flat arrays (site ids, neighbour indices): the walks then stay in a few MB of memory
 // instead of chasing CGAL's handles.
 void adjacency_from_cells(State& st, const Buffer<int32_t>& alive, int threads) {
@@ -220,6 +221,11 @@ void build(const std::vector<Vec3>& sites, const std::vector<double>& weights, i
   std::sort(alive.begin(), alive.end());
 
   if (rt.dimension() == 3) {
+    // Walk the vertices in Morton order: consecutive walks then share most of their cells,
+    // which stay in cache (in id order, 100K sites spent most of the walk in cache misses).
+    alive.clear();
+    for (int32_t id : pt.morton_order)
+      if (!pt.hidden[id]) alive.push_back(id);
     int32_t k = 0;
     st.cells.reserve(rt.tds().number_of_cells());
     for (auto c = rt.all_cells_begin(); c != rt.all_cells_end(); ++c) {

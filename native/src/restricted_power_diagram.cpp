@@ -147,6 +147,7 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
   }
   auto weight = [&](int32_t i) { return weights.empty() ? 0.0 : weights[i]; };
 
+  keep_large_buffers_cached();
   TraceTimer timer;
   PowerTriangulationCache local_cache;
   const PowerTriangulation& pt = build_power_triangulation(
