@@ -51,7 +51,7 @@ def job_from_settings(context, obj, warm):
         counts_total=None if st.count_mode == "PER_GROUP" else st.count, specs=specs,
         density=density, density_channel=st.density_channel,
         density_exponent=st.density_exponent, density_invert=st.density_invert, seed=st.seed,
-        tolerance=st.tolerance, max_rounds=st.max_rounds, randomness=st.randomness,
+        tolerance=st.tolerance, max_rounds=st.max_rounds or None, randomness=st.randomness,
         display=st.display, target=target, warm=warm)
 
 

@@ -121,8 +121,11 @@ class CAPSCATTER_PG_settings(PropertyGroup):
     seed: IntProperty(name="Seed", default=0, min=0, update=_refresh_instancing)
     tolerance: FloatProperty(name="Tolerance", description="Maximum relative capacity error",
                              default=1e-4, min=1e-7, max=0.5, precision=6)
-    max_rounds: IntProperty(name="Max Rounds", description="Outer rounds of the optimization",
-                            default=40, min=1, soft_max=200)
+    max_rounds: IntProperty(name="Max Rounds",
+                            description="Cap on the outer rounds of the optimization; 0 = automatic "
+                                        "(12, or 60 without the randomness improvement, which then "
+                                        "relaxes to the regular CCVT)",
+                            default=0, min=0, soft_max=200)
     randomness: BoolProperty(name="Randomness Improvement", default=True)
     display: EnumProperty(
         name="Viewport Display",

@@ -130,7 +130,10 @@ typedef struct capscatter_sampler_options {
   int32_t threads;               /* 0 = all cores */
   uint64_t seed;                 /* RNG seed for initialization and randomness improvement */
   double tolerance;              /* max relative capacity error |m_i - t_i| / t_i; default 1e-4 */
-  int32_t max_rounds;            /* outer rounds of (weights, positions); default 12 */
+  int32_t max_rounds;            /* cap on the outer rounds of (weights, positions); default -1 =
+                                    automatic: 12 with randomness (rounds stop once the layout
+                                    moves by < 2% of the spacing), 60 without (< 0.25%: the
+                                    regular CCVT) */
   int32_t max_newton_iterations; /* per weight optimization; default 100 */
   int32_t lloyd_init_steps;      /* Lloyd steps after random initialization; default 3 */
   int32_t randomness;            /* non-zero: randomness improvement (paper 4.4); default 1 */

@@ -12,8 +12,15 @@
 //    Newton (weight_solver.h) at the end only. Keeping W between rounds instead of the paper's
 //    reset to 0 is what makes one evaluation per round enough (the reset schedule is kept
 //    behind warm_start_weights = 0 for comparison).
-//  * Rounds stop when the RMS Lloyd displacement drops below 2% of the mean spacing (a
-//    scale-free form of the paper's delta_x test) or after max_rounds.
+//  * Rounds stop when the RMS Lloyd displacement drops below a fraction of the mean spacing (a
+//    scale-free form of the paper's delta_x test) or after max_rounds. Lloyd converges slowly,
+//    and the CCVT it converges to is regular: mostly hexagonal patches (bunny00 10K: valence 6
+//    79% and delta_min 0.80 after 60 rounds). With the randomness improvement the rounds stop
+//    early, at 2% of the spacing and at most 12 rounds (bunny00 10K: about 6 rounds, valence 6
+//    57% before the perturbation, delta_min 0.69): the perturbation exists to break regularity,
+//    so converging it first would only spend evaluations (3-4x the time) to undo them. Without
+//    the randomness improvement the user asks for the CCVT itself: the rounds go on to 0.25%
+//    of the spacing, at most 60 rounds.
 //  * Initialization (paper 4.1): each group is drawn separately, density-proportionally. Counts
 //    are apportioned to the connected components of the mesh by largest remainder on their
 //    mass, so every component starts with the right number of cells up to one; the weight
@@ -59,7 +66,10 @@ constexpr double kRoundTolerance = 5e-2;      // Newton tolerance of the fallbac
 constexpr double kFirstSolveTolerance = 0.2;  // damped solve before the combined rounds...
 constexpr int kFirstSolveIterations = 3;      // ...capped: the rounds finish the job
 constexpr double kFinalToleranceFactor = 0.5;  // final solve target / requested tolerance
-constexpr double kRoundMoveStop = 0.02;       // stop rounds: RMS move < this * spacing
+constexpr double kRoundMoveStop = 0.02;       // stop rounds: RMS move < this * spacing...
+constexpr double kRoundMoveStopRegular = 0.0025;  // ...without the randomness improvement
+constexpr int kAutoRounds = 12;               // automatic max_rounds...
+constexpr int kAutoRoundsRegular = 60;        // ...without the randomness improvement
 constexpr double kNoiseSigma = 0.3;           // randomness: Gaussian sigma / local spacing
 constexpr double kNoiseSeparation = 0.7;      // randomness: min distance / local spacing
 constexpr double kWarmKeepLayout = 0.1;       // warm start: weights only below this max error
@@ -233,8 +243,12 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
   if (!(opt.tolerance > 0) || !std::isfinite(opt.tolerance))
     fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "tolerance must be a positive number");
   if (opt.threads < 0) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "threads must be >= 0 (0 = all cores)");
-  if (opt.max_rounds < 0 || opt.max_newton_iterations < 1 || opt.lloyd_init_steps < 0)
-    fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "iteration limits must be >= 0 (max_newton_iterations >= 1)");
+  if (opt.max_rounds < -1 || opt.max_newton_iterations < 1 || opt.lloyd_init_steps < 0)
+    fail(CAPSCATTER_ERROR_INVALID_ARGUMENT,
+         "iteration limits must be >= 0 (max_rounds -1 = automatic, max_newton_iterations >= 1)");
+  const int max_rounds =
+      opt.max_rounds >= 0 ? opt.max_rounds : (opt.randomness ? kAutoRounds : kAutoRoundsRegular);
+  const double round_move_stop = opt.randomness ? kRoundMoveStop : kRoundMoveStopRegular;
   const int32_t n = (int32_t)n64;
   const bool warm = !input.init_positions.empty();
   if (!warm && (!input.init_weights.empty() || !input.init_groups.empty()))
@@ -274,7 +288,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
   int evaluations = 0, newton_iterations = 0, rounds = 0, merges = 0;
   int round_fallbacks = 0, round_resets = 0;  // combined rounds that emptied a cell (see notes)
   double t_init = 0, t_weights = 0, t_positions = 0, t_random = 0, t_solve = 0, t_rpd_newton = 0;
-  const int expected_evals = 8 + opt.lloyd_init_steps + 3 * opt.max_rounds;
+  const int expected_evals = 8 + opt.lloyd_init_steps + 3 * max_rounds;
   const char* current_phase = "init";
   const Checkpoint checkpoint = [&](const char* phase) {
     (void)phase;
@@ -392,21 +406,21 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
   if (!warm) {
     if (!opt.warm_start_weights) {
       // The paper's schedule: W reset to 0 and a full weight optimization in every round.
-      for (rounds = 0; rounds < opt.max_rounds;) {
+      for (rounds = 0; rounds < max_rounds;) {
         std::fill(weights.begin(), weights.end(), 0.0);
         newton(std::max(opt.tolerance, kRoundTolerance));
         note_regularity();
         const LloydStepStats s = lloyd(nullptr);
         ++rounds;
-        if (s.rms_move < kRoundMoveStop * spacing) break;
+        if (s.rms_move < round_move_stop * spacing) break;
       }
-    } else if (opt.max_rounds > 0) {
+    } else if (max_rounds > 0) {
       // Combined rounds: one evaluation gives both the Newton direction for the weights and the
       // barycenters for the Lloyd move, applied together; the next evaluation checks the state
       // (an emptied cell sends us back to a damped solve). The first solve from W = 0 is damped.
       std::vector<double> dw;
       newton(kFirstSolveTolerance, kFirstSolveIterations);
-      for (rounds = 0; rounds < opt.max_rounds;) {
+      for (rounds = 0; rounds < max_rounds;) {
         note_regularity();
         current_phase = "positions";
         const auto tw = Clock::now();
@@ -416,7 +430,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
         const std::vector<double> w_prev = weights;
         for (int32_t i = 0; i < n; ++i) weights[i] += dw[i];
         ++rounds;
-        if (s.rms_move < kRoundMoveStop * spacing || rounds >= opt.max_rounds) break;
+        if (s.rms_move < round_move_stop * spacing || rounds >= max_rounds) break;
         current_phase = "positions";
         const auto te = Clock::now();
         checkpoint("rpd");
@@ -475,7 +489,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
           for (int32_t s = rpd.adj_offset[i]; s < rpd.adj_offset[i + 1]; ++s)
             if (rpd.boundary_length[s] > 0) ring[rpd.adj_index[s]] = 1;
       warm_relaxed = (int32_t)std::count(ring.begin(), ring.end(), 1);
-      for (int r = 0; warm_relaxed > 0 && r < kWarmRounds && r < opt.max_rounds; ++r) {
+      for (int r = 0; warm_relaxed > 0 && r < kWarmRounds && r < max_rounds; ++r) {
         if (rpd.n != n) {
           checkpoint("rpd");
           evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);

@@ -26,7 +26,9 @@ struct SamplerOptions {
   int threads = 0;
   uint64_t seed = 0;
   double tolerance = 1e-4;       // max relative capacity error of the result
-  int max_rounds = 12;           // interleaved (weights, positions) rounds
+  // Interleaved (weights, positions) rounds; -1 = automatic: 12 with the randomness
+  // improvement, 60 without (see sampler.cpp, "Rounds stop").
+  int max_rounds = -1;
   int max_newton_iterations = 100;
   int lloyd_init_steps = 3;
   bool randomness = true;

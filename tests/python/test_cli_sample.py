@@ -117,6 +117,24 @@ def test_output_columns_and_surface(tmp_path, sphere_off):
     assert st["n"] == 300 and st["max_rel_capacity_error"] <= 1e-4 and st["empty_cells"] == 0
 
 
+def test_without_randomness_the_rounds_relax_to_the_regular_ccvt(tmp_path):
+    # Paper 4.4: the converged CCVT is mostly hexagonal (valence 6); the default schedule stops
+    # the rounds early and perturbs the regular patches, so it is not.
+    mesh = tmp_path / "sphere4.off"
+    write_off(mesh, *icosphere(4))
+    import json
+    stats = {}
+    for label, extra in (("default", ()), ("regular", ("--no-randomness",))):
+        r = run("sample", mesh, "-n", 1000, "-o", tmp_path / f"{label}.ply", "--stats", tmp_path / f"{label}.json",
+                *extra)
+        assert r.returncode == 0, r.stderr
+        stats[label] = json.load(open(tmp_path / f"{label}.json"))
+        assert stats[label]["max_rel_capacity_error"] <= 1e-4
+    assert stats["regular"]["valence6_share"] >= 0.75
+    assert stats["default"]["valence6_share"] <= 0.65
+    assert stats["regular"]["rounds"] > stats["default"]["rounds"]
+
+
 def test_threads_do_not_change_bytes(tmp_path, multi_off):
     mesh = multi_off[0]
     a, b = tmp_path / "a.ply", tmp_path / "b.ply"
