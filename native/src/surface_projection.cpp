@@ -11,6 +11,7 @@
 
 #include "error.h"
 #include "parallel.h"
+#include "trace.h"
 
 namespace capscatter {
 
@@ -77,10 +78,25 @@ SurfaceProjector::SurfaceProjector(const SurfaceMesh& mesh) : mesh_(mesh), tree_
   for (int32_t f = 0; f < (int32_t)mesh.faces.size(); ++f)
     if (mesh.face_area[f] > 0 && mesh.face_mass[f] > 0) tree_->faces.push_back(f);
   if (tree_->faces.empty()) fail(CAPSCATTER_ERROR_ZERO_MASS, "no triangle carries density");
+  TraceTimer timer;
   tree_->tree.insert(tree_->faces.begin(), tree_->faces.end(), &mesh_);
   tree_->tree.build();
-  // Build the distance accelerator now: CGAL builds it lazily otherwise, which races.
-  tree_->tree.accelerate_distance_queries();
+  // Unhinted queries start from the massive face whose centroid is next along a Morton curve
+  // (any start gives the exact closest point; a near one prunes the search). This replaces
+  // CGAL's distance accelerator, a kd-tree that cost as much as the tree itself (about 40 ms
+  // for 75K triangles) and must be built eagerly because CGAL builds it lazily with a race.
+  const Vec3 lo = mesh.bbox_min, hi = mesh.bbox_max;
+  const double extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
+  hint_lo_ = lo;
+  hint_inv_extent_ = extent > 0 ? 1.0 / extent : 0.0;
+  hint_keys_.reserve(tree_->faces.size());
+  for (int32_t f : tree_->faces) {
+    const auto& t = mesh.faces[f];
+    const Vec3 c = (1.0 / 3.0) * (mesh.vertices[t[0]] + mesh.vertices[t[1]] + mesh.vertices[t[2]]);
+    hint_keys_.emplace_back(morton_code(c, hint_lo_, hint_inv_extent_), f);
+  }
+  std::sort(hint_keys_.begin(), hint_keys_.end());
+  timer.lap("projector: AABB tree and Morton hints");
 }
 
 SurfaceProjector::~SurfaceProjector() = default;
@@ -103,12 +119,10 @@ SurfacePoint SurfaceProjector::at(int32_t f, double u, double v) const {
 }
 
 SurfacePoint SurfaceProjector::project(const Vec3& q) const {
-  const auto hit = tree_->tree.closest_point_and_primitive(Point(q.x, q.y, q.z));
-  const int32_t f = hit.second;
-  const auto& t = mesh_.faces[f];
-  double u, v;
-  closest_point_on_triangle(q, mesh_.vertices[t[0]], mesh_.vertices[t[1]], mesh_.vertices[t[2]], u, v);
-  return at(f, u, v);
+  const std::pair<uint64_t, int32_t> key(morton_code(q, hint_lo_, hint_inv_extent_), -1);
+  size_t k = std::lower_bound(hint_keys_.begin(), hint_keys_.end(), key) - hint_keys_.begin();
+  if (k == hint_keys_.size()) --k;
+  return project(q, at(hint_keys_[k].second, 1.0 / 3.0, 1.0 / 3.0));
 }
 
 SurfacePoint SurfaceProjector::project(const Vec3& q, const SurfacePoint& hint) const {
