@@ -69,7 +69,30 @@ struct PointGrid {
         }
     return false;
   }
+  // Distance from p to the nearest sample other than `self`, capped at r (r <= cell).
+  double nearest_within(const Vec3& p, double r, int32_t self, const std::vector<SurfacePoint>& pts) const {
+    double best2 = r * r;
+    const int64_t cx = coord(p.x, cell), cy = coord(p.y, cell), cz = coord(p.z, cell);
+    for (int64_t a = cx - 1; a <= cx + 1; ++a)
+      for (int64_t b = cy - 1; b <= cy + 1; ++b)
+        for (int64_t c = cz - 1; c <= cz + 1; ++c) {
+          auto it = buckets.find(key(a, b, c));
+          if (it == buckets.end()) continue;
+          for (int32_t j : it->second)
+            if (j != self) best2 = std::min(best2, norm2(pts[j].position - p));
+        }
+    return std::sqrt(best2);
+  }
 };
+
+// Unit tangent frame (t1, t2) of the triangle holding p.
+void tangent_frame(const SurfaceMesh& mesh, const SurfacePoint& p, Vec3& t1, Vec3& t2) {
+  const Vec3 nrm = mesh.face_normal[p.face];
+  const auto& f = mesh.faces[p.face];
+  t1 = mesh.vertices[f[1]] - mesh.vertices[f[0]];
+  t1 = (1.0 / norm(t1)) * t1;
+  t2 = cross(nrm, t1);
+}
 }  // namespace
 
 PerturbStats perturb_samples(const SurfaceProjector& projector, const std::vector<uint8_t>& flags,
@@ -88,11 +111,8 @@ PerturbStats perturb_samples(const SurfaceProjector& projector, const std::vecto
     ++stats.flagged;
     // Tangent frame of the containing triangle: the offset lies in its plane, so the
     // re-projection onto S moves the sample only by the curvature correction.
-    const Vec3 nrm = mesh.face_normal[points[i].face];
-    const auto& f = mesh.faces[points[i].face];
-    Vec3 t1 = mesh.vertices[f[1]] - mesh.vertices[f[0]];
-    t1 = (1.0 / norm(t1)) * t1;
-    const Vec3 t2 = cross(nrm, t1);
+    Vec3 t1, t2;
+    tangent_frame(mesh, points[i], t1, t2);
     for (int attempt = 0; attempt < 4; ++attempt) {
       const double a = rng.normal() * sigma[i], b = rng.normal() * sigma[i];
       const SurfacePoint cand = projector.project(points[i].position + a * t1 + b * t2, points[i]);
@@ -103,6 +123,52 @@ PerturbStats perturb_samples(const SurfaceProjector& projector, const std::vecto
       ++stats.moved;
       break;
     }
+  }
+  return stats;
+}
+
+PerturbStats separate_close_samples(const SurfaceProjector& projector, const std::vector<double>& sigma,
+                                    const std::vector<double>& min_separation, Rng& rng,
+                                    std::vector<SurfacePoint>& points) {
+  constexpr int kAttempts = 8;
+  PerturbStats stats;
+  const int32_t n = (int32_t)points.size();
+  double cell = 0;
+  for (int32_t i = 0; i < n; ++i) cell = std::max(cell, min_separation[i]);
+  PointGrid grid{std::max(cell, 1e-300), {}};
+  for (int32_t i = 0; i < n; ++i) grid.insert(i, points[i].position);
+  std::vector<std::pair<double, int32_t>> close;
+  for (int32_t i = 0; i < n; ++i) {
+    const double d = grid.nearest_within(points[i].position, min_separation[i], i, points);
+    if (d < min_separation[i]) close.emplace_back(d / min_separation[i], i);
+  }
+  std::sort(close.begin(), close.end());
+  const SurfaceMesh& mesh = projector.mesh();
+  for (const auto& c : close) {
+    const int32_t i = c.second;
+    ++stats.flagged;
+    // Its nearest distance now (an earlier move may have changed it).
+    double best = grid.nearest_within(points[i].position, min_separation[i], i, points);
+    if (best >= min_separation[i]) continue;
+    Vec3 t1, t2;
+    tangent_frame(mesh, points[i], t1, t2);
+    SurfacePoint chosen;
+    bool found = false;
+    for (int attempt = 0; attempt < kAttempts; ++attempt) {
+      const double a = rng.normal() * sigma[i], b = rng.normal() * sigma[i];
+      const SurfacePoint cand = projector.project(points[i].position + a * t1 + b * t2, points[i]);
+      const double d = grid.nearest_within(cand.position, min_separation[i], i, points);
+      if (d > best) {
+        best = d;
+        chosen = cand;
+        found = true;
+      }
+    }
+    if (!found) continue;
+    grid.erase(i, points[i].position);
+    points[i] = chosen;
+    grid.insert(i, chosen.position);
+    ++stats.moved;
   }
   return stats;
 }

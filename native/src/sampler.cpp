@@ -29,6 +29,13 @@
 //    Gaussian of 0.3 local spacings, rejecting moves closer than 0.7 local spacings to another
 //    sample (this keeps delta_min), then Newton restores exact capacities without moving the
 //    samples (a Lloyd step would recrystallize them).
+//  * Separation (our addition, part of the randomness improvement). 3D power cells of a part
+//    thinner than the spacing (legs, antlers, sheet-like features) take area from both sides,
+//    and the early-stopped rounds leave a few close pairs elsewhere: delta_min was 0.40 on elk
+//    and 0.52-0.55 on camel and armadillo while bunny00 had 0.69. Five passes move every sample
+//    closer than 0.75 local spacings to another one to the farthest of 8 Gaussian tangent tries
+//    (never closer to anyone than before): elk 0.64, fandisk 0.74, camel 0.68, armadillo 0.72,
+//    bunny00 unchanged, no extra evaluation (3 seeds each; the final Newton absorbs the moves).
 //  * Warm start: the cells of the previous layout are evaluated with the previous weights and
 //    the relative errors taken against their median (a change of the total mass rescales all
 //    targets alike, which the weights absorb). If every cell is within 10% (a touch-up of the
@@ -72,6 +79,8 @@ constexpr int kAutoRounds = 12;               // automatic max_rounds...
 constexpr int kAutoRoundsRegular = 60;        // ...without the randomness improvement
 constexpr double kNoiseSigma = 0.3;           // randomness: Gaussian sigma / local spacing
 constexpr double kNoiseSeparation = 0.7;      // randomness: min distance / local spacing
+constexpr double kSeparationTarget = 0.75;    // separation: wanted nearest distance / local spacing
+constexpr int kSeparationPasses = 5;
 constexpr double kWarmKeepLayout = 0.1;       // warm start: weights only below this max error
 constexpr double kWarmErrorThreshold = 1e-2;  // warm start: else relax cells off by more than this
 constexpr int kWarmRounds = 3;
@@ -507,7 +516,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
   // ---- randomness improvement (paper 4.4) ------------------------------------------------------
   // Regular regions are detected on the last round's diagram (the final Lloyd move is small) and
   // perturbed before the final weight solve, which then serves both (Algorithm 1, lines 11-12).
-  int32_t perturbed = 0;
+  int32_t perturbed = 0, separated = 0;
   if (opt.randomness && !warm) {
     current_phase = "randomness";
     const auto tr = Clock::now();
@@ -529,6 +538,14 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
     }
     Rng rng(derive_seed(opt.seed, 0xa11ce5ull));
     perturbed = perturb_samples(projector, regular_flags, sigma, sep, rng, points).moved;
+    // Then the samples too close to another one (see the notes): a few passes, each sample
+    // taking the farthest of its tries.
+    std::vector<double> target(n);
+    for (int32_t i = 0; i < n; ++i) target[i] = sep[i] * (kSeparationTarget / kNoiseSeparation);
+    Rng separation_rng(derive_seed(opt.seed, 0x5e9a7a7eull));
+    for (int pass = 0; pass < kSeparationPasses; ++pass)
+      separated += separate_close_samples(projector, sigma, target, separation_rng, points).moved;
+    if (separated > 0) rpd = RpdResult();
     if (perturbed > 0) rpd = RpdResult();  // sites moved
     t_random += since(tr);
   }
@@ -573,7 +590,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
   for (int v = 0; v < 16; ++v) js << (v ? ", " : "") << hist[v];
   js << "], \"valence6_share_before_randomness\": " << fmt(v6_before)
      << ", \"valence6_share\": " << fmt(valence6_share(rpd)) << ", \"regular_samples\": " << regular
-     << ", \"perturbed_samples\": " << perturbed << ", \"warm_relaxed_samples\": " << warm_relaxed << "}";
+     << ", \"perturbed_samples\": " << perturbed << ", \"separated_moves\": " << separated << ", \"warm_relaxed_samples\": " << warm_relaxed << "}";
   res.stats_json = js.str();
   if (opt.progress && opt.progress("done", 1.0))
     fail(CAPSCATTER_ERROR_CANCELLED, "cancelled by the progress callback");

@@ -57,6 +57,7 @@ struct SamplerResult {
   // weights (weights_rpd, weights_linear_solve), positions, randomness, total},
   // max/rms_rel_capacity_error, empty_cells, hidden_sites, valence_histogram[16] (15 = ">= 15"),
   // valence6_share_before_randomness, valence6_share, regular_samples, perturbed_samples,
+  // separated_moves (separation moves, see sampler.cpp),
   // warm_relaxed_samples.
   std::string stats_json;
 };

@@ -375,6 +375,42 @@ TEST(Randomness, RngIsPortable) {
   EXPECT_EQ(e(), 9981545732273789042ull);
 }
 
+// Separation: a jittered grid on the plane with a few samples pushed next to a neighbour.
+TEST(Randomness, SeparationOnlyEverIncreasesNearestDistances) {
+  const SurfaceMesh m = make(plane(16));
+  SurfaceProjector proj(m);
+  const int k = 20;
+  const double spacing = 1.0 / k;
+  std::vector<SurfacePoint> pts;
+  for (int j = 0; j < k; ++j)
+    for (int i = 0; i < k; ++i) pts.push_back(proj.project(Vec3((i + 0.5) * spacing, (j + 0.5) * spacing, 0)));
+  for (int c : {21, 97, 210, 333}) pts[c] = proj.project(pts[c + 1].position + Vec3(0.1 * spacing, 0.02 * spacing, 0));
+  auto nearest = [&](const std::vector<SurfacePoint>& p) {
+    std::vector<double> d(p.size(), 1e300);
+    for (size_t a = 0; a < p.size(); ++a)
+      for (size_t b = 0; b < p.size(); ++b)
+        if (a != b) d[a] = std::min(d[a], norm(p[a].position - p[b].position));
+    return d;
+  };
+  const std::vector<double> before = nearest(pts);
+  const double min_before = *std::min_element(before.begin(), before.end());
+  std::vector<double> sigma(pts.size(), 0.3 * spacing), target(pts.size(), 0.75 * spacing);
+  std::vector<SurfacePoint> once = pts;
+  Rng rng(7), rng_again(7);
+  const PerturbStats st = separate_close_samples(proj, sigma, target, rng, pts);
+  separate_close_samples(proj, sigma, target, rng_again, once);
+  EXPECT_GE(st.flagged, 8);  // the four pushed samples and their partners
+  EXPECT_GE(st.moved, 4);
+  const std::vector<double> after = nearest(pts);
+  const double min_after = *std::min_element(after.begin(), after.end());
+  EXPECT_GT(min_after, 2 * min_before);
+  for (size_t a = 0; a < pts.size(); ++a) {
+    EXPECT_NEAR(pts[a].position.z, 0.0, 1e-15);  // still on the plane
+    EXPECT_EQ(pts[a].position.x, once[a].position.x) << "same seed, same moves";
+    if (before[a] >= 0.75 * spacing) EXPECT_GE(after[a], std::min(before[a], min_after) - 1e-15);
+  }
+}
+
 TEST(Projection, ClosestPointOnTriangleRegions) {
   double u, v;
   const Vec3 a(0, 0, 0), b(1, 0, 0), c(0, 1, 0);

@@ -13,7 +13,7 @@ import pytest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import rpd_reference as ref  # noqa: E402
-from cli_common import load_library, run, write_off  # noqa: E402
+from cli_common import cgal_mesh, load_library, run, write_off  # noqa: E402
 
 
 def icosphere(levels, radius=1.0, center=(0, 0, 0)):
@@ -133,6 +133,21 @@ def test_without_randomness_the_rounds_relax_to_the_regular_ccvt(tmp_path):
     assert stats["regular"]["valence6_share"] >= 0.75
     assert stats["default"]["valence6_share"] <= 0.65
     assert stats["regular"]["rounds"] > stats["default"]["rounds"]
+
+
+def test_thin_parts_keep_the_minimum_distance(tmp_path):
+    # elk: legs and antlers thinner than the spacing, where 3D power cells take area from both
+    # sides; the separation step of the randomness improvement keeps delta_min (issue 3, item 2).
+    mesh = cgal_mesh(tmp_path, "elk.off")
+    out = tmp_path / "elk.ply"
+    r = run("sample", mesh, "-n", 1000, "--seed", 3, "-o", out)
+    assert r.returncode == 0, r.stderr
+    r = run("metrics", mesh, out, "--json")
+    assert r.returncode == 0, r.stderr
+    import json
+    m = json.loads(r.stdout)
+    assert m["delta_min"] >= 0.6, m["delta_min"]
+    assert m["max_rel_capacity_error"] <= 1e-4 and m["empty_cells"] == 0
 
 
 def test_threads_do_not_change_bytes(tmp_path, multi_off):
