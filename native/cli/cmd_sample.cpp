@@ -39,7 +39,7 @@ const char* kHelp =
     "  --reset-weights   the paper's schedule: weights reset to 0 and solved in every round\n"
     "                    (slower; default keeps them between rounds)\n"
     "  --init PREV.ply   warm start from a previous OUT.ply (x y z, optional weight, group,\n"
-    "                    capacity): only samples whose cells changed are relaxed. Without\n"
+    "                    capacity, face u v): only samples whose cells changed are relaxed. Without\n"
     "                    --groups, the groups and their relative capacities come from PREV.ply.\n"
     "  -o OUT.ply        output: vertex element with x y z nx ny nz weight capacity group face u v\n"
     "                    (double; group and face int). face is the index of the containing\n"
@@ -150,7 +150,8 @@ int cmd_sample(int argc, char** argv) {
 
     // Warm start.
     std::vector<double> init_xyz, init_w;
-    std::vector<int32_t> init_g;
+    std::vector<int32_t> init_g, init_face;
+    std::vector<double> init_uv;
     if (!init_path.empty()) {
       const PointTable prev = read_ply_points(init_path);
       for (const char* c : {"x", "y", "z"})
@@ -167,6 +168,18 @@ int cmd_sample(int argc, char** argv) {
         init_xyz[3 * i + 2] = prev.at("z")[i];
       }
       if (prev.has("weight")) init_w = prev.at("weight");
+      if (prev.has("face") && prev.has("u") && prev.has("v")) {
+        // Where each sample lies (a previous OUT.ply): no closest-point search for the samples
+        // that these reproduce; any other (an edited mesh) is projected.
+        init_face.resize(n);
+        init_uv.resize(2 * n);
+        for (int64_t i = 0; i < n; ++i) {
+          const double f = prev.at("face")[i];
+          init_face[i] = f >= 0 && f < 2147483647.0 && f == std::floor(f) ? static_cast<int32_t>(f) : -1;
+          init_uv[2 * i] = prev.at("u")[i];
+          init_uv[2 * i + 1] = prev.at("v")[i];
+        }
+      }
       if (prev.has("group")) {
         init_g.resize(n);
         int32_t kmax = -1;
@@ -216,10 +229,11 @@ int cmd_sample(int argc, char** argv) {
     if (max_rounds >= 0) opt.max_rounds = static_cast<int32_t>(max_rounds);
     if (reset_weights) opt.warm_start_weights = 0;
     capscatter_result* result = nullptr;
-    check_status(capscatter_sample(mesh.mesh, static_cast<int32_t>(counts.size()), counts.data(), theta.data(),
-                                   init_xyz.empty() ? nullptr : init_xyz.data(),
-                                   init_w.empty() ? nullptr : init_w.data(),
-                                   init_g.empty() ? nullptr : init_g.data(), &opt, &result));
+    check_status(capscatter_sample_located(
+        mesh.mesh, static_cast<int32_t>(counts.size()), counts.data(), theta.data(),
+        init_xyz.empty() ? nullptr : init_xyz.data(), init_w.empty() ? nullptr : init_w.data(),
+        init_g.empty() ? nullptr : init_g.data(), init_face.empty() ? nullptr : init_face.data(),
+        init_uv.empty() ? nullptr : init_uv.data(), &opt, &result));
     struct Free {
       capscatter_result* r;
       ~Free() { capscatter_result_free(r); }

@@ -162,6 +162,19 @@ CAPSCATTER_API int capscatter_sample(const capscatter_mesh* mesh, int32_t n_grou
                                      const capscatter_sampler_options* options,
                                      capscatter_result** out_result);
 
+/* capscatter_sample with a located warm start: init_faces [n] and init_barycentric [2n] give the
+ * triangle and (u, v) of each initial position, as capscatter_result_samples returns them. A
+ * sample whose (face, u, v) reproduces its position (within 1e-9 of the bounding-box diagonal)
+ * is placed there without a closest-point search (a touch-up re-run then builds no search
+ * structure at all); any other sample is projected. init_positions must be given. */
+CAPSCATTER_API int capscatter_sample_located(const capscatter_mesh* mesh, int32_t n_groups,
+                                             const int32_t* group_counts, const double* group_capacity,
+                                             const double* init_positions, const double* init_weights,
+                                             const int32_t* init_groups, const int32_t* init_faces,
+                                             const double* init_barycentric,
+                                             const capscatter_sampler_options* options,
+                                             capscatter_result** out_result);
+
 CAPSCATTER_API void capscatter_result_free(capscatter_result* result);
 CAPSCATTER_API int32_t capscatter_result_count(const capscatter_result* result);
 /* Copy the samples out; any pointer may be NULL.

@@ -38,6 +38,15 @@ int capscatter_sample(const capscatter_mesh* mesh, int32_t n_groups, const int32
                       const double* group_capacity, const double* init_positions,
                       const double* init_weights, const int32_t* init_groups,
                       const capscatter_sampler_options* options, capscatter_result** out_result) {
+  return capscatter_sample_located(mesh, n_groups, group_counts, group_capacity, init_positions,
+                                   init_weights, init_groups, nullptr, nullptr, options, out_result);
+}
+
+int capscatter_sample_located(const capscatter_mesh* mesh, int32_t n_groups, const int32_t* group_counts,
+                              const double* group_capacity, const double* init_positions,
+                              const double* init_weights, const int32_t* init_groups,
+                              const int32_t* init_faces, const double* init_barycentric,
+                              const capscatter_sampler_options* options, capscatter_result** out_result) {
   // A run's evaluations keep their large buffers cached for the next one (buffer.h); the run is
   // over when this returns, whatever its status: hand the memory back.
   struct ReleaseOnReturn {
@@ -66,6 +75,14 @@ int capscatter_sample(const capscatter_mesh* mesh, int32_t n_groups, const int32
         in.init_positions[i] = Vec3(init_positions[3 * i], init_positions[3 * i + 1], init_positions[3 * i + 2]);
       if (init_weights) in.init_weights.assign(init_weights, init_weights + n);
       if (init_groups) in.init_groups.assign(init_groups, init_groups + n);
+      if ((init_faces != nullptr) != (init_barycentric != nullptr))
+        fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "init_faces and init_barycentric go together");
+      if (init_faces) {
+        in.init_faces.assign(init_faces, init_faces + n);
+        in.init_uv.assign(init_barycentric, init_barycentric + 2 * n);
+      }
+    } else if (init_faces || init_barycentric) {
+      fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "init_faces/init_barycentric given without init_positions");
     }
     SamplerOptions so;
     so.threads = o.threads;

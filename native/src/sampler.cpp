@@ -56,6 +56,7 @@
 #include <sstream>
 
 #include "error.h"
+#include "parallel.h"
 #include "position_relaxation.h"
 #include "power_triangulation.h"
 #include "randomness.h"
@@ -168,6 +169,34 @@ SurfacePoint random_point(const SurfaceMesh& mesh, const SurfaceProjector& proj,
   }
 }
 
+// Warm start: every initial position on the surface, from its (face, u, v) when that
+// reproduces it (no search: a touch-up re-run builds no search tree at all), else projected.
+void place_warm_samples(const SurfaceMesh& mesh, const SurfaceProjector& projector,
+                        const SamplerInput& input, int threads, std::vector<SurfacePoint>& points) {
+  const int32_t n = (int32_t)input.init_positions.size();
+  points.resize(n);
+  const double tolerance = 1e-9 * mesh.bbox_diagonal();
+  const bool located = input.init_faces.size() == (size_t)n && input.init_uv.size() == 2 * (size_t)n;
+  parallel_chunks(n, 1024, threads, [&](int64_t, int64_t b, int64_t e) {
+    for (int64_t i = b; i < e; ++i) {
+      const Vec3& q = input.init_positions[i];
+      if (located) {
+        const int32_t f = input.init_faces[i];
+        const double u = input.init_uv[2 * i], v = input.init_uv[2 * i + 1];
+        if (f >= 0 && f < (int32_t)mesh.faces.size() && mesh.face_mass[f] > 0 && mesh.face_area[f] > 0 &&
+            u >= 0 && v >= 0 && u + v <= 1) {
+          const SurfacePoint p = projector.at(f, u, v);
+          if (norm(p.position - q) <= tolerance) {
+            points[i] = p;
+            continue;
+          }
+        }
+      }
+      points[i] = projector.project(q);
+    }
+  });
+}
+
 std::vector<Vec3> positions_of(const std::vector<SurfacePoint>& pts) {
   std::vector<Vec3> x(pts.size());
   for (size_t i = 0; i < pts.size(); ++i) x[i] = pts[i].position;
@@ -275,6 +304,9 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
       for (double w : input.init_weights)
         if (!std::isfinite(w)) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "warm-start weight is not finite");
     }
+    if ((!input.init_faces.empty() && (int32_t)input.init_faces.size() != n) ||
+        (!input.init_uv.empty() && (int32_t)input.init_uv.size() != 2 * n))
+      fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "init_faces/init_barycentric size differs from the sample count");
     if (!input.init_groups.empty()) {
       if ((int32_t)input.init_groups.size() != n)
         fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "init_groups size differs from the sample count");
@@ -322,7 +354,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
   // ---- initialization (paper 4.1) ---------------------------------------------------------
   auto t0 = Clock::now();
   if (warm) {
-    projector.project_all(input.init_positions, opt.threads, points);
+    place_warm_samples(mesh, projector, input, opt.threads, points);
     if (!input.init_groups.empty()) groups = input.init_groups;
     else for (int32_t k = 0, i = 0; k < K; ++k) for (int32_t j = 0; j < input.group_counts[k]; ++j) groups[i++] = k;
     if (!input.init_weights.empty()) weights = input.init_weights;

@@ -43,6 +43,11 @@ struct SamplerInput {
   std::vector<Vec3> init_positions;     // [n]
   std::vector<double> init_weights;     // [n] or empty
   std::vector<int32_t> init_groups;     // [n] or empty (in order of group_counts)
+  // Optional: the triangle and barycentric (u, v) of each initial position (a previous result).
+  // A sample whose (face, u, v) reproduces its position (within 1e-9 of the bounding-box
+  // diagonal) is placed there without a closest-point search; any other one is projected.
+  std::vector<int32_t> init_faces;      // [n] or empty
+  std::vector<double> init_uv;          // [2n] or empty
 };
 
 struct SamplerResult {

@@ -8,6 +8,7 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
 #include <algorithm>
+#include <mutex>
 
 #include "error.h"
 #include "parallel.h"
@@ -47,6 +48,7 @@ using CgalTree = CGAL::AABB_tree<Traits>;
 struct SurfaceProjector::Tree {
   std::vector<int32_t> faces;
   CgalTree tree;
+  std::once_flag built;
 };
 
 void closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c,
@@ -78,25 +80,32 @@ SurfaceProjector::SurfaceProjector(const SurfaceMesh& mesh) : mesh_(mesh), tree_
   for (int32_t f = 0; f < (int32_t)mesh.faces.size(); ++f)
     if (mesh.face_area[f] > 0 && mesh.face_mass[f] > 0) tree_->faces.push_back(f);
   if (tree_->faces.empty()) fail(CAPSCATTER_ERROR_ZERO_MASS, "no triangle carries density");
-  TraceTimer timer;
-  tree_->tree.insert(tree_->faces.begin(), tree_->faces.end(), &mesh_);
-  tree_->tree.build();
-  // Unhinted queries start from the massive face whose centroid is next along a Morton curve
-  // (any start gives the exact closest point; a near one prunes the search). This replaces
-  // CGAL's distance accelerator, a kd-tree that cost as much as the tree itself (about 40 ms
-  // for 75K triangles) and must be built eagerly because CGAL builds it lazily with a race.
-  const Vec3 lo = mesh.bbox_min, hi = mesh.bbox_max;
-  const double extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
-  hint_lo_ = lo;
-  hint_inv_extent_ = extent > 0 ? 1.0 / extent : 0.0;
-  hint_keys_.reserve(tree_->faces.size());
-  for (int32_t f : tree_->faces) {
-    const auto& t = mesh.faces[f];
-    const Vec3 c = (1.0 / 3.0) * (mesh.vertices[t[0]] + mesh.vertices[t[1]] + mesh.vertices[t[2]]);
-    hint_keys_.emplace_back(morton_code(c, hint_lo_, hint_inv_extent_), f);
-  }
-  std::sort(hint_keys_.begin(), hint_keys_.end());
-  timer.lap("projector: AABB tree and Morton hints");
+}
+
+// Built on the first search, not in the constructor: a warm start whose samples come with their
+// triangles never searches (std::call_once makes concurrent first searches wait for one build).
+void SurfaceProjector::build_search() const {
+  std::call_once(tree_->built, [this] {
+    TraceTimer timer;
+    tree_->tree.insert(tree_->faces.begin(), tree_->faces.end(), &mesh_);
+    tree_->tree.build();
+    // Unhinted queries start from the massive face whose centroid is next along a Morton
+    // curve (any start gives the exact closest point; a near one prunes the search). This
+    // replaces CGAL's distance accelerator, a kd-tree that cost as much as the tree itself
+    // (about 40 ms for 75K triangles) and that CGAL would build lazily with a race.
+    const Vec3 lo = mesh_.bbox_min, hi = mesh_.bbox_max;
+    const double extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
+    hint_lo_ = lo;
+    hint_inv_extent_ = extent > 0 ? 1.0 / extent : 0.0;
+    hint_keys_.reserve(tree_->faces.size());
+    for (int32_t f : tree_->faces) {
+      const auto& t = mesh_.faces[f];
+      const Vec3 c = (1.0 / 3.0) * (mesh_.vertices[t[0]] + mesh_.vertices[t[1]] + mesh_.vertices[t[2]]);
+      hint_keys_.emplace_back(morton_code(c, hint_lo_, hint_inv_extent_), f);
+    }
+    std::sort(hint_keys_.begin(), hint_keys_.end());
+    timer.lap("projector: AABB tree and Morton hints");
+  });
 }
 
 SurfaceProjector::~SurfaceProjector() = default;
@@ -119,6 +128,7 @@ SurfacePoint SurfaceProjector::at(int32_t f, double u, double v) const {
 }
 
 SurfacePoint SurfaceProjector::project(const Vec3& q) const {
+  build_search();
   const std::pair<uint64_t, int32_t> key(morton_code(q, hint_lo_, hint_inv_extent_), -1);
   size_t k = std::lower_bound(hint_keys_.begin(), hint_keys_.end(), key) - hint_keys_.begin();
   if (k == hint_keys_.size()) --k;
@@ -127,6 +137,7 @@ SurfacePoint SurfaceProjector::project(const Vec3& q) const {
 
 SurfacePoint SurfaceProjector::project(const Vec3& q, const SurfacePoint& hint) const {
   if (hint.face < 0 || !(mesh_.face_mass[hint.face] > 0 && mesh_.face_area[hint.face] > 0)) return project(q);
+  build_search();
   const Point h(hint.position.x, hint.position.y, hint.position.z);
   const auto hit = tree_->tree.closest_point_and_primitive(Point(q.x, q.y, q.z), std::make_pair(h, hint.face));
   const int32_t f = hit.second;

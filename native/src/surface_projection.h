@@ -5,7 +5,8 @@
 // "closest point of S to q" as (position, triangle, barycentric u v, interpolated unit normal).
 // Only triangles carrying mass (face_mass > 0) are indexed: a sample never lands on a degenerate
 // triangle or in a zero-density region (issue 3, item 9: zero-density regions get no samples).
-// Built once; queries are const and thread-safe (no lazily built CGAL accelerator is used).
+// Queries are const and thread-safe; the search structure is built by the first search (and
+// only then: at() needs none).
 #pragma once
 
 #include <cstdint>
@@ -45,13 +46,15 @@ class SurfaceProjector {
   const SurfaceMesh& mesh() const { return mesh_; }
 
  private:
+  void build_search() const;  // the AABB tree and the Morton hints, once
+
   const SurfaceMesh& mesh_;
   struct Tree;
   std::unique_ptr<Tree> tree_;
   // Start of unhinted searches: (Morton key of the centroid, face) of every indexed face, sorted.
-  std::vector<std::pair<uint64_t, int32_t>> hint_keys_;
-  Vec3 hint_lo_;
-  double hint_inv_extent_ = 0;
+  mutable std::vector<std::pair<uint64_t, int32_t>> hint_keys_;
+  mutable Vec3 hint_lo_;
+  mutable double hint_inv_extent_ = 0;
 };
 
 // Closest point to q on triangle (a, b, c) as barycentric (u, v): p = (1-u-v) a + u b + v c.

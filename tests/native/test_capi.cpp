@@ -134,3 +134,39 @@ TEST(CApi, LastErrorIsPerThread) {
   EXPECT_EQ(other, "");
   EXPECT_NE(std::string(capscatter_last_error()), "");
 }
+
+// A located warm start (capscatter_sample_located) keeps the layout exactly; its extra arrays
+// are checked.
+TEST(CApi, LocatedWarmStart) {
+  const Arrays a = grid_square(4);
+  capscatter_mesh* m = nullptr;
+  ASSERT_EQ(create(a, nullptr, &m), CAPSCATTER_OK);
+  const int32_t counts[1] = {6};
+  capscatter_result* r = nullptr;
+  ASSERT_EQ(capscatter_sample(m, 1, counts, nullptr, nullptr, nullptr, nullptr, nullptr, &r), CAPSCATTER_OK)
+      << capscatter_last_error();
+  std::vector<double> pos(18), uv(12), w(6);
+  std::vector<int32_t> faces(6);
+  ASSERT_EQ(capscatter_result_samples(r, pos.data(), nullptr, w.data(), nullptr, nullptr, nullptr, faces.data(), uv.data()),
+            CAPSCATTER_OK);
+  capscatter_result_free(r);
+  r = reinterpret_cast<capscatter_result*>(0x1);
+  EXPECT_EQ(capscatter_sample_located(m, 1, counts, nullptr, pos.data(), w.data(), nullptr, faces.data(), nullptr,
+                                      nullptr, &r),
+            CAPSCATTER_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(r, nullptr);
+  EXPECT_NE(std::string(capscatter_last_error()).find("init_barycentric"), std::string::npos);
+  EXPECT_EQ(capscatter_sample_located(m, 1, counts, nullptr, nullptr, nullptr, nullptr, faces.data(), uv.data(),
+                                      nullptr, &r),
+            CAPSCATTER_ERROR_INVALID_ARGUMENT);  // without init_positions
+  ASSERT_EQ(capscatter_sample_located(m, 1, counts, nullptr, pos.data(), w.data(), nullptr, faces.data(), uv.data(),
+                                      nullptr, &r),
+            CAPSCATTER_OK)
+      << capscatter_last_error();
+  std::vector<double> pos2(18);
+  ASSERT_EQ(capscatter_result_samples(r, pos2.data(), nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr),
+            CAPSCATTER_OK);
+  EXPECT_EQ(pos, pos2);  // the layout kept exactly
+  capscatter_result_free(r);
+  capscatter_mesh_free(m);
+}

@@ -298,6 +298,36 @@ TEST(Sampler, WarmStartKeepsAnUnchangedLayout) {
   expect_capacities(mesh, b, 1e-4);
 }
 
+// With their triangles and barycentrics the samples of a previous run are taken exactly as they
+// were (no search); a sample whose (face, u, v) does not reproduce its position is projected.
+TEST(Sampler, WarmStartWithTrianglesKeepsSamplesExactly) {
+  const SurfaceMesh mesh = make(sphere(3));
+  SamplerInput in;
+  in.group_counts = {100};
+  const SamplerResult a = run_sampler(mesh, in, SamplerOptions());
+  SamplerInput again = in;
+  for (auto& p : a.points) {
+    again.init_positions.push_back(p.position);
+    again.init_faces.push_back(p.face);
+    again.init_uv.insert(again.init_uv.end(), {p.u, p.v});
+  }
+  again.init_weights = a.weights;
+  again.init_faces[7] = (again.init_faces[7] + 40) % (int32_t)mesh.faces.size();  // stale triangle
+  const SamplerResult b = run_sampler(mesh, again, SamplerOptions());
+  for (size_t i = 0; i < a.points.size(); ++i) {
+    if (i == 7) {
+      EXPECT_LE(norm(a.points[i].position - b.points[i].position), 1e-12);  // projected back
+      continue;
+    }
+    EXPECT_EQ(a.points[i].position.x, b.points[i].position.x);
+    EXPECT_EQ(a.points[i].face, b.points[i].face);
+    EXPECT_EQ(a.points[i].u, b.points[i].u);
+  }
+  expect_capacities(mesh, b, 1e-4);
+  again.init_uv.pop_back();
+  EXPECT_THROW(run_sampler(mesh, again, SamplerOptions()), Error);
+}
+
 TEST(Sampler, CancelThrowsCancelled) {
   const SurfaceMesh mesh = make(sphere(2));
   SamplerInput in;
