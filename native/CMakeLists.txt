@@ -17,6 +17,8 @@ add_library(capscatter_core STATIC ${CORE_SOURCES})
 target_include_directories(capscatter_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                                   ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(capscatter_core PUBLIC CGAL::CGAL Eigen3::Eigen TBB::tbb TBB::tbbmalloc)
+# CGAL's parallel triangulation insertion (power_triangulation.cpp) needs TBB enabled in CGAL.
+target_compile_definitions(capscatter_core PUBLIC CGAL_LINKED_WITH_TBB)
 target_compile_options(capscatter_core PRIVATE -Wall -Wextra)
 set_target_properties(capscatter_core PROPERTIES CXX_VISIBILITY_PRESET hidden
                                                  VISIBILITY_INLINES_HIDDEN ON)

@@ -5,8 +5,14 @@
 //    combinatorics are robust; we never use constructed points).
 //  - Determinism: CGAL's range insertion spatially sorts after a shuffle by a default-seeded
 //    boost::rand48, so the insertion order is a pure function of the input. The regular
-//    triangulation is unique in general position; with degeneracies (e.g. co-spherical lattices)
-//    the fixed order still gives the same result every run.
+//    triangulation does not depend on the insertion order: CGAL breaks degenerate power tests
+//    (co-spherical lattices) by a symbolic perturbation that depends on the points only
+//    (Devillers & Teillaud, "Perturbations for Delaunay and weighted Delaunay 3D
+//    triangulations", 2011). That is what lets large inputs use CGAL's parallel insertion
+//    (Parallel_tag, a spatial lock grid; its order depends on thread timing) and still give the
+//    same rows, bit for bit, as one thread: rows are sorted site ids, and cell indices only serve
+//    the walks. The one order-dependent case, two sites at the same position (which copy
+//    survives), is detected first and inserted sequentially.
 //  - Adjacency in dimension 3: every cell carries its index in one sequential pass over the
 //    cells; the row of a vertex is a walk over its incident cells, deduplicated with
 //    thread-local stamp arrays (per cell and per vertex), so rows are computed in parallel with
@@ -35,6 +41,7 @@
 #include <CGAL/Triangulation_cell_base_with_info_3.h>
 #include <CGAL/Triangulation_vertex_base_with_info_3.h>
 #include <tbb/enumerable_thread_specific.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <atomic>
@@ -59,11 +66,14 @@ using Vb = CGAL::Triangulation_vertex_base_with_info_3<SiteId, K, Vb0>;
 // discarding them saves a list per cell.
 using Cb0 = CGAL::Triangulation_cell_base_with_info_3<int32_t, K>;
 using Cb = CGAL::Regular_triangulation_cell_base_3<K, Cb0, CGAL::Discard_hidden_points>;
-using Tds = CGAL::Triangulation_data_structure_3<Vb, Cb>;
+using Tds = CGAL::Triangulation_data_structure_3<Vb, Cb, CGAL::Parallel_tag>;
 using Rt = CGAL::Regular_triangulation_3<K, Tds>;
 using WPoint = K::Weighted_point_3;
 
 constexpr int64_t kVerticesPerChunk = 1024;
+// Below this CGAL's parallel insertion was no faster on 2 cores (bunny00 10K: 89 vs 90 ms per
+// evaluation; 100K: 0.89 vs 1.11 s).
+constexpr int32_t kParallelInsertionMinSites = 30000;
 constexpr int64_t kCellsPerChunk = 8192;
 
 }  // namespace
@@ -208,7 +218,30 @@ void build(const std::vector<Vec3>& sites, const std::vector<double>& weights, i
   }
   TraceTimer timer;
   Rt& rt = st.rt;
-  rt.insert(input.begin(), input.end());
+  // CGAL's parallel insertion (see the notes) for large inputs on several threads, when no two
+  // sites coincide (which copy of a duplicate survives depends on the insertion order).
+  // Equal positions have equal Morton keys: compare within each run of equal keys.
+  bool duplicates = false;
+  for (int32_t k = 0, end; k < n && !duplicates; k = end) {
+    for (end = k + 1; end < n && keyed[end].first == keyed[k].first; ++end) {}
+    for (int32_t a = k; a < end && !duplicates; ++a)
+      for (int32_t b = a + 1; b < end && !duplicates; ++b)
+        duplicates = std::memcmp(&sites[keyed[a].second], &sites[keyed[b].second], sizeof(Vec3)) == 0;
+  }
+  const bool parallel = n >= kParallelInsertionMinSites && threads != 1 && !duplicates;
+  if (parallel) {
+    Rt::Lock_data_structure lock(CGAL::Bbox_3(lo.x, lo.y, lo.z, hi.x, hi.y, hi.z), 50);
+    rt.set_lock_data_structure(&lock);
+    if (threads > 0) {
+      tbb::task_arena arena(threads);
+      arena.execute([&] { rt.insert(input.begin(), input.end()); });
+    } else {
+      rt.insert(input.begin(), input.end());
+    }
+    rt.set_lock_data_structure(nullptr);
+  } else {
+    rt.insert(input.begin(), input.end());
+  }
   timer.lap("rpd: CGAL insertion");
 
   Buffer<int32_t> alive;

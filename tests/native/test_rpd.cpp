@@ -346,6 +346,30 @@ TEST(Rpd, TriangulationCacheGivesTheSameBits) {
   EXPECT_EQ(cache.reuses, 2);
 }
 
+// Large inputs use CGAL's parallel insertion on several threads (its order depends on thread
+// timing): the rows, and so every output, must be those of one thread; also with duplicates
+// (inserted sequentially) and on a lattice (degenerate power tests).
+TEST(Rpd, ParallelInsertionGivesTheSameBits) {
+  const SurfaceMesh m = build(icosphere(4));
+  auto x = random_surface_points(m, 40000, 5);
+  const std::vector<double> w = random_weights(x.size(), 2e-5, 3);
+  for (int variant = 0; variant < 2; ++variant) {
+    if (variant == 1) x[7] = x[11];  // an exact duplicate
+    const RpdResult one = rpd(m, x, w, false, 1), two = rpd(m, x, w, false, 2);
+    ASSERT_EQ(one.adj_index, two.adj_index);
+    EXPECT_EQ(one.hidden, two.hidden);
+    EXPECT_EQ(0, std::memcmp(one.mass.data(), two.mass.data(), one.mass.size() * sizeof(double)));
+    EXPECT_EQ(0, std::memcmp(one.coupling.data(), two.coupling.data(), one.coupling.size() * sizeof(double)));
+  }
+  const SurfaceMesh plane = build(grid_square(40));
+  std::vector<Vec3> lattice;
+  for (int j = 0; j < 200; ++j)
+    for (int i = 0; i < 200; ++i) lattice.emplace_back((i + 0.5) / 200, (j + 0.5) / 200, 0.0);
+  const RpdResult a = rpd(plane, lattice, {}, false, 1), b = rpd(plane, lattice, {}, false, 2);
+  EXPECT_EQ(a.adj_index, b.adj_index);
+  EXPECT_EQ(0, std::memcmp(a.mass.data(), b.mass.data(), a.mass.size() * sizeof(double)));
+}
+
 TEST(Rpd, RejectsNonFiniteSites) {
   const SurfaceMesh m = build(grid_square(2));
   std::vector<Vec3> x = {{0.5, 0.5, 0}, {NAN, 0.1, 0}};
