@@ -183,6 +183,30 @@ def sampler_tables(sm):
     return lines
 
 
+def phases_table(ph, ins):
+    """Where one evaluation spends its time (bench/rpd_phases.py) and CGAL's insertion alone
+    (bench/cgal_insertion.sh)."""
+    out = []
+    if ph:
+        out += ["Phases of one full evaluation (`bench/rpd_phases.py`, `CAPSCATTER_TRACE=1`, median of "
+                f"{ph['repeats']}; 'triangulation' includes CGAL's insertion and the adjacency walks):", "",
+                "| sites | threads | CGAL insertion | adjacency | triangulation | neighbour order | clipping | reduction | total |",
+                "|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+        for c in ph["cases"]:
+            p = c["phases_ms"]
+            cells = [p.get(k, 0.0) for k in ("CGAL insertion", "adjacent vertices", "regular triangulation",
+                                            "neighbour order", "clipping", "reduction", "total")]
+            out.append(f"| {c['n']} | {c['threads']} | " + " | ".join(f"{v:.1f} ms" for v in cells) + " |")
+        out.append("")
+    if ins:
+        out.append("CGAL's `Regular_triangulation_3` range insertion alone on the same kind of points "
+                   "(`bench/cgal_insertion.sh`, median): " + "; ".join(
+                       f"{c['n']} sites {c['sequential_ms']:.0f} ms sequential, {c['parallel_tag_ms']:.0f} ms "
+                       "with `Parallel_tag`" for c in ins["cases"]) + ".")
+        out.append("")
+    return out
+
+
 def block():
     lines = [BEGIN, ""]
     recs, runs = bc.quality_results()
@@ -202,6 +226,7 @@ def block():
         lines += rpd_table(r)
         if os.path.exists(os.path.join(bc.RESULTS, "rpd_scaling.png")):
             lines += ["![RPD scaling](bench/results/rpd_scaling.png)", ""]
+    lines += phases_table(load("rpd_phases.json"), load("cgal_insertion.json"))
     s = load("spectral.json")
     if s:
         lines += spectral_table(s)

@@ -48,6 +48,8 @@ step() {
   "$@" || failed+=("$*")
 }
 step $py rpd_bench.py "${full[@]}"
+step $py rpd_phases.py
+step "$here/cgal_insertion.sh"
 step $py run_quality.py "${full[@]}" "${methods[@]}"
 step $py spectral.py $([ ${#full[@]} -gt 0 ] && echo --seeds 10)
 step $py plot_quality.py

@@ -209,7 +209,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--build", default=os.environ.get("CAPSCATTER_BUILD", os.path.join(REPO, "build")))
     ap.add_argument("--out", default=os.path.join(HERE, "results", "sampler.json"))
-    ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--quick", action="store_true", help="skip the 100K run")
     ap.add_argument("--only", choices=["timings", "warm", "quality"], action="append",
                     help="run only these parts (repeatable; default: all)")
