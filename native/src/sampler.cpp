@@ -35,7 +35,7 @@
 //    and 0.52-0.55 on camel and armadillo while bunny00 had 0.69. Five passes move every sample
 //    closer than 0.75 local spacings to another one to the farthest of 8 Gaussian tangent tries
 //    (never closer to anyone than before): elk 0.64, fandisk 0.74, camel 0.68, armadillo 0.72,
-//    bunny00 unchanged, no extra evaluation (3 seeds each; the final Newton absorbs the moves).
+//    bunny00 0.73, no extra evaluation (3 seeds each; the final Newton absorbs the moves).
 //  * Warm start: the cells of the previous layout are evaluated with the previous weights and
 //    the relative errors taken against their median (a change of the total mass rescales all
 //    targets alike, which the weights absorb). If every cell is within 10% (a touch-up of the
