@@ -56,21 +56,9 @@ struct PointGrid {
     auto& b = buckets[key_of(p)];
     b.erase(std::find(b.begin(), b.end(), i));
   }
-  // True if some sample other than `self` lies strictly closer than r (r <= cell) to p.
-  bool any_within(const Vec3& p, double r, int32_t self, const std::vector<SurfacePoint>& pts) const {
-    const int64_t cx = coord(p.x, cell), cy = coord(p.y, cell), cz = coord(p.z, cell);
-    for (int64_t a = cx - 1; a <= cx + 1; ++a)
-      for (int64_t b = cy - 1; b <= cy + 1; ++b)
-        for (int64_t c = cz - 1; c <= cz + 1; ++c) {
-          auto it = buckets.find(key(a, b, c));
-          if (it == buckets.end()) continue;
-          for (int32_t j : it->second)
-            if (j != self && norm2(pts[j].position - p) < r * r) return true;
-        }
-    return false;
-  }
-  // Distance from p to the nearest sample other than `self`, capped at r (r <= cell).
-  double nearest_within(const Vec3& p, double r, int32_t self, const std::vector<SurfacePoint>& pts) const {
+  // Squared distance from p to the nearest sample other than `self`, capped at r^2 (r <= cell:
+  // the 27 cells around p hold every sample within r).
+  double nearest2_within(const Vec3& p, double r, int32_t self, const std::vector<SurfacePoint>& pts) const {
     double best2 = r * r;
     const int64_t cx = coord(p.x, cell), cy = coord(p.y, cell), cz = coord(p.z, cell);
     for (int64_t a = cx - 1; a <= cx + 1; ++a)
@@ -81,7 +69,11 @@ struct PointGrid {
           for (int32_t j : it->second)
             if (j != self) best2 = std::min(best2, norm2(pts[j].position - p));
         }
-    return std::sqrt(best2);
+    return best2;
+  }
+  // True if some sample other than `self` lies strictly closer than r (r <= cell) to p.
+  bool any_within(const Vec3& p, double r, int32_t self, const std::vector<SurfacePoint>& pts) const {
+    return nearest2_within(p, r, self, pts) < r * r;
   }
 };
 
@@ -139,8 +131,8 @@ PerturbStats separate_close_samples(const SurfaceProjector& projector, const std
   for (int32_t i = 0; i < n; ++i) grid.insert(i, points[i].position);
   std::vector<std::pair<double, int32_t>> close;
   for (int32_t i = 0; i < n; ++i) {
-    const double d = grid.nearest_within(points[i].position, min_separation[i], i, points);
-    if (d < min_separation[i]) close.emplace_back(d / min_separation[i], i);
+    const double r = min_separation[i], d2 = grid.nearest2_within(points[i].position, r, i, points);
+    if (d2 < r * r) close.emplace_back(std::sqrt(d2) / r, i);
   }
   std::sort(close.begin(), close.end());
   const SurfaceMesh& mesh = projector.mesh();
@@ -148,8 +140,9 @@ PerturbStats separate_close_samples(const SurfaceProjector& projector, const std
     const int32_t i = c.second;
     ++stats.flagged;
     // Its nearest distance now (an earlier move may have changed it).
-    double best = grid.nearest_within(points[i].position, min_separation[i], i, points);
-    if (best >= min_separation[i]) continue;
+    const double r = min_separation[i];
+    double best = grid.nearest2_within(points[i].position, r, i, points);  // squared
+    if (!(best < r * r)) continue;
     Vec3 t1, t2;
     tangent_frame(mesh, points[i], t1, t2);
     SurfacePoint chosen;
@@ -157,7 +150,7 @@ PerturbStats separate_close_samples(const SurfaceProjector& projector, const std
     for (int attempt = 0; attempt < kAttempts; ++attempt) {
       const double a = rng.normal() * sigma[i], b = rng.normal() * sigma[i];
       const SurfacePoint cand = projector.project(points[i].position + a * t1 + b * t2, points[i]);
-      const double d = grid.nearest_within(cand.position, min_separation[i], i, points);
+      const double d = grid.nearest2_within(cand.position, r, i, points);
       if (d > best) {
         best = d;
         chosen = cand;
