@@ -94,6 +94,19 @@ namespace {
 
 using State = PowerTriangulationCache::State;
 
+// Do two sites have the same position? `keyed` is (Morton key, site) sorted: equal positions
+// have equal keys, so only sites within a run of equal keys are compared.
+bool has_coincident_sites(const Buffer<std::pair<uint64_t, int32_t>>& keyed, const std::vector<Vec3>& sites) {
+  const int32_t n = static_cast<int32_t>(keyed.size());
+  for (int32_t k = 0, end; k < n; k = end) {
+    for (end = k + 1; end < n && keyed[end].first == keyed[k].first; ++end) {}
+    for (int32_t a = k; a < end; ++a)
+      for (int32_t b = a + 1; b < end; ++b)
+        if (std::memcmp(&sites[keyed[a].second], &sites[keyed[b].second], sizeof(Vec3)) == 0) return true;
+  }
+  return false;
+}
+
 // Rows of the adjacency in dimension 3, in parallel (see the notes), for the sites `alive` (any
 // order; the rows land at their site's offset). The cells are first copied
 // into flat arrays (site ids, neighbour indices): the walks then stay in a few MB of memory
@@ -220,15 +233,8 @@ void build(const std::vector<Vec3>& sites, const std::vector<double>& weights, i
   Rt& rt = st.rt;
   // CGAL's parallel insertion (see the notes) for large inputs on several threads, when no two
   // sites coincide (which copy of a duplicate survives depends on the insertion order).
-  // Equal positions have equal Morton keys: compare within each run of equal keys.
-  bool duplicates = false;
-  for (int32_t k = 0, end; k < n && !duplicates; k = end) {
-    for (end = k + 1; end < n && keyed[end].first == keyed[k].first; ++end) {}
-    for (int32_t a = k; a < end && !duplicates; ++a)
-      for (int32_t b = a + 1; b < end && !duplicates; ++b)
-        duplicates = std::memcmp(&sites[keyed[a].second], &sites[keyed[b].second], sizeof(Vec3)) == 0;
-  }
-  const bool parallel = n >= kParallelInsertionMinSites && threads != 1 && !duplicates;
+  const bool parallel =
+      n >= kParallelInsertionMinSites && threads != 1 && !has_coincident_sites(keyed, sites);
   if (parallel) {
     Rt::Lock_data_structure lock(CGAL::Bbox_3(lo.x, lo.y, lo.z, hi.x, hi.y, hi.z), 50);
     rt.set_lock_data_structure(&lock);
