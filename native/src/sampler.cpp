@@ -556,7 +556,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
       if (rpd.n != n) { checkpoint("rpd"); evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd); }
       note_regularity();
     }
-    std::vector<double> sigma(n), sep(n);
+    std::vector<double> sigma(n), sep(n), target(n);
     for (int32_t i = 0; i < n; ++i) {
       // Local spacing of a hexagonal packing of cells of area t_i / rho(x_i).
       double area = targets[i] * mesh.total_area / mesh.total_mass;
@@ -567,18 +567,16 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
       const double local = std::sqrt(2.0 * area / std::sqrt(3.0));
       sigma[i] = kNoiseSigma * local;
       sep[i] = kNoiseSeparation * local;
+      target[i] = kSeparationTarget * local;
     }
     Rng rng(derive_seed(opt.seed, 0xa11ce5ull));
     perturbed = perturb_samples(projector, regular_flags, sigma, sep, rng, points).moved;
     // Then the samples too close to another one (see the notes): a few passes, each sample
     // taking the farthest of its tries.
-    std::vector<double> target(n);
-    for (int32_t i = 0; i < n; ++i) target[i] = sep[i] * (kSeparationTarget / kNoiseSeparation);
     Rng separation_rng(derive_seed(opt.seed, 0x5e9a7a7eull));
     for (int pass = 0; pass < kSeparationPasses; ++pass)
       separated += separate_close_samples(projector, sigma, target, separation_rng, points).moved;
-    if (separated > 0) rpd = RpdResult();
-    if (perturbed > 0) rpd = RpdResult();  // sites moved
+    if (perturbed > 0 || separated > 0) rpd = RpdResult();  // sites moved
     t_random += since(tr);
   }
   const int evals_before_final = evaluations;
