@@ -27,6 +27,7 @@ for n in (10_000, 100_000):
     row["load_average"] = os.getloadavg()[0]
     rows.append(row)
     print(f"CGAL Regular_triangulation_3 insertion, bunny00 n={n}: sequential {row['sequential_ms']:.1f} ms, "
-          f"Parallel_tag {row['parallel_tag_ms']:.1f} ms", flush=True)
+          f"Parallel_tag {row['parallel_tag_ms']:.1f} ms, sequential into the Parallel_tag structure "
+          f"{row['parallel_tag_structure_sequential_ms']:.1f} ms", flush=True)
 bc.save_json(os.path.join(here, "results", "cgal_insertion.json"), dict(machine=bc.machine(), cases=rows))
 PY

@@ -1,6 +1,8 @@
-// cgal_insertion.cpp — CGAL's Regular_triangulation_3 range insertion alone, sequential and with
-// CGAL's Parallel_tag (lock grid), on the same points: the floor under any RPD evaluation that
-// takes its neighbours from CGAL (issue 2). Built and run by bench/cgal_insertion.sh.
+// cgal_insertion.cpp — CGAL's Regular_triangulation_3 range insertion alone, on the same points:
+// sequential (Sequential_tag data structure), parallel (Parallel_tag, lock grid), and
+// sequential into the Parallel_tag data structure (what the library did for every size before
+// it kept one data structure per mode): the floor under any RPD evaluation that takes its
+// neighbours from CGAL (issue 2). Built and run by bench/cgal_insertion.sh.
 //   usage: cgal_insertion POINTS.bin REPEATS   (POINTS.bin: n*3 float64, weights 0)
 // Prints one JSON object: median milliseconds of each variant over REPEATS (after a warm-up).
 #include <tbb/scalable_allocator.h>
@@ -46,7 +48,7 @@ int main(int argc, char** argv) {
   f.seekg(0);
   f.read(reinterpret_cast<char*>(xyz.data()), xyz.size() * 8);
   const int n = static_cast<int>(xyz.size() / 3), repeats = std::atoi(argv[2]);
-  std::vector<double> seq, par;
+  std::vector<double> seq, par, pseq;
   for (int r = 0; r <= repeats; ++r) {
     {
       std::vector<std::pair<K::Weighted_point_3, int>> in(n);
@@ -65,7 +67,15 @@ int main(int argc, char** argv) {
       Par rt(in.begin(), in.end(), &lock);
       if (r) par.push_back((now() - t) * 1e3);
     }
+    {
+      std::vector<std::pair<K::Weighted_point_3, int>> in(n);
+      for (int i = 0; i < n; ++i) in[i] = {K::Weighted_point_3(K::Point_3(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]), 0.0), i};
+      const double t = now();
+      typename RT<CGAL::Parallel_tag>::T rt(in.begin(), in.end());
+      if (r) pseq.push_back((now() - t) * 1e3);
+      if (r) par.push_back((now() - t) * 1e3);
+    }
   }
-  std::printf("{\"n\": %d, \"sequential_ms\": %.2f, \"parallel_tag_ms\": %.2f}\n", n, median(seq), median(par));
+  std::printf("{\"n\": %d, \"sequential_ms\": %.2f, \"parallel_tag_ms\": %.2f, \"parallel_tag_structure_sequential_ms\": %.2f}\n", n, median(seq), median(par), median(pseq));
   return 0;
 }

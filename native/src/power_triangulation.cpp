@@ -47,6 +47,7 @@
 #include <atomic>
 #include <cstring>
 #include <limits>
+#include <type_traits>
 
 #include "parallel.h"
 #include "surface_mesh.h"
@@ -66,8 +67,13 @@ using Vb = CGAL::Triangulation_vertex_base_with_info_3<SiteId, K, Vb0>;
 // discarding them saves a list per cell.
 using Cb0 = CGAL::Triangulation_cell_base_with_info_3<int32_t, K>;
 using Cb = CGAL::Regular_triangulation_cell_base_3<K, Cb0, CGAL::Discard_hidden_points>;
-using Tds = CGAL::Triangulation_data_structure_3<Vb, Cb, CGAL::Parallel_tag>;
-using Rt = CGAL::Regular_triangulation_3<K, Tds>;
+// Two data structures: CGAL's concurrent one (Parallel_tag) for the parallel insertion, and
+// the sequential one otherwise, whose plain containers insert 15-20% faster (bunny00 10K:
+// 36-41 vs 43-49 ms, bench/cgal/cgal_insertion.cpp).
+template <class ConcurrencyTag>
+using RtOf = CGAL::Regular_triangulation_3<K, CGAL::Triangulation_data_structure_3<Vb, Cb, ConcurrencyTag>>;
+using SequentialRt = RtOf<CGAL::Sequential_tag>;
+using ParallelRt = RtOf<CGAL::Parallel_tag>;
 using WPoint = K::Weighted_point_3;
 
 constexpr int64_t kVerticesPerChunk = 1024;
@@ -78,11 +84,23 @@ constexpr int64_t kCellsPerChunk = 8192;
 
 }  // namespace
 
-struct PowerTriangulationCache::State {
+namespace {
+
+// One CGAL triangulation with the handles the walks and the certificate need.
+template <class Rt>
+struct Triangulation {
   Rt rt;
-  std::vector<Vec3> sites;                  // the sites `rt` was built for
-  Buffer<Rt::Vertex_handle> vertex_of;      // [n]
-  Buffer<Rt::Cell_handle> cells;            // every cell (infinite ones too), by index
+  Buffer<typename Rt::Vertex_handle> vertex_of;  // [n]
+  Buffer<typename Rt::Cell_handle> cells;        // every cell (infinite ones too), by index
+};
+
+}  // namespace
+
+struct PowerTriangulationCache::State {
+  std::vector<Vec3> sites;                  // the sites the current triangulation was built for
+  // Exactly one of the two holds the current triangulation (the other is empty).
+  std::unique_ptr<Triangulation<SequentialRt>> sequential;
+  std::unique_ptr<Triangulation<ParallelRt>> parallel;
   bool reusable = false;                    // dimension 3 and every site a vertex
   PowerTriangulation pt;                    // what the last call returned
 };
@@ -111,25 +129,26 @@ bool has_coincident_sites(const Buffer<std::pair<uint64_t, int32_t>>& keyed, con
 // order; the rows land at their site's offset). The cells are first copied
 // into flat arrays (site ids, neighbour indices): the walks then stay in a few MB of memory
 // instead of chasing CGAL's handles.
-void adjacency_from_cells(State& st, const Buffer<int32_t>& alive, int threads) {
-  PowerTriangulation& pt = st.pt;
-  const Rt& rt = st.rt;
+template <class Rt>
+void adjacency_from_cells(const Triangulation<Rt>& tr, const Buffer<int32_t>& alive, int threads,
+                          PowerTriangulation& pt) {
+  const Rt& rt = tr.rt;
   const int32_t n = pt.n;
-  const int64_t n_cells = static_cast<int64_t>(st.cells.size());
+  const int64_t n_cells = static_cast<int64_t>(tr.cells.size());
   const int64_t n_alive = static_cast<int64_t>(alive.size());
   const auto infinite = rt.infinite_vertex();
   Buffer<int32_t> cell_site(4 * n_cells), cell_next(4 * n_cells), first_cell(n, -1);
   parallel_chunks(n_cells, kCellsPerChunk, threads, [&](int64_t, int64_t begin, int64_t end) {
     for (int64_t k = begin; k < end; ++k) {
-      const Rt::Cell_handle c = st.cells[k];
+      const typename Rt::Cell_handle c = tr.cells[k];
       for (int i = 0; i < 4; ++i) {
-        const Rt::Vertex_handle u = c->vertex(i);
+        const typename Rt::Vertex_handle u = c->vertex(i);
         cell_site[4 * k + i] = u == infinite ? -1 : u->info().id;
         cell_next[4 * k + i] = c->neighbor(i)->info();
       }
     }
   });
-  for (int32_t id : alive) first_cell[id] = st.vertex_of[id]->cell()->info();
+  for (int32_t id : alive) first_cell[id] = tr.vertex_of[id]->cell()->info();
 
   struct Marks {
     Buffer<int32_t> cell, site, stack;
@@ -188,13 +207,79 @@ void adjacency_from_cells(State& st, const Buffer<int32_t>& alive, int threads) 
   });
 }
 
+// Inserts `input` into tr (emptied first) and computes the rows of pt (n, hidden, adj_*; the
+// Morton order is already set).
+template <class Rt>
+void triangulate(const Buffer<std::pair<WPoint, SiteId>>& input, const CGAL::Bbox_3& box, int threads,
+                 Triangulation<Rt>& tr, PowerTriangulation& pt, bool& reusable) {
+  const int32_t n = pt.n;
+  Rt& rt = tr.rt;
+  rt.clear();
+  tr.cells.clear();
+  tr.vertex_of.assign(n, typename Rt::Vertex_handle());
+  TraceTimer timer;
+  if constexpr (std::is_same_v<Rt, ParallelRt>) {
+    typename Rt::Lock_data_structure lock(box, 50);
+    rt.set_lock_data_structure(&lock);
+    if (threads > 0) {
+      tbb::task_arena arena(threads);
+      arena.execute([&] { rt.insert(input.begin(), input.end()); });
+    } else {
+      rt.insert(input.begin(), input.end());
+    }
+    rt.set_lock_data_structure(nullptr);
+  } else {
+    (void)box;
+    rt.insert(input.begin(), input.end());
+  }
+  timer.lap("rpd: CGAL insertion");
+
+  Buffer<int32_t> alive;
+  alive.reserve(n);
+  for (auto v = rt.finite_vertices_begin(); v != rt.finite_vertices_end(); ++v) {
+    pt.hidden[v->info().id] = 0;
+    tr.vertex_of[v->info().id] = v;
+  }
+
+  if (rt.dimension() == 3) {
+    // Walk the vertices in Morton order: consecutive walks then share most of their cells,
+    // which stay in cache (in id order, 100K sites spent most of the walk in cache misses).
+    for (int32_t id : pt.morton_order)
+      if (!pt.hidden[id]) alive.push_back(id);
+    int32_t k = 0;
+    tr.cells.reserve(rt.tds().number_of_cells());
+    for (auto c = rt.all_cells_begin(); c != rt.all_cells_end(); ++c) {
+      c->info() = k++;
+      tr.cells.push_back(c);
+    }
+    adjacency_from_cells(tr, alive, threads, pt);
+    reusable = static_cast<int32_t>(alive.size()) == n;
+    timer.lap("rpd: adjacent vertices");
+    return;
+  }
+
+  Buffer<std::pair<int32_t, int32_t>> edges;
+  if (rt.dimension() >= 1) {  // 1 or 2: all sites collinear or coplanar
+    edges.reserve(static_cast<size_t>(rt.number_of_finite_edges()) * 2);
+    for (auto e = rt.finite_edges_begin(); e != rt.finite_edges_end(); ++e) {
+      const int32_t a = e->first->vertex(e->second)->info().id;
+      const int32_t b = e->first->vertex(e->third)->info().id;
+      edges.emplace_back(a, b);
+      edges.emplace_back(b, a);
+    }
+  }  // dimension 0: a single distinct site, no neighbours
+  std::sort(edges.begin(), edges.end());
+  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  for (const auto& e : edges) ++pt.adj_offset[e.first + 1];
+  for (int32_t i = 0; i < n; ++i) pt.adj_offset[i + 1] += pt.adj_offset[i];
+  pt.adj_index.resize(edges.size());
+  for (size_t k = 0; k < edges.size(); ++k) pt.adj_index[k] = edges[k].second;  // already sorted
+}
+
 void build(const std::vector<Vec3>& sites, const std::vector<double>& weights, int threads, State& st) {
   const int32_t n = static_cast<int32_t>(sites.size());
   st.reusable = false;
-  st.rt.clear();
-  st.cells.clear();
   st.sites = sites;
-  st.vertex_of.assign(n, Rt::Vertex_handle());
   PowerTriangulation& pt = st.pt;
   pt.n = n;
   pt.hidden.assign(n, 1);
@@ -202,7 +287,11 @@ void build(const std::vector<Vec3>& sites, const std::vector<double>& weights, i
   pt.adj_index.clear();
   pt.morton_order.clear();
   pt.morton_key.clear();
-  if (n == 0) return;
+  if (n == 0) {
+    st.sequential.reset();
+    st.parallel.reset();
+    return;
+  }
 
   // Morton order of the sites in their own bounding cube.
   Vec3 lo = sites[0], hi = sites[0];
@@ -229,92 +318,41 @@ void build(const std::vector<Vec3>& sites, const std::vector<double>& weights, i
     const double w = weights.empty() ? 0.0 : weights[i];
     input[i] = {WPoint(K::Point_3(sites[i].x, sites[i].y, sites[i].z), w), SiteId{i}};
   }
-  TraceTimer timer;
-  Rt& rt = st.rt;
   // CGAL's parallel insertion (see the notes) for large inputs on several threads, when no two
   // sites coincide (which copy of a duplicate survives depends on the insertion order).
   const bool parallel =
       n >= kParallelInsertionMinSites && threads != 1 && !has_coincident_sites(keyed, sites);
+  const CGAL::Bbox_3 box(lo.x, lo.y, lo.z, hi.x, hi.y, hi.z);
   if (parallel) {
-    Rt::Lock_data_structure lock(CGAL::Bbox_3(lo.x, lo.y, lo.z, hi.x, hi.y, hi.z), 50);
-    rt.set_lock_data_structure(&lock);
-    if (threads > 0) {
-      tbb::task_arena arena(threads);
-      arena.execute([&] { rt.insert(input.begin(), input.end()); });
-    } else {
-      rt.insert(input.begin(), input.end());
-    }
-    rt.set_lock_data_structure(nullptr);
+    st.sequential.reset();
+    if (!st.parallel) st.parallel = std::make_unique<Triangulation<ParallelRt>>();
+    triangulate(input, box, threads, *st.parallel, pt, st.reusable);
   } else {
-    rt.insert(input.begin(), input.end());
+    st.parallel.reset();
+    if (!st.sequential) st.sequential = std::make_unique<Triangulation<SequentialRt>>();
+    triangulate(input, box, threads, *st.sequential, pt, st.reusable);
   }
-  timer.lap("rpd: CGAL insertion");
-
-  Buffer<int32_t> alive;
-  alive.reserve(n);
-  for (auto v = rt.finite_vertices_begin(); v != rt.finite_vertices_end(); ++v) {
-    pt.hidden[v->info().id] = 0;
-    st.vertex_of[v->info().id] = v;
-    alive.push_back(v->info().id);
-  }
-  std::sort(alive.begin(), alive.end());
-
-  if (rt.dimension() == 3) {
-    // Walk the vertices in Morton order: consecutive walks then share most of their cells,
-    // which stay in cache (in id order, 100K sites spent most of the walk in cache misses).
-    alive.clear();
-    for (int32_t id : pt.morton_order)
-      if (!pt.hidden[id]) alive.push_back(id);
-    int32_t k = 0;
-    st.cells.reserve(rt.tds().number_of_cells());
-    for (auto c = rt.all_cells_begin(); c != rt.all_cells_end(); ++c) {
-      c->info() = k++;
-      st.cells.push_back(c);
-    }
-    adjacency_from_cells(st, alive, threads);
-    st.reusable = static_cast<int32_t>(alive.size()) == n;
-    timer.lap("rpd: adjacent vertices");
-    return;
-  }
-
-  Buffer<std::pair<int32_t, int32_t>> edges;
-  if (rt.dimension() >= 1) {  // 1 or 2: all sites collinear or coplanar
-    edges.reserve(static_cast<size_t>(rt.number_of_finite_edges()) * 2);
-    for (auto e = rt.finite_edges_begin(); e != rt.finite_edges_end(); ++e) {
-      const int32_t a = e->first->vertex(e->second)->info().id;
-      const int32_t b = e->first->vertex(e->third)->info().id;
-      edges.emplace_back(a, b);
-      edges.emplace_back(b, a);
-    }
-  }  // dimension 0: a single distinct site, no neighbours
-  std::sort(edges.begin(), edges.end());
-  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
-  for (const auto& e : edges) ++pt.adj_offset[e.first + 1];
-  for (int32_t i = 0; i < n; ++i) pt.adj_offset[i + 1] += pt.adj_offset[i];
-  pt.adj_index.resize(edges.size());
-  for (size_t k = 0; k < edges.size(); ++k) pt.adj_index[k] = edges[k].second;  // already sorted
 }
 
 // Is the cached triangulation, with `weights` written into it, the regular triangulation of
 // the weighted sites? (See the notes; the sites are known to be the cached ones.)
-bool certify(State& st, const std::vector<double>& weights, int threads) {
-  if (!st.reusable) return false;
-  Rt& rt = st.rt;
-  const int32_t n = st.pt.n;
+template <class Rt>
+bool certify(Triangulation<Rt>& tr, int32_t n, const std::vector<double>& weights, int threads) {
+  Rt& rt = tr.rt;
   for (int32_t i = 0; i < n; ++i) {
-    const Rt::Vertex_handle v = st.vertex_of[i];
+    const typename Rt::Vertex_handle v = tr.vertex_of[i];
     v->set_point(WPoint(v->point().point(), weights.empty() ? 0.0 : weights[i]));
   }
-  const int64_t n_cells = static_cast<int64_t>(st.cells.size());
+  const int64_t n_cells = static_cast<int64_t>(tr.cells.size());
   std::atomic<bool> regular{true};
   const auto infinite = rt.infinite_vertex();
   parallel_chunks(n_cells, kCellsPerChunk, threads, [&](int64_t, int64_t begin, int64_t end) {
     for (int64_t k = begin; k < end && regular.load(std::memory_order_relaxed); ++k) {
-      const Rt::Cell_handle c = st.cells[k];
+      const typename Rt::Cell_handle c = tr.cells[k];
       for (int i = 0; i < 4; ++i) {
-        const Rt::Cell_handle d = c->neighbor(i);
+        const typename Rt::Cell_handle d = c->neighbor(i);
         if (d->info() < k) continue;  // each facet once, from its lower-index cell
-        const Rt::Vertex_handle mirror = d->vertex(d->index(c));
+        const typename Rt::Vertex_handle mirror = d->vertex(d->index(c));
         const bool ok = mirror == infinite
                             ? rt.side_of_power_sphere(d, c->vertex(i)->point(), false) == CGAL::ON_UNBOUNDED_SIDE
                             : rt.side_of_power_sphere(c, mirror->point(), false) == CGAL::ON_UNBOUNDED_SIDE;
@@ -326,6 +364,12 @@ bool certify(State& st, const std::vector<double>& weights, int threads) {
     }
   });
   return regular.load();
+}
+
+bool certify(State& st, const std::vector<double>& weights, int threads) {
+  if (!st.reusable) return false;
+  return st.parallel ? certify(*st.parallel, st.pt.n, weights, threads)
+                     : certify(*st.sequential, st.pt.n, weights, threads);
 }
 
 bool same_sites(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
