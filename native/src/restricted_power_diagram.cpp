@@ -30,7 +30,9 @@
 //    dw / (2 |x_j - x_i|) along x_i - x_j in space; inside triangle t the boundary segment moves
 //    by dw / (2 |d_t|) with d_t the projection of x_j - x_i onto the plane of t. Hence
 //        c_ij = sum_t (integral of rho over the segment) / (2 |d_t|),
-//    d m_i / d w_j = -c_ij and d m_i / d w_i = sum_j c_ij.
+//    d m_i / d w_j = -c_ij and d m_i / d w_i = sum_j c_ij. The moment moves with the same
+//    strip: g_ij = sum_t (integral of rho p over the segment) / (2 |d_t|), with
+//    d moment_i / d w_j = -g_ij (the sampler predicts barycenters after a weight step with it).
 //  * Determinism. Triangles are processed in fixed chunks of the mesh's spatial order; each chunk
 //    writes its own records, which are reduced on one thread in chunk order. The thread count
 //    never changes a bit of the output.
@@ -75,6 +77,7 @@ struct EdgeRecord {
   int32_t slot;
   double coupling;
   double length;
+  Vec3 coupling_moment;
 };
 struct ChunkOutput {
   Buffer<PieceRecord> pieces;
@@ -225,6 +228,7 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
   });
   const bool want_energy = options.want_energy;
   const bool want_hessian = options.want_hessian;
+  const bool want_moment_derivative = options.want_hessian && options.want_moment_derivative;
 
   parallel_chunks(n_tri, kTrianglesPerChunk, options.threads, [&](int64_t c, int64_t begin,
                                                                   int64_t end) {
@@ -319,12 +323,19 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
           const double length = norm(b.p - a.p);
           if (has_area && length > 0) {
             double coupling = 0;
+            Vec3 coupling_moment;
             if (want_hessian) {
               const Vec3 d = sites[j] - xi;
               const double proj = norm(d - dot(d, nrm) * nrm);
-              if (proj > 0) coupling = length * 0.5 * (a.rho + b.rho) / (2 * proj);
+              if (proj > 0) {
+                coupling = length * 0.5 * (a.rho + b.rho) / (2 * proj);
+                // integral of rho q along the segment (rho and q linear), shifted back by x_i
+                if (want_moment_derivative)
+                  coupling_moment = (length / (6 * 2 * proj)) * ((2 * a.rho + b.rho) * a.p + (a.rho + 2 * b.rho) * b.p) +
+                                    coupling * xi;
+              }
             }
-            C.edges.push_back({a.label, coupling, length});
+            C.edges.push_back({a.label, coupling, length, coupling_moment});
           }
           if (S.visited_by[j] != stamp) {
             S.visited_by[j] = stamp;
@@ -344,6 +355,7 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
   out.hidden = pt.hidden;
   out.coupling.assign(adj_index.size(), 0.0);
   out.boundary_length.assign(adj_index.size(), 0.0);
+  out.coupling_moment.assign(want_moment_derivative ? adj_index.size() : 0, Vec3());
   for (const ChunkOutput& C : chunks) {
     for (const PieceRecord& r : C.pieces) {
       out.mass[r.site] += r.mass;
@@ -353,6 +365,7 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
     for (const EdgeRecord& e : C.edges) {
       out.coupling[e.slot] += e.coupling;
       out.boundary_length[e.slot] += e.length;
+      if (want_moment_derivative) out.coupling_moment[e.slot] += e.coupling_moment;
     }
   }
   chunks.clear();
@@ -371,6 +384,7 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
       const int32_t r = static_cast<int32_t>(it - adj_index.begin());
       out.coupling[r] = out.coupling[s];
       out.boundary_length[r] = out.boundary_length[s];
+      if (want_moment_derivative) out.coupling_moment[r] = out.coupling_moment[s];
       const double len = out.boundary_length[s];
       if (len > min_length) {
         ++out.valence[i];

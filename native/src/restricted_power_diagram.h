@@ -26,6 +26,7 @@ struct RpdOptions {
   // (power_triangulation.h). Never changes a result.
   PowerTriangulationCache* triangulation_cache = nullptr;
   bool want_hessian = true;  // fill RpdResult::coupling
+  bool want_moment_derivative = false;  // fill RpdResult::coupling_moment (needs want_hessian)
   bool want_energy = false;  // fill RpdResult::energy
 };
 
@@ -42,6 +43,8 @@ struct RpdResult {
   Buffer<int32_t> adj_offset;       // [n+1]
   Buffer<int32_t> adj_index;        // [adj_offset[n]]
   Buffer<double> coupling;          // per slot: Hessian coupling c_ij (Appendix B, Thm 6)
+  Buffer<Vec3> coupling_moment;     // per slot: g_ij, the same integral weighted by p (if asked):
+                                    // d moment_i / d w_j = -g_ij, d moment_i / d w_i = sum_j g_ij
   Buffer<double> boundary_length;   // per slot: length of the shared boundary on S
   Buffer<int32_t> valence;          // [n] slots with boundary_length > 0 (RRT valence)
 

@@ -195,6 +195,46 @@ TEST(Rpd, HessianMatchesFiniteDifferences) {
   EXPECT_GT(checked, 12);
 }
 
+// The moment moves with the mass: d moment_i / d w_j = -g_ij, d moment_i / d w_i = sum_j g_ij.
+TEST(Rpd, MomentDerivativeMatchesFiniteDifferences) {
+  const Arrays a = icosphere(3);
+  std::vector<double> rho(a.nv());
+  for (int v = 0; v < a.nv(); ++v) rho[v] = 1.0 + 0.5 * a.V[3 * v + 1];
+  const SurfaceMesh m = build(a, &rho);
+  const auto x = random_surface_points(m, 200, 21);
+  const std::vector<double> w = random_weights(x.size(), 0.005, 9);
+  RpdOptions o;
+  o.want_moment_derivative = true;
+  RpdResult r;
+  evaluate_rpd(m, x, w, o, r);
+  ASSERT_EQ(r.coupling_moment.size(), r.adj_index.size());
+  EXPECT_TRUE(rpd(m, x, w).coupling_moment.empty());  // only when asked
+  const double h = 1e-7;
+  int checked = 0;
+  for (int j : {0, 17, 63, 150}) {
+    std::vector<double> wp = w, wm = w;
+    wp[j] += h;
+    wm[j] -= h;
+    const RpdResult rp = rpd(m, x, wp), rm = rpd(m, x, wm);
+    Vec3 diag;
+    double scale = 0;
+    for (int32_t s = r.adj_offset[j]; s < r.adj_offset[j + 1]; ++s) {
+      diag += r.coupling_moment[s];
+      scale += norm(r.coupling_moment[s]);
+    }
+    const Vec3 fd_jj = (1 / (2 * h)) * (rp.moment[j] - rm.moment[j]);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(fd_jj[k], diag[k], 1e-5 * scale) << "diagonal " << j;
+    for (int32_t s = r.adj_offset[j]; s < r.adj_offset[j + 1]; ++s) {
+      const int32_t i = r.adj_index[s];
+      const Vec3 fd_ij = (1 / (2 * h)) * (rp.moment[i] - rm.moment[i]);
+      for (int k = 0; k < 3; ++k)
+        EXPECT_NEAR(fd_ij[k], -r.coupling_moment[s][k], 1e-5 * scale + 1e-9) << "pair " << i << "," << j;
+      if (r.coupling[s] > 0) ++checked;
+    }
+  }
+  EXPECT_GT(checked, 12);
+}
+
 // Theorem 5: for fixed weights, dF/dx_i = 2 m_i (x_i - b_i), F = E - sum_i w_i (m_i - t_i).
 TEST(Rpd, PositionGradientMatchesFiniteDifferences) {
   const Arrays a = icosphere(3);
