@@ -15,15 +15,21 @@ namespace capscatter {
 
 LloydStepStats lloyd_step(const SurfaceProjector& projector, const RpdResult& rpd, int threads,
                           std::vector<SurfacePoint>& points, const std::vector<uint8_t>* mask) {
+  return lloyd_step(projector, rpd.mass, rpd.moment, threads, points, mask);
+}
+
+LloydStepStats lloyd_step(const SurfaceProjector& projector, const Buffer<double>& mass,
+                          const Buffer<Vec3>& moment, int threads, std::vector<SurfacePoint>& points,
+                          const std::vector<uint8_t>* mask) {
   const int64_t n = (int64_t)points.size();
   const int64_t chunk = 1024;
   const int64_t chunks = chunk_count(n, chunk);
   std::vector<double> grad2(chunks, 0.0), move2(chunks, 0.0), movemax(chunks, 0.0);
   parallel_chunks(n, chunk, threads, [&](int64_t c, int64_t b, int64_t e) {
     for (int64_t i = b; i < e; ++i) {
-      if (!(rpd.mass[i] > 0)) continue;
-      const Vec3 bary = (1.0 / rpd.mass[i]) * rpd.moment[i];
-      const Vec3 g = (2.0 * rpd.mass[i]) * (points[i].position - bary);
+      if (!(mass[i] > 0)) continue;
+      const Vec3 bary = (1.0 / mass[i]) * moment[i];
+      const Vec3 g = (2.0 * mass[i]) * (points[i].position - bary);
       grad2[c] += norm2(g);
       if (mask && !(*mask)[i]) continue;
       const SurfacePoint q = projector.project(bary, points[i]);

@@ -25,4 +25,10 @@ struct LloydStepStats {
 LloydStepStats lloyd_step(const SurfaceProjector& projector, const RpdResult& rpd, int threads,
                           std::vector<SurfacePoint>& points, const std::vector<uint8_t>* mask = nullptr);
 
+// The same step towards the barycenters of cells given by their masses [n] and moments [n]
+// (e.g. cells predicted after a weight change, see sampler.cpp).
+LloydStepStats lloyd_step(const SurfaceProjector& projector, const Buffer<double>& mass,
+                          const Buffer<Vec3>& moment, int threads, std::vector<SurfacePoint>& points,
+                          const std::vector<uint8_t>* mask = nullptr);
+
 }  // namespace capscatter

@@ -2,22 +2,33 @@
 //
 // Implementation notes
 //  * Budget. One RPD evaluation is the unit of cost. Each round of Algorithm 1 (weights, then
-//    positions) is done with ONE evaluation: at (X, W) it gives the Newton direction dw for
-//    the weights and the barycenters b_i; the sites move to proj(b_i) and W += alpha dw at once,
-//    and the next evaluation checks the new state. alpha is a trust region: a power bisector
-//    moves by (dw_i - dw_j) / (2 |x_i - x_j|), kept below a quarter of the site distance, so no
-//    cell collapses (if one does anyway, the weight update is dropped, and if that is not
-//    enough the rounds continue from W = 0). Before the first round, a damped Newton capped at
-//    3 iterations takes W from 0 to the right magnitude; exact capacities come from the damped
-//    Newton (weight_solver.h) at the end only. Keeping W between rounds instead of the paper's
-//    reset to 0 is what makes one evaluation per round enough (the reset schedule is kept
-//    behind warm_start_weights = 0 for comparison).
+//    positions) is done with ONE evaluation ("combined round"), and exact capacities come from
+//    the damped Newton (weight_solver.h) at the end only. At the evaluated state (X, W):
+//     1. the Newton direction dw, scaled by a trust region: a power bisector moves by
+//        (dw_i - dw_j) / (2 |x_i - x_j|), kept below trust/2 site distances (trust starts at 0.5,
+//        doubles after every round whose evaluation has no empty cell, up to 2, and drops to a
+//        quarter after one with an empty cell, which also sends W back to 0);
+//     2. the Lloyd move goes to the barycenters the cells WILL have after dw, to first order
+//        (the RPD's couplings c_ij and their moments g_ij = d moment_i / d w_j): the paper's
+//        round moves to the barycenters of the capacity-constrained cells, not of the current
+//        ones;
+//     3. the weights get dw plus the change that keeps the diagram in place while the sites
+//        move (diagram_keeping_weights below).
+//    Without 2 and 3, W carried over from round to round is an integrator: the smooth weight
+//    field that drives sites from crowded to empty regions stays after they have moved and
+//    drives them again, and the rounds oscillate (bunny00 10K: W up to 13 spacings^2, moves
+//    growing to 0.25 spacings, a reset to W = 0 every few rounds; elk and camel never met the
+//    stopping test in 12 rounds). With them, W stays within 0.3 spacings^2 and the rounds
+//    converge: RPD evaluations per run bunny00 10K 19-26 -> 13, elk 1K 32-34 -> 16-20, camel
+//    1K 30-39 -> 19-22, armadillo 3K 28-33 -> 15-17 (2-6 seeds each). The paper resets W to 0
+//    and solves it fully in every round (kept behind warm_start_weights = 0 for comparison);
+//    the first round starts from W = 0 after the initial Lloyd steps.
 //  * Rounds stop when the RMS Lloyd displacement drops below a fraction of the mean spacing (a
 //    scale-free form of the paper's delta_x test) or after max_rounds. Lloyd converges slowly,
 //    and the CCVT it converges to is regular: mostly hexagonal patches (bunny00 10K: valence 6
 //    79% and delta_min 0.80 after 60 rounds). With the randomness improvement the rounds stop
-//    early, at 2% of the spacing and at most 12 rounds (bunny00 10K: about 6 rounds, valence 6
-//    57% before the perturbation, delta_min 0.69): the perturbation exists to break regularity,
+//    early, at 2% of the spacing and at most 12 rounds (bunny00 10K: 6 rounds, valence 6
+//    56-57% before the perturbation): the perturbation exists to break regularity,
 //    so converging it first would only spend evaluations (3-4x the time) to undo them. Without
 //    the randomness improvement the user asks for the CCVT itself: the rounds go on to 0.25%
 //    of the spacing, at most 60 rounds.
@@ -32,17 +43,20 @@
 //  * Separation (our addition, part of the randomness improvement). 3D power cells of a part
 //    thinner than the spacing (legs, antlers, sheet-like features) take area from both sides,
 //    and the early-stopped rounds leave a few close pairs elsewhere: delta_min was 0.40 on elk
-//    and 0.52-0.55 on camel and armadillo while bunny00 had 0.69. Five passes move every sample
-//    closer than 0.75 local spacings to another one to the farthest of 8 Gaussian tangent tries
-//    (never closer to anyone than before): elk 0.64, fandisk 0.74, camel 0.68, armadillo 0.72,
-//    bunny00 0.73, no extra evaluation (3 seeds each; the final Newton absorbs the moves).
+//    and 0.52-0.55 on camel and armadillo while bunny00 had 0.69. Up to ten passes move every
+//    sample closer than 0.75 local spacings to another one to the best of a repulsion push
+//    (away from its close neighbours) and 4 Gaussian tangent tries, if that is farther from
+//    everyone than where it is: delta_min elk 0.68-0.70, camel 0.71-0.74, armadillo 0.74-0.75,
+//    bunny00 0.75 (6 seeds on elk and camel), no extra evaluation (the final Newton absorbs the
+//    moves). The closest pairs left are across thin sheets (elk antlers, 0.4 spacings thick),
+//    where 3D distance is not surface distance.
 //  * Warm start: the cells of the previous layout are evaluated with the previous weights and
 //    the relative errors taken against their median (a change of the total mass rescales all
 //    targets alike, which the weights absorb). If every cell is within 10% (a touch-up of the
 //    density), the weights alone absorb the change: no sample moves and the final Newton
 //    starts from that evaluation (about 4 evaluations instead of about 20). Otherwise the
-//    samples off by more than 1%, and their one-ring, get three combined rounds (Lloyd move +
-//    trusted Newton direction) before the final Newton; the others stay exactly in place.
+//    samples off by more than 1%, and their one-ring, get three combined rounds (as above, the
+//    others masked) before the final Newton; the others stay exactly in place.
 //    Randomness is not re-applied.
 //  * Determinism: all random draws happen sequentially from seeded streams; parallel parts
 //    (RPD, projection, Lloyd) write per-site outputs only.
@@ -55,12 +69,14 @@
 #include <numeric>
 #include <sstream>
 
+#include "combined_round.h"
 #include "error.h"
 #include "parallel.h"
 #include "position_relaxation.h"
 #include "power_triangulation.h"
 #include "randomness.h"
 #include "restricted_power_diagram.h"
+#include "trace.h"
 #include "weight_solver.h"
 
 namespace capscatter {
@@ -70,9 +86,11 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-constexpr double kRoundTolerance = 5e-2;      // Newton tolerance of the fallback/paper-schedule solves
-constexpr double kFirstSolveTolerance = 0.2;  // damped solve before the combined rounds...
-constexpr int kFirstSolveIterations = 3;      // ...capped: the rounds finish the job
+constexpr double kRoundTolerance = 5e-2;      // Newton tolerance of the paper-schedule solves
+constexpr double kRecoveryTolerance = 0.2;    // damped solve after an empty cell at W = 0...
+constexpr int kRecoveryIterations = 3;        // ...capped: the rounds finish the job
+constexpr double kInitialTrust = 0.5;         // combined rounds: bisector moves <= trust/2 spacings...
+constexpr double kMaxTrust = 2;               // ...doubled after every good round up to this
 constexpr double kFinalToleranceFactor = 0.5;  // final solve target / requested tolerance
 constexpr double kRoundMoveStop = 0.02;       // stop rounds: RMS move < this * spacing...
 constexpr double kRoundMoveStopRegular = 0.0025;  // ...without the randomness improvement
@@ -81,7 +99,7 @@ constexpr int kAutoRoundsRegular = 60;        // ...without the randomness impro
 constexpr double kNoiseSigma = 0.3;           // randomness: Gaussian sigma / local spacing
 constexpr double kNoiseSeparation = 0.7;      // randomness: min distance / local spacing
 constexpr double kSeparationTarget = 0.75;    // separation: wanted nearest distance / local spacing
-constexpr int kSeparationPasses = 5;
+constexpr int kSeparationPasses = 10;
 constexpr double kWarmKeepLayout = 0.1;       // warm start: weights only below this max error
 constexpr double kWarmErrorThreshold = 1e-2;  // warm start: else relax cells off by more than this
 constexpr int kWarmRounds = 3;
@@ -210,25 +228,6 @@ double valence6_share(const RpdResult& rpd) {
   return nonempty ? (double)six / nonempty : 0;
 }
 
-// Newton direction at the evaluated state, scaled by the trust region of the combined rounds
-// (see the implementation notes): |alpha (dw_i - dw_j)| <= |x_i - x_j|^2 / 2 on every RRT edge.
-std::vector<double> trusted_newton_direction(const RpdResult& rpd, const std::vector<double>& targets,
-                                             const std::vector<SurfacePoint>& points) {
-  std::vector<double> dw;
-  newton_direction(rpd, targets, dw);
-  double alpha = 1;
-  for (int32_t i = 0; i < rpd.n; ++i)
-    for (int32_t s = rpd.adj_offset[i]; s < rpd.adj_offset[i + 1]; ++s) {
-      const int32_t j = rpd.adj_index[s];
-      if (j <= i || !(rpd.boundary_length[s] > 0)) continue;
-      const double dd = std::abs(dw[i] - dw[j]);
-      const double lim = 0.5 * norm2(points[i].position - points[j].position);
-      if (dd * alpha > lim) alpha = lim / dd;
-    }
-  for (double& d : dw) d *= alpha;
-  return dw;
-}
-
 std::string fmt(double x) {
   if (!std::isfinite(x)) return "null";
   char buf[64];
@@ -327,13 +326,14 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
 
   // ---- bookkeeping ------------------------------------------------------------------------
   int evaluations = 0, newton_iterations = 0, rounds = 0, merges = 0;
-  int round_fallbacks = 0, round_resets = 0;  // combined rounds that emptied a cell (see notes)
+  int round_resets = 0;  // combined rounds that emptied a cell (see notes)
   double t_init = 0, t_weights = 0, t_positions = 0, t_random = 0, t_solve = 0, t_rpd_newton = 0;
   const int expected_evals = 8 + opt.lloyd_init_steps + 3 * max_rounds;
   const char* current_phase = "init";
   const Checkpoint checkpoint = [&](const char* phase) {
     (void)phase;
     ++evaluations;
+    if (trace_enabled()) std::fprintf(stderr, "[capscatter] sampler: evaluation %d (%s)\n", evaluations, current_phase);
     if (opt.progress && opt.progress(current_phase, std::min(0.99, (double)evaluations / expected_evals)))
       fail(CAPSCATTER_ERROR_CANCELLED, "cancelled by the progress callback");
   };
@@ -350,6 +350,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
   RpdOptions ropt;
   ropt.threads = opt.threads;
   ropt.triangulation_cache = &triangulation_cache;
+  ropt.want_moment_derivative = true;  // combined rounds predict barycenters
 
   // ---- initialization (paper 4.1) ---------------------------------------------------------
   auto t0 = Clock::now();
@@ -401,6 +402,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
                                            : opt.max_newton_iterations;
     wo.threads = opt.threads;
     wo.triangulation_cache = &triangulation_cache;
+    wo.want_moment_derivative = ropt.want_moment_derivative;  // the rounds may go on from it
     WeightSolverStats st;
     for (int attempt = 0;; ++attempt) {
       st = solve_weights(mesh, positions_of(points), targets, wo, checkpoint, weights, rpd);
@@ -456,46 +458,46 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
         if (s.rms_move < round_move_stop * spacing) break;
       }
     } else if (max_rounds > 0) {
-      // Combined rounds: one evaluation gives both the Newton direction for the weights and the
-      // barycenters for the Lloyd move, applied together; the next evaluation checks the state
-      // (an emptied cell sends us back to a damped solve). The first solve from W = 0 is damped.
-      std::vector<double> dw;
-      newton(kFirstSolveTolerance, kFirstSolveIterations);
+      // Combined rounds (see the notes): one evaluation per round gives the Newton direction
+      // and the predicted barycenters; the next evaluation checks the new state.
+      double trust = kInitialTrust;
+      auto min_mass = [&] { return *std::min_element(rpd.mass.begin(), rpd.mass.end()); };
+      checkpoint("rpd");
+      evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
+      if (min_mass() <= 0) {  // duplicate sites: the damped solve separates them
+        rpd = RpdResult();
+        newton(kRecoveryTolerance, kRecoveryIterations);
+      }
       for (rounds = 0; rounds < max_rounds;) {
         note_regularity();
         current_phase = "positions";
-        const auto tw = Clock::now();
-        dw = trusted_newton_direction(rpd, targets, points);
-        t_weights += since(tw);
-        const LloydStepStats s = lloyd(nullptr);
-        const std::vector<double> w_prev = weights;
-        for (int32_t i = 0; i < n; ++i) weights[i] += dw[i];
+        const auto tp = Clock::now();
+        const LloydStepStats step = combined_round(projector, rpd, targets, trust, opt.threads, nullptr, points, weights);
+        rpd = RpdResult();  // sites moved: the diagram must be recomputed
+        t_positions += since(tp);
         ++rounds;
-        if (s.rms_move < round_move_stop * spacing || rounds >= max_rounds) break;
-        current_phase = "positions";
+        if (trace_enabled())
+          std::fprintf(stderr, "[capscatter] sampler: round %d, trust %.3g, rms move %.4f spacings\n", rounds,
+                       trust, step.rms_move / spacing);
+        if (step.rms_move < round_move_stop * spacing || rounds >= max_rounds) break;
         const auto te = Clock::now();
         checkpoint("rpd");
         evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
-        // The combined step emptied a cell. After a large move (the first round after the solve
-        // from W = 0 moves sites by about half a spacing) the previous weights empty it too, so
-        // only small moves try them before the reset below.
-        if (*std::min_element(rpd.mass.begin(), rpd.mass.end()) <= 0 && s.rms_move < 0.1 * spacing) {
-          ++round_fallbacks;
-          weights = w_prev;
-          checkpoint("rpd");
-          evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
-        }
-        if (*std::min_element(rpd.mass.begin(), rpd.mass.end()) <= 0) {
-          // Last resort: W = 0 (every site on S owns a neighbourhood of itself); the trusted
-          // rounds grow the weights back.
+        if (min_mass() > 0) {
+          trust = std::min(2 * trust, kMaxTrust);
+        } else {
+          // The step emptied a cell. Dropping only the Newton part never saved one (elk, camel:
+          // measured), so start again from W = 0, where every site on S owns a neighbourhood of
+          // itself, with a smaller trust region.
+          trust *= 0.25;
           ++round_resets;
           std::fill(weights.begin(), weights.end(), 0.0);
           checkpoint("rpd");
           evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
-          if (*std::min_element(rpd.mass.begin(), rpd.mass.end()) <= 0) {
+          if (min_mass() <= 0) {
             rpd = RpdResult();
             t_weights += since(te);
-            newton(kFirstSolveTolerance, kFirstSolveIterations);  // separates duplicates
+            newton(kRecoveryTolerance, kRecoveryIterations);  // separates duplicates
             continue;
           }
         }
@@ -536,9 +538,11 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
           evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
           if (*std::min_element(rpd.mass.begin(), rpd.mass.end()) <= 0) { rpd = RpdResult(); break; }
         }
-        const std::vector<double> dw = trusted_newton_direction(rpd, targets, points);
-        lloyd(&ring);
-        for (int32_t i = 0; i < n; ++i) weights[i] += dw[i];
+        current_phase = "positions";
+        const auto tp = Clock::now();
+        combined_round(projector, rpd, targets, kInitialTrust, opt.threads, &ring, points, weights);
+        rpd = RpdResult();  // sites moved: the diagram must be recomputed
+        t_positions += since(tp);
         ++rounds;
       }
     } else {
@@ -574,8 +578,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
     // Then the samples too close to another one (see the notes): a few passes, each sample
     // taking the farthest of its tries.
     Rng separation_rng(derive_seed(opt.seed, 0x5e9a7a7eull));
-    for (int pass = 0; pass < kSeparationPasses; ++pass)
-      separated += separate_close_samples(projector, sigma, target, separation_rng, points).moved;
+    separated = separate_close_samples(projector, sigma, target, kSeparationPasses, separation_rng, points).moved;
     if (perturbed > 0 || separated > 0) rpd = RpdResult();  // sites moved
     t_random += since(tr);
   }
@@ -609,7 +612,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
      << ", \"rounds\": " << rounds << ", \"newton_iterations\": " << newton_iterations
      << ", \"rpd_evaluations\": " << evaluations << ", \"final_solve_evaluations\": " << final_evals << ", \"triangulations_built\": " << triangulation_cache.builds
      << ", \"triangulations_reused\": " << triangulation_cache.reuses
-     << ", \"component_merges\": " << merges << ", \"round_fallbacks\": " << round_fallbacks
+     << ", \"component_merges\": " << merges
      << ", \"round_resets\": " << round_resets << ", \"init_evaluations\": " << init_evals
      << ", \"time_seconds\": {\"init\": " << fmt(t_init) << ", \"weights\": " << fmt(t_weights)
      << ", \"weights_rpd\": " << fmt(t_rpd_newton)

@@ -29,9 +29,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 
 #include "error.h"
+#include "trace.h"
 
 namespace capscatter {
 
@@ -99,11 +101,11 @@ double projected_norm(const RpdResult& rpd, const std::vector<double>& targets,
   return std::sqrt(s);
 }
 
-// Newton direction: L dw = rhs (rhs already projected onto the range of L), solved by CG to a
-// relative residual `forcing` (inexact Newton: a loose solve far from the solution, a tight one
+// L x = rhs (rhs already projected onto the range of L), solved by CG to a relative residual
+// `forcing` (for Newton steps, inexact Newton: a loose solve far from the solution, a tight one
 // near it, keeps the fast local convergence at a fraction of the CG iterations).
-void newton_direction(const RpdResult& rpd, const Eigen::VectorXd& rhs, Eigen::VectorXd& dw,
-                      double forcing) {
+void solve_laplacian_cg(const RpdResult& rpd, const Eigen::VectorXd& rhs, Eigen::VectorXd& dw,
+                        double forcing) {
   const int32_t n = rpd.n;
   std::vector<Eigen::Triplet<double>> trip;
   trip.reserve(rpd.adj_index.size() + n);
@@ -132,17 +134,24 @@ void newton_direction(const RpdResult& rpd, const Eigen::VectorXd& rhs, Eigen::V
 
 }  // namespace
 
-void newton_direction(const RpdResult& rpd, const std::vector<double>& targets, std::vector<double>& dw) {
+void solve_coupling_laplacian(const RpdResult& rpd, const std::vector<double>& rhs, std::vector<double>& x,
+                              double tolerance) {
   const int32_t n = rpd.n;
   std::vector<int32_t> comp;
   const int32_t ncomp = coupling_components(rpd, comp);
-  std::vector<double> gsum(ncomp, 0.0);
+  std::vector<double> mean(ncomp, 0.0);
   std::vector<int32_t> cnt(ncomp, 0);
-  for (int32_t i = 0; i < n; ++i) { gsum[comp[i]] += targets[i] - rpd.mass[i]; ++cnt[comp[i]]; }
-  Eigen::VectorXd rhs(n), x(n);
-  for (int32_t i = 0; i < n; ++i) rhs[i] = targets[i] - rpd.mass[i] - gsum[comp[i]] / cnt[comp[i]];
-  newton_direction(rpd, rhs, x, 1e-2);  // a round only needs the direction roughly
-  dw.assign(x.data(), x.data() + n);
+  for (int32_t i = 0; i < n; ++i) { mean[comp[i]] += rhs[i]; ++cnt[comp[i]]; }
+  Eigen::VectorXd b(n), y(n);
+  for (int32_t i = 0; i < n; ++i) b[i] = rhs[i] - mean[comp[i]] / cnt[comp[i]];
+  solve_laplacian_cg(rpd, b, y, tolerance);
+  x.assign(y.data(), y.data() + n);
+}
+
+void newton_direction(const RpdResult& rpd, const std::vector<double>& targets, std::vector<double>& dw) {
+  std::vector<double> rhs(rpd.n);
+  for (int32_t i = 0; i < rpd.n; ++i) rhs[i] = targets[i] - rpd.mass[i];
+  solve_coupling_laplacian(rpd, rhs, dw, 1e-2);  // a round only needs the direction roughly
 }
 
 WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
@@ -155,6 +164,7 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
   ropt.threads = options.threads;
   ropt.want_hessian = true;
   ropt.triangulation_cache = options.triangulation_cache;
+  ropt.want_moment_derivative = options.want_moment_derivative;
   auto evaluate = [&](const std::vector<double>& w, RpdResult& out) {
     if (checkpoint) checkpoint("weights");
     const auto t0 = std::chrono::steady_clock::now();
@@ -227,13 +237,15 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
       if (accepted) ++stats.component_merges;
     } else {
       const auto t0 = std::chrono::steady_clock::now();
-      // Forcing term: the inexact solve adds about forcing * e to the next error, next to the
-      // quadratic term ~e^2, so forcing = max(e, tolerance / (20 e)) (capped at 1e-2) costs no
-      // iteration: loose far away, where e^2 dominates, and near the end, where the step only
-      // has to go below the tolerance.
+      // Forcing term: the inexact solve adds about forcing * e to the next error, so
+      // forcing = tolerance / (20 e) (capped at 1e-2) lets any step whose Newton model reaches
+      // the tolerance actually reach it. (A looser max(e, ...) rule, which assumes the next
+      // error is e^2 anyway, cost the warm start one evaluation: after a 5% density edit the
+      // first step left 1.5%, not 0.2%, and the second stopped at 8e-5 for a 5e-5 target.)
+      // CG time is a few % of an evaluation either way.
       const double e = std::max(stats.max_rel_error, 1e-300);
-      const double forcing = std::min(1e-2, std::max(1e-10, std::max(e, 0.05 * options.tolerance / e)));
-      newton_direction(rpd, rhs, dw, forcing);
+      const double forcing = std::min(1e-2, std::max(1e-10, 0.05 * options.tolerance / e));
+      solve_laplacian_cg(rpd, rhs, dw, forcing);
       stats.solve_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const double pnorm = std::sqrt(within2);
       // Start from twice the last accepted step: on strongly nonlinear states (thin parts of
@@ -242,11 +254,17 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
       for (int k = 0; k < 40; ++k, alpha *= 0.5) {
         for (int32_t i = 0; i < n; ++i) wtrial[i] = weights[i] + alpha * dw[i];
         evaluate(wtrial, trial);
+        if (trace_enabled())
+          std::fprintf(stderr, "[capscatter] newton: error %.3g, step %.3g, smallest cell / threshold %.3g\n",
+                       stats.max_rel_error, alpha, min_of(trial.mass) / threshold);
         if (min_of(trial.mass) < threshold) continue;
         // KMT decrease test, on the part of the gradient Newton acts on (equal to the full
         // gradient when the coupling graph is connected).
         const double tnorm = ncomp > 1 ? projected_norm(trial, targets, comp, ncomp)
                                        : gradient_norm(trial, targets);
+        if (trace_enabled())
+          std::fprintf(stderr, "[capscatter] newton: gradient ratio %.3g (accepted if <= %.3g)\n",
+                       tnorm / (ncomp > 1 ? pnorm : gnorm), 1 - 0.5 * alpha);
         if (tnorm <= (1 - 0.5 * alpha) * (ncomp > 1 ? pnorm : gnorm)) { accepted = true; last_alpha = alpha; break; }
       }
     }

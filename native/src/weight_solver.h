@@ -26,6 +26,7 @@ struct WeightSolverOptions {
   int max_iterations = 100;    // Newton iterations (each one RPD evaluation + line search)
   int threads = 0;
   PowerTriangulationCache* triangulation_cache = nullptr;  // see RpdOptions
+  bool want_moment_derivative = false;  // the returned evaluation carries coupling moments
 };
 
 struct WeightSolverStats {
@@ -47,6 +48,11 @@ void capacity_errors(const RpdResult& rpd, const std::vector<double>& targets, d
 // rounds, where the step is applied together with a Lloyd move and checked by the next
 // evaluation instead of a line search.
 void newton_direction(const RpdResult& rpd, const std::vector<double>& targets, std::vector<double>& dw);
+
+// Solve L x = rhs for the coupling Laplacian L of `rpd` (rhs projected per coupling component
+// first), by preconditioned CG to relative residual `tolerance`.
+void solve_coupling_laplacian(const RpdResult& rpd, const std::vector<double>& rhs, std::vector<double>& x,
+                              double tolerance);
 
 // Solve for the weights (in/out) of the sites; on entry `rpd` may hold the evaluation at
 // (sites, weights) (rpd.n == sites.size()), otherwise it is computed. On return `rpd` is the

@@ -5,12 +5,14 @@
 #include <cmath>
 #include <map>
 
+#include "combined_round.h"
 #include "error.h"
 #include "randomness.h"
 #include "restricted_power_diagram.h"
 #include "sampler.h"
 #include "surface_mesh.h"
 #include "surface_projection.h"
+#include "test_meshes.h"
 #include "weight_solver.h"
 
 using namespace capscatter;
@@ -285,6 +287,27 @@ TEST(Sampler, SameResultForAnyThreadCount) {
   }
 }
 
+// The combined rounds converge (combined_round.h): the stopping test is met before the round
+// cap and no round empties a cell. (With the weights carried over as they were, without the
+// predicted barycenters and the diagram-keeping change, the rounds oscillated: seeds 1-3 here
+// gave one reset to W = 0 each and two of them ran into the 12-round cap.)
+TEST(Sampler, CombinedRoundsConvergeWithSmallWeights) {
+  const SurfaceMesh mesh = make(sphere(4));
+  SamplerInput in;
+  in.group_counts = {1000};
+  SamplerOptions o;
+  o.seed = 3;
+  const SamplerResult r = run_sampler(mesh, in, o);
+  auto stat = [&](const std::string& key) {
+    const size_t at = r.stats_json.find("\"" + key + "\": ");
+    EXPECT_NE(at, std::string::npos) << key;
+    return std::stod(r.stats_json.substr(at + key.size() + 4));
+  };
+  EXPECT_LT(stat("rounds"), 12);
+  EXPECT_EQ(stat("round_resets"), 0);
+  expect_capacities(mesh, r, 1e-4);
+}
+
 TEST(Sampler, WarmStartKeepsAnUnchangedLayout) {
   const SurfaceMesh mesh = make(sphere(3));
   SamplerInput in;
@@ -427,8 +450,8 @@ TEST(Randomness, SeparationOnlyEverIncreasesNearestDistances) {
   std::vector<double> sigma(pts.size(), 0.3 * spacing), target(pts.size(), 0.75 * spacing);
   std::vector<SurfacePoint> once = pts;
   Rng rng(7), rng_again(7);
-  const PerturbStats st = separate_close_samples(proj, sigma, target, rng, pts);
-  separate_close_samples(proj, sigma, target, rng_again, once);
+  const PerturbStats st = separate_close_samples(proj, sigma, target, 1, rng, pts);
+  separate_close_samples(proj, sigma, target, 1, rng_again, once);
   EXPECT_GE(st.flagged, 8);  // the four pushed samples and their partners
   EXPECT_GE(st.moved, 4);
   const std::vector<double> after = nearest(pts);
@@ -439,6 +462,79 @@ TEST(Randomness, SeparationOnlyEverIncreasesNearestDistances) {
     EXPECT_EQ(pts[a].position.x, once[a].position.x) << "same seed, same moves";
     if (before[a] >= 0.75 * spacing) EXPECT_GE(after[a], std::min(before[a], min_after) - 1e-15);
   }
+}
+
+// Combined rounds (combined_round.h): the first-order cells after a weight step, and the weight
+// change that keeps the diagram in place while the sites move.
+TEST(CombinedRound, PredictedCellsMatchTheEvaluationAfterASmallStep) {
+  const SurfaceMesh m = make(sphere(3));
+  const std::vector<Vec3> x = capscatter_test::random_surface_points(m, 300, 5);
+  const std::vector<double> w = capscatter_test::random_weights(x.size(), 0.002, 3);
+  RpdOptions o;
+  o.want_moment_derivative = true;
+  RpdResult r;
+  evaluate_rpd(m, x, w, o, r);
+  const std::vector<double> step = capscatter_test::random_weights(x.size(), 2e-5, 4);
+  // Residual of the prediction relative to the change, for the step and half of it: first
+  // order means the relative residual is small and halves with the step.
+  auto relative_residual = [&](double scale) {
+    std::vector<double> dw(step.size()), w2 = w;
+    for (size_t i = 0; i < dw.size(); ++i) w2[i] += (dw[i] = scale * step[i]);
+    RpdResult after;
+    evaluate_rpd(m, x, w2, o, after);
+    Buffer<double> mass;
+    Buffer<Vec3> moment;
+    predict_cells(r, dw, 0, mass, moment);
+    double change = 0, residual = 0, mass_change = 0, mass_residual = 0;
+    for (size_t i = 0; i < x.size(); ++i) {
+      change += norm(after.moment[i] - r.moment[i]);
+      residual += norm(after.moment[i] - moment[i]);
+      mass_change += std::abs(after.mass[i] - r.mass[i]);
+      mass_residual += std::abs(after.mass[i] - mass[i]);
+    }
+    EXPECT_GT(change, 0);
+    EXPECT_LT(mass_residual, 1e-2 * mass_change);
+    return residual / change;
+  };
+  const double full = relative_residual(1.0), half = relative_residual(0.5);
+  EXPECT_LT(full, 1e-2);
+  EXPECT_LT(half, 0.7 * full);
+}
+
+TEST(CombinedRound, KeepingWeightsHoldTheDiagramWhenSitesTranslate) {
+  // Sites on a plane translated by d within it: away from the border the keeping weights are
+  // 2 d.x + const, and the cells of the moved sites with them are the old cells.
+  const SurfaceMesh m = make(plane(24));
+  SurfaceProjector proj(m);
+  std::vector<SurfacePoint> pts;
+  const int k = 16;
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> jitter(-0.2, 0.2);
+  for (int j = 0; j < k; ++j)
+    for (int i = 0; i < k; ++i)
+      pts.push_back(proj.project(Vec3((i + 0.5 + jitter(rng)) / k, (j + 0.5 + jitter(rng)) / k, 0)));
+  std::vector<Vec3> before(pts.size());
+  for (size_t i = 0; i < pts.size(); ++i) before[i] = pts[i].position;
+  RpdOptions o;
+  o.want_moment_derivative = true;
+  RpdResult r;
+  evaluate_rpd(m, before, {}, o, r);
+  const Vec3 d(0.01 / k, -0.005 / k, 0);
+  std::vector<SurfacePoint> after = pts;
+  for (auto& p : after) p = proj.project(p.position + d);
+  const std::vector<double> keep = diagram_keeping_weights(r, before, after);
+  std::vector<Vec3> moved(after.size());
+  for (size_t i = 0; i < after.size(); ++i) moved[i] = after[i].position;
+  RpdResult kept, plain;
+  evaluate_rpd(m, moved, keep, o, kept);
+  evaluate_rpd(m, moved, {}, o, plain);
+  double err_kept = 0, err_plain = 0;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    err_kept += std::abs(kept.mass[i] - r.mass[i]);
+    err_plain += std::abs(plain.mass[i] - r.mass[i]);
+  }
+  EXPECT_GT(err_plain, 0);
+  EXPECT_LT(err_kept, 0.05 * err_plain);
 }
 
 TEST(Projection, ClosestPointOnTriangleRegions) {
