@@ -34,8 +34,9 @@
 //    strip: g_ij = sum_t (integral of rho p over the segment) / (2 |d_t|), with
 //    d moment_i / d w_j = -g_ij (the sampler predicts barycenters after a weight step with it).
 //  * Determinism. Triangles are processed in fixed chunks of the mesh's spatial order; each chunk
-//    writes its own records, which are reduced on one thread in chunk order. The thread count
-//    never changes a bit of the output.
+//    writes its own records, which are reduced on one thread in chunk order as the clipping goes
+//    (parallel_chunks_ordered: a few chunks of records alive at once). The thread count never
+//    changes a bit of the output.
 #include "restricted_power_diagram.h"
 
 #include <tbb/enumerable_thread_specific.h>
@@ -219,8 +220,10 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
   timer.lap("rpd: neighbour order");
   const std::vector<int32_t>& order = mesh.spatial_order;
   const int64_t n_tri = static_cast<int64_t>(order.size());
-  const int64_t n_chunks = chunk_count(n_tri, kTrianglesPerChunk);
-  Buffer<ChunkOutput> chunks(n_chunks);
+  // Chunk records live in a small pool of slots, reduced in chunk order as the clipping goes
+  // (parallel_chunks_ordered): the same sums, in the same order, as storing every chunk first.
+  const int slots = ordered_slots(options.threads);
+  Buffer<ChunkOutput> pool(slots);
   tbb::enumerable_thread_specific<ThreadScratch> scratch([&] {
     ThreadScratch s;
     s.visited_by.assign(n, 0);
@@ -230,10 +233,19 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
   const bool want_hessian = options.want_hessian;
   const bool want_moment_derivative = options.want_hessian && options.want_moment_derivative;
 
-  parallel_chunks(n_tri, kTrianglesPerChunk, options.threads, [&](int64_t c, int64_t begin,
-                                                                  int64_t end) {
+  out.n = n;
+  out.mass.assign(n, 0.0);
+  out.moment.assign(n, Vec3());
+  out.energy.assign(want_energy ? n : 0, 0.0);
+  out.hidden = pt.hidden;
+  out.coupling.assign(adj_index.size(), 0.0);
+  out.boundary_length.assign(adj_index.size(), 0.0);
+  out.coupling_moment.assign(want_moment_derivative ? adj_index.size() : 0, Vec3());
+  auto clip_chunk = [&](int64_t, int64_t begin, int64_t end, int slot) {
     ThreadScratch& S = scratch.local();
-    ChunkOutput& C = chunks[c];
+    ChunkOutput& C = pool[slot];
+    C.pieces.clear();
+    C.edges.clear();
     int32_t hint = -1;
     for (int64_t k = begin; k < end; ++k) {
       const int32_t f = order[k];
@@ -344,19 +356,9 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
         }
       }
     }
-  });
-
-  timer.lap("rpd: clipping");
-  // Ordered reduction.
-  out.n = n;
-  out.mass.assign(n, 0.0);
-  out.moment.assign(n, Vec3());
-  out.energy.assign(want_energy ? n : 0, 0.0);
-  out.hidden = pt.hidden;
-  out.coupling.assign(adj_index.size(), 0.0);
-  out.boundary_length.assign(adj_index.size(), 0.0);
-  out.coupling_moment.assign(want_moment_derivative ? adj_index.size() : 0, Vec3());
-  for (const ChunkOutput& C : chunks) {
+  };
+  auto reduce_chunk = [&](int64_t, int slot) {
+    const ChunkOutput& C = pool[slot];
     for (const PieceRecord& r : C.pieces) {
       out.mass[r.site] += r.mass;
       out.moment[r.site] += r.moment;
@@ -367,9 +369,11 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
       out.boundary_length[e.slot] += e.length;
       if (want_moment_derivative) out.coupling_moment[e.slot] += e.coupling_moment;
     }
-  }
-  chunks.clear();
+  };
+  parallel_chunks_ordered(n_tri, kTrianglesPerChunk, options.threads, slots, clip_chunk, reduce_chunk);
+  pool.clear();
 
+  timer.lap("rpd: clipping and ordered reduction");
   // Symmetrize from the smaller-index side; count the RRT valence. A boundary shorter than a
   // rounding-level fraction of the model size is a numerical sliver, not an adjacency.
   const double min_length = 1e-10 * std::max(mesh.bbox_diagonal(), 1e-300);
