@@ -12,10 +12,16 @@ namespace capscatter_cli {
 
 namespace {
 
+// Scalar types, resolved once per property (the per-value loop then compares no strings).
+enum class Type : uint8_t { none, i8, u8, i16, u16, i32, u32, f32, f64 };
+
 struct Property {
   std::string name;
   std::string type;        // scalar type, or the item type of a list
   std::string count_type;  // non-empty for list properties
+  Type code = Type::none, count_code = Type::none;
+  std::vector<double>* column = nullptr;  // where a vertex scalar goes
+  bool face_indices = false;              // the face list we keep
 };
 struct Element {
   std::string name;
@@ -23,26 +29,43 @@ struct Element {
   std::vector<Property> props;
 };
 
-int type_size(const std::string& t) {
-  if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
-  if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
-  if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" || t == "float32") return 4;
-  if (t == "double" || t == "float64") return 8;
-  return 0;
+Type type_code(const std::string& t) {
+  if (t == "char" || t == "int8") return Type::i8;
+  if (t == "uchar" || t == "uint8") return Type::u8;
+  if (t == "short" || t == "int16") return Type::i16;
+  if (t == "ushort" || t == "uint16") return Type::u16;
+  if (t == "int" || t == "int32") return Type::i32;
+  if (t == "uint" || t == "uint32") return Type::u32;
+  if (t == "float" || t == "float32") return Type::f32;
+  if (t == "double" || t == "float64") return Type::f64;
+  return Type::none;
 }
 
-double decode(const unsigned char* b, const std::string& t, bool swap) {
+int type_size(Type t) {
+  switch (t) {
+    case Type::i8: case Type::u8: return 1;
+    case Type::i16: case Type::u16: return 2;
+    case Type::i32: case Type::u32: case Type::f32: return 4;
+    case Type::f64: return 8;
+    default: return 0;
+  }
+}
+int type_size(const std::string& t) { return type_size(type_code(t)); }
+
+double decode(const unsigned char* b, Type t, bool swap) {
   unsigned char tmp[8];
   const int n = type_size(t);
   for (int i = 0; i < n; ++i) tmp[i] = swap ? b[n - 1 - i] : b[i];
-  if (t == "char" || t == "int8") { int8_t v; std::memcpy(&v, tmp, 1); return v; }
-  if (t == "uchar" || t == "uint8") { uint8_t v; std::memcpy(&v, tmp, 1); return v; }
-  if (t == "short" || t == "int16") { int16_t v; std::memcpy(&v, tmp, 2); return v; }
-  if (t == "ushort" || t == "uint16") { uint16_t v; std::memcpy(&v, tmp, 2); return v; }
-  if (t == "int" || t == "int32") { int32_t v; std::memcpy(&v, tmp, 4); return v; }
-  if (t == "uint" || t == "uint32") { uint32_t v; std::memcpy(&v, tmp, 4); return v; }
-  if (t == "float" || t == "float32") { float v; std::memcpy(&v, tmp, 4); return v; }
-  double v; std::memcpy(&v, tmp, 8); return v;
+  switch (t) {
+    case Type::i8: { int8_t v; std::memcpy(&v, tmp, 1); return v; }
+    case Type::u8: { uint8_t v; std::memcpy(&v, tmp, 1); return v; }
+    case Type::i16: { int16_t v; std::memcpy(&v, tmp, 2); return v; }
+    case Type::u16: { uint16_t v; std::memcpy(&v, tmp, 2); return v; }
+    case Type::i32: { int32_t v; std::memcpy(&v, tmp, 4); return v; }
+    case Type::u32: { uint32_t v; std::memcpy(&v, tmp, 4); return v; }
+    case Type::f32: { float v; std::memcpy(&v, tmp, 4); return v; }
+    default: { double v; std::memcpy(&v, tmp, 8); return v; }
+  }
 }
 
 bool host_is_little_endian() {
@@ -110,11 +133,18 @@ PointTable read_ply(const std::string& path, std::vector<std::vector<int64_t>>* 
       table.names.push_back(p.name);
       table.columns[p.name].resize(vertex->count);
     }
+  for (auto& e : elements)
+    for (auto& p : e.props) {
+      p.code = type_code(p.type);
+      p.count_code = type_code(p.count_type);
+      if (&e == vertex && p.count_type.empty()) p.column = &table.columns[p.name];
+      p.face_indices = faces && e.name == "face" && (p.name == "vertex_indices" || p.name == "vertex_index");
+    }
 
   const bool ascii = format == "ascii";
   const bool swap = (format == "binary_little_endian") != host_is_little_endian();
   auto truncated = [&] { return std::runtime_error("'" + path + "' is truncated or malformed"); };
-  auto read_binary = [&](const std::string& type) {
+  auto read_binary = [&](Type type) {
     unsigned char buf[8];
     if (!in.read(reinterpret_cast<char*>(buf), type_size(type))) throw truncated();
     return decode(buf, type, swap);
@@ -132,19 +162,19 @@ PointTable read_ply(const std::string& path, std::vector<std::vector<int64_t>>* 
     const bool is_face = faces && e.name == "face";
     for (int64_t r = 0; r < e.count; ++r) {
       for (const auto& p : e.props) {
-        if (!p.count_type.empty()) {
-          const double cnt = ascii ? read_ascii() : read_binary(p.count_type);
+        if (p.count_code != Type::none) {
+          const double cnt = ascii ? read_ascii() : read_binary(p.count_code);
           if (!(cnt >= 0 && cnt <= 1e7)) throw truncated();
-          const bool keep = is_face && (p.name == "vertex_indices" || p.name == "vertex_index");
+          const bool keep = p.face_indices;
           if (keep) faces->emplace_back();
           for (int64_t k = 0; k < static_cast<int64_t>(cnt); ++k) {
-            const double v = ascii ? read_ascii() : read_binary(p.type);
+            const double v = ascii ? read_ascii() : read_binary(p.code);
             if (keep) faces->back().push_back(static_cast<int64_t>(v));
           }
           continue;
         }
-        const double v = ascii ? read_ascii() : read_binary(p.type);
-        if (&e == vertex) table.columns[p.name][r] = v;
+        const double v = ascii ? read_ascii() : read_binary(p.code);
+        if (p.column) (*p.column)[r] = v;
       }
     }
     vertex_done |= &e == vertex;
