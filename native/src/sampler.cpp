@@ -393,7 +393,8 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
 
   // ---- weight optimization with recovery from empty starting cells ----------------------------
   Rng fix_rng(derive_seed(opt.seed, 0x5eedull));
-  auto newton = [&](double tol, int max_iterations = -1) {
+  // `for_rounds`: the combined rounds go on from the result, which then carries coupling moments.
+  auto newton = [&](double tol, int max_iterations = -1, bool for_rounds = false) {
     current_phase = "weights";
     const auto tw = Clock::now();
     WeightSolverOptions wo;
@@ -402,7 +403,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
                                            : opt.max_newton_iterations;
     wo.threads = opt.threads;
     wo.triangulation_cache = &triangulation_cache;
-    wo.want_moment_derivative = ropt.want_moment_derivative;  // the rounds may go on from it
+    wo.want_moment_derivative = for_rounds;
     WeightSolverStats st;
     for (int attempt = 0;; ++attempt) {
       st = solve_weights(mesh, positions_of(points), targets, wo, checkpoint, weights, rpd);
@@ -466,7 +467,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
       evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
       if (min_mass() <= 0) {  // duplicate sites: the damped solve separates them
         rpd = RpdResult();
-        newton(kRecoveryTolerance, kRecoveryIterations);
+        newton(kRecoveryTolerance, kRecoveryIterations, true);
       }
       for (rounds = 0; rounds < max_rounds;) {
         note_regularity();
@@ -497,7 +498,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
           if (min_mass() <= 0) {
             rpd = RpdResult();
             t_weights += since(te);
-            newton(kRecoveryTolerance, kRecoveryIterations);  // separates duplicates
+            newton(kRecoveryTolerance, kRecoveryIterations, true);  // separates duplicates
             continue;
           }
         }
@@ -507,7 +508,9 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
   } else {
     current_phase = "weights";
     checkpoint("rpd");
-    evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
+    RpdOptions first = ropt;
+    first.want_moment_derivative = false;  // a touch-up goes straight to the final Newton
+    evaluate_rpd(mesh, positions_of(points), weights, first, rpd);
     if (*std::min_element(rpd.mass.begin(), rpd.mass.end()) > 0) {
       // A small edit (every cell within kWarmKeepLayout of its new target) is absorbed by the
       // weights alone: the layout stays exactly in place and the final Newton starts from this
@@ -533,7 +536,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
             if (rpd.boundary_length[s] > 0) ring[rpd.adj_index[s]] = 1;
       warm_relaxed = (int32_t)std::count(ring.begin(), ring.end(), 1);
       for (int r = 0; warm_relaxed > 0 && r < kWarmRounds && r < max_rounds; ++r) {
-        if (rpd.n != n) {
+        if (rpd.n != n || rpd.coupling_moment.empty()) {
           checkpoint("rpd");
           evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
           if (*std::min_element(rpd.mass.begin(), rpd.mass.end()) <= 0) { rpd = RpdResult(); break; }
