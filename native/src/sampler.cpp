@@ -6,8 +6,9 @@
 //    the damped Newton (weight_solver.h) at the end only. At the evaluated state (X, W):
 //     1. the Newton direction dw, scaled by a trust region: a power bisector moves by
 //        (dw_i - dw_j) / (2 |x_i - x_j|), kept below trust/2 site distances (trust starts at 0.5,
-//        doubles after every round whose evaluation has no empty cell, up to 2, and drops to a
-//        quarter after one with an empty cell, which also sends W back to 0);
+//        doubles after every round whose evaluation has no empty cell, up to 1, and drops to a
+//        quarter after one with an empty cell, which also sends W back to 0; a cap of 2 saved
+//        one evaluation on bunny00 10K but cost resets on elk and camel);
 //     2. the Lloyd move goes to the barycenters the cells WILL have after dw, to first order
 //        (the RPD's couplings c_ij and their moments g_ij = d moment_i / d w_j): the paper's
 //        round moves to the barycenters of the capacity-constrained cells, not of the current
@@ -19,8 +20,9 @@
 //    drives them again, and the rounds oscillate (bunny00 10K: W up to 13 spacings^2, moves
 //    growing to 0.25 spacings, a reset to W = 0 every few rounds; elk and camel never met the
 //    stopping test in 12 rounds). With them, W stays within 0.3 spacings^2 and the rounds
-//    converge: RPD evaluations per run bunny00 10K 19-26 -> 13, elk 1K 32-34 -> 16-20, camel
-//    1K 30-39 -> 19-22, armadillo 3K 28-33 -> 15-17 (2-6 seeds each). The paper resets W to 0
+//    converge: RPD evaluations per run bunny00 10K 19-26 -> 14, elk 1K 32-34 -> 16-18, camel
+//    1K 30-39 -> 17-20, armadillo 3K 28-33 -> 15-17, fandisk 1K 21-22 -> 13-14 (seeds 1-3).
+//    The paper resets W to 0
 //    and solves it fully in every round (kept behind warm_start_weights = 0 for comparison);
 //    the first round starts from W = 0 after the initial Lloyd steps.
 //  * Rounds stop when the RMS Lloyd displacement drops below a fraction of the mean spacing (a
@@ -43,12 +45,13 @@
 //  * Separation (our addition, part of the randomness improvement). 3D power cells of a part
 //    thinner than the spacing (legs, antlers, sheet-like features) take area from both sides,
 //    and the early-stopped rounds leave a few close pairs elsewhere: delta_min was 0.40 on elk
-//    and 0.52-0.55 on camel and armadillo while bunny00 had 0.69. Up to ten passes move every
+//    and 0.52-0.55 on camel and armadillo while bunny00 had 0.69. Up to six passes move every
 //    sample closer than 0.75 local spacings to another one to the best of a repulsion push
 //    (away from its close neighbours) and 4 Gaussian tangent tries, if that is farther from
-//    everyone than where it is: delta_min elk 0.68-0.70, camel 0.71-0.74, armadillo 0.74-0.75,
-//    bunny00 0.75 (6 seeds on elk and camel), no extra evaluation (the final Newton absorbs the
-//    moves). The closest pairs left are across thin sheets (elk antlers, 0.4 spacings thick),
+//    everyone than where it is: delta_min elk 0.67-0.69, camel 0.70-0.73, fandisk 0.74-0.75,
+//    armadillo 0.72-0.75, bunny00 0.75 (seeds 1-3), no extra evaluation (the final Newton
+//    absorbs the moves). Each pass costs about 2 ms at 1K samples (10 passes: elk 0.70, 5:
+//    0.68). The closest pairs left are across thin sheets (elk antlers, 0.4 spacings thick),
 //    where 3D distance is not surface distance.
 //  * Warm start: the cells of the previous layout are evaluated with the previous weights and
 //    the relative errors taken against their median (a change of the total mass rescales all
@@ -90,7 +93,7 @@ constexpr double kRoundTolerance = 5e-2;      // Newton tolerance of the paper-s
 constexpr double kRecoveryTolerance = 0.2;    // damped solve after an empty cell at W = 0...
 constexpr int kRecoveryIterations = 3;        // ...capped: the rounds finish the job
 constexpr double kInitialTrust = 0.5;         // combined rounds: bisector moves <= trust/2 spacings...
-constexpr double kMaxTrust = 2;               // ...doubled after every good round up to this
+constexpr double kMaxTrust = 1;               // ...doubled after every good round up to this
 constexpr double kFinalToleranceFactor = 0.5;  // final solve target / requested tolerance
 constexpr double kRoundMoveStop = 0.02;       // stop rounds: RMS move < this * spacing...
 constexpr double kRoundMoveStopRegular = 0.0025;  // ...without the randomness improvement
@@ -99,7 +102,7 @@ constexpr int kAutoRoundsRegular = 60;        // ...without the randomness impro
 constexpr double kNoiseSigma = 0.3;           // randomness: Gaussian sigma / local spacing
 constexpr double kNoiseSeparation = 0.7;      // randomness: min distance / local spacing
 constexpr double kSeparationTarget = 0.75;    // separation: wanted nearest distance / local spacing
-constexpr int kSeparationPasses = 10;
+constexpr int kSeparationPasses = 6;
 constexpr double kWarmKeepLayout = 0.1;       // warm start: weights only below this max error
 constexpr double kWarmErrorThreshold = 1e-2;  // warm start: else relax cells off by more than this
 constexpr int kWarmRounds = 3;
