@@ -25,13 +25,23 @@
 
 namespace capscatter {
 
+namespace {
+// The two linear solves of a round (Newton direction, diagram-keeping weights) are steps of a
+// heuristic that the next evaluation checks, so they stop at 1% relative residual or 150 CG
+// iterations. Uncapped, the smooth modes, which Jacobi CG converges slowest on, took most of
+// the round at 100K sites (bunny00 100K: 26.5 -> 18.9 s per run, 10K and 1K runs unchanged in
+// evaluations and quality).
+constexpr double kRoundSolveTolerance = 1e-2;
+constexpr int kRoundSolveIterations = 150;
+}  // namespace
+
 // Newton direction at the evaluated state, scaled so that no power bisector moves by more than
 // trust / 2 site distances: |alpha (dw_i - dw_j)| <= trust |x_i - x_j|^2 on every RRT edge (a
 // bisector moves by (dw_i - dw_j) / (2 |x_i - x_j|)).
 std::vector<double> trusted_newton_direction(const RpdResult& rpd, const std::vector<double>& targets,
                                              const std::vector<SurfacePoint>& points, double trust) {
   std::vector<double> dw;
-  newton_direction(rpd, targets, dw);
+  newton_direction(rpd, targets, dw, kRoundSolveTolerance, kRoundSolveIterations);
   double alpha = 1;
   for (int32_t i = 0; i < rpd.n; ++i)
     for (int32_t s = rpd.adj_offset[i]; s < rpd.adj_offset[i + 1]; ++s) {
@@ -89,7 +99,7 @@ std::vector<double> diagram_keeping_weights(const RpdResult& rpd, const std::vec
       const double aj = norm2(after[j].position - p) - norm2(before[j] - p);
       rhs[i] += c * (ai - aj);
     }
-  solve_coupling_laplacian(rpd, rhs, dw, 1e-3);
+  solve_coupling_laplacian(rpd, rhs, dw, kRoundSolveTolerance, kRoundSolveIterations);
   return dw;
 }
 

@@ -105,7 +105,7 @@ double projected_norm(const RpdResult& rpd, const std::vector<double>& targets,
 // `forcing` (for Newton steps, inexact Newton: a loose solve far from the solution, a tight one
 // near it, keeps the fast local convergence at a fraction of the CG iterations).
 void solve_laplacian_cg(const RpdResult& rpd, const Eigen::VectorXd& rhs, Eigen::VectorXd& dw,
-                        double forcing) {
+                        double forcing, int max_iterations = -1) {
   const int32_t n = rpd.n;
   std::vector<Eigen::Triplet<double>> trip;
   trip.reserve(rpd.adj_index.size() + n);
@@ -127,15 +127,21 @@ void solve_laplacian_cg(const RpdResult& rpd, const Eigen::VectorXd& rhs, Eigen:
                            Eigen::DiagonalPreconditioner<double>>
       cg;
   cg.setTolerance(forcing);
-  cg.setMaxIterations(std::max(200, 4 * (int)std::sqrt((double)n) * 10));
+  cg.setMaxIterations(max_iterations > 0 ? max_iterations : std::max(200, 4 * (int)std::sqrt((double)n) * 10));
   cg.compute(L);
+  TraceTimer timer;
   dw = cg.solve(rhs);
+  if (trace_enabled()) {
+    char label[64];
+    std::snprintf(label, sizeof label, "cg: %d iterations to %.2g", static_cast<int>(cg.iterations()), forcing);
+    timer.lap(label);
+  }
 }
 
 }  // namespace
 
 void solve_coupling_laplacian(const RpdResult& rpd, const std::vector<double>& rhs, std::vector<double>& x,
-                              double tolerance) {
+                              double tolerance, int max_iterations) {
   const int32_t n = rpd.n;
   std::vector<int32_t> comp;
   const int32_t ncomp = coupling_components(rpd, comp);
@@ -144,14 +150,15 @@ void solve_coupling_laplacian(const RpdResult& rpd, const std::vector<double>& r
   for (int32_t i = 0; i < n; ++i) { mean[comp[i]] += rhs[i]; ++cnt[comp[i]]; }
   Eigen::VectorXd b(n), y(n);
   for (int32_t i = 0; i < n; ++i) b[i] = rhs[i] - mean[comp[i]] / cnt[comp[i]];
-  solve_laplacian_cg(rpd, b, y, tolerance);
+  solve_laplacian_cg(rpd, b, y, tolerance, max_iterations);
   x.assign(y.data(), y.data() + n);
 }
 
-void newton_direction(const RpdResult& rpd, const std::vector<double>& targets, std::vector<double>& dw) {
+void newton_direction(const RpdResult& rpd, const std::vector<double>& targets, std::vector<double>& dw,
+                      double tolerance, int max_iterations) {
   std::vector<double> rhs(rpd.n);
   for (int32_t i = 0; i < rpd.n; ++i) rhs[i] = targets[i] - rpd.mass[i];
-  solve_coupling_laplacian(rpd, rhs, dw, 1e-2);  // a round only needs the direction roughly
+  solve_coupling_laplacian(rpd, rhs, dw, tolerance, max_iterations);
 }
 
 WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,

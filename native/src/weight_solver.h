@@ -44,15 +44,18 @@ void capacity_errors(const RpdResult& rpd, const std::vector<double>& targets, d
                      double* rms_rel);
 
 // One undamped Newton direction at the evaluated state `rpd` (L dw = t - m, right-hand side
-// projected per connected component of the coupling graph). Used by the sampler's combined
+// projected per connected component of the coupling graph), by CG to relative residual
+// `tolerance` or `max_iterations` (-1: enough for any tolerance). Used by the sampler's combined
 // rounds, where the step is applied together with a Lloyd move and checked by the next
 // evaluation instead of a line search.
-void newton_direction(const RpdResult& rpd, const std::vector<double>& targets, std::vector<double>& dw);
+void newton_direction(const RpdResult& rpd, const std::vector<double>& targets, std::vector<double>& dw,
+                      double tolerance, int max_iterations = -1);
 
 // Solve L x = rhs for the coupling Laplacian L of `rpd` (rhs projected per coupling component
-// first), by preconditioned CG to relative residual `tolerance`.
+// first), by Jacobi-preconditioned CG to relative residual `tolerance` or `max_iterations`
+// (-1: enough for any tolerance).
 void solve_coupling_laplacian(const RpdResult& rpd, const std::vector<double>& rhs, std::vector<double>& x,
-                              double tolerance);
+                              double tolerance, int max_iterations = -1);
 
 // Solve for the weights (in/out) of the sites; on entry `rpd` may hold the evaluation at
 // (sites, weights) (rpd.n == sites.size()), otherwise it is computed. On return `rpd` is the
