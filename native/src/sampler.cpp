@@ -94,7 +94,7 @@ constexpr double kRecoveryTolerance = 0.2;    // damped solve after an empty cel
 constexpr int kRecoveryIterations = 3;        // ...capped: the rounds finish the job
 constexpr double kInitialTrust = 0.5;         // combined rounds: bisector moves <= trust/2 spacings...
 constexpr double kMaxTrust = 1;               // ...doubled after every good round up to this
-constexpr double kFinalToleranceFactor = 0.5;  // final solve target / requested tolerance
+constexpr double kFinalToleranceFactor = 0.9;  // final solve target / requested tolerance
 constexpr double kRoundMoveStop = 0.02;       // stop rounds: RMS move < this * spacing...
 constexpr double kRoundMoveStopRegular = 0.0025;  // ...without the randomness improvement
 constexpr int kAutoRounds = 12;               // automatic max_rounds...
@@ -589,8 +589,10 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
     t_random += since(tr);
   }
   const int evals_before_final = evaluations;
-  // Half the requested tolerance: an independent evaluation of the same diagram differs in
-  // rounding, and a result sitting at 0.99 tolerance must not fail it.
+  // 0.9 of the requested tolerance: an independent evaluation of the same diagram differs in
+  // rounding (about 1e-12 relative; tests/python compares against rpd_reference.py), and a
+  // result sitting at 0.9999 tolerance must not fail it. (At 0.5 the second Newton step of a
+  // touch-up re-run, which lands at 4-6e-5, sometimes needed a third.)
   const WeightSolverStats fin = newton(kFinalToleranceFactor * opt.tolerance);
   const int final_evals = evaluations - evals_before_final;
   if (!fin.converged)
