@@ -33,7 +33,7 @@ const char* kHelp =
     "  --threads T       worker threads, 0 = all cores; the output does not depend on it\n"
     "  --tolerance E     max relative capacity error |m_i - t_i| / t_i (default 1e-4)\n"
     "  --no-randomness   skip the randomness improvement (paper section 4.4): the rounds\n"
-    "                    then relax to the regular CCVT (mostly hexagonal; about 3x slower)\n"
+    "                    then relax to the regular CCVT (mostly hexagonal; about 4x slower)\n"
     "  --max-rounds R    cap on the interleaved (weights, positions) rounds (default: 12;\n"
     "                    60 with --no-randomness, which relaxes to the regular CCVT)\n"
     "  --reset-weights   the paper's schedule: weights reset to 0 and solved in every round\n"

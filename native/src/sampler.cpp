@@ -22,16 +22,16 @@
 //    stopping test in 12 rounds). With them, W stays within 0.3 spacings^2 and the rounds
 //    converge: RPD evaluations per run bunny00 10K 19-26 -> 14, elk 1K 32-34 -> 16-18, camel
 //    1K 30-39 -> 17-20, armadillo 3K 28-33 -> 15-17, fandisk 1K 21-22 -> 13-14 (seeds 1-3).
-//    The paper resets W to 0
-//    and solves it fully in every round (kept behind warm_start_weights = 0 for comparison);
-//    the first round starts from W = 0 after the initial Lloyd steps.
+//    The paper resets W to 0 and solves it fully in every round (kept behind
+//    warm_start_weights = 0 for comparison); the first round starts from W = 0 after the
+//    initial Lloyd steps.
 //  * Rounds stop when the RMS Lloyd displacement drops below a fraction of the mean spacing (a
 //    scale-free form of the paper's delta_x test) or after max_rounds. Lloyd converges slowly,
 //    and the CCVT it converges to is regular: mostly hexagonal patches (bunny00 10K: valence 6
-//    79% and delta_min 0.80 after 60 rounds). With the randomness improvement the rounds stop
-//    early, at 2% of the spacing and at most 12 rounds (bunny00 10K: 6 rounds, valence 6
-//    56-57% before the perturbation): the perturbation exists to break regularity,
-//    so converging it first would only spend evaluations (3-4x the time) to undo them. Without
+//    78% after 60 rounds). With the randomness improvement the rounds stop early, at 2% of the
+//    spacing and at most 12 rounds (bunny00 10K: 7 rounds, valence 6 about 56% before the
+//    perturbation): the perturbation exists to break regularity, so converging it first would
+//    only spend evaluations (4x the time) to undo them. Without
 //    the randomness improvement the user asks for the CCVT itself: the rounds go on to 0.25%
 //    of the spacing, at most 60 rounds.
 //  * Initialization (paper 4.1): each group is drawn separately, density-proportionally. Counts
@@ -57,7 +57,7 @@
 //    the relative errors taken against their median (a change of the total mass rescales all
 //    targets alike, which the weights absorb). If every cell is within 10% (a touch-up of the
 //    density), the weights alone absorb the change: no sample moves and the final Newton
-//    starts from that evaluation (about 4 evaluations instead of about 20). Otherwise the
+//    starts from that evaluation (3 evaluations instead of about 14 at 10K). Otherwise the
 //    samples off by more than 1%, and their one-ring, get three combined rounds (as above, the
 //    others masked) before the final Newton; the others stay exactly in place.
 //    Randomness is not re-applied.
@@ -71,6 +71,7 @@
 #include <cstdio>
 #include <numeric>
 #include <sstream>
+#include <thread>
 
 #include "combined_round.h"
 #include "error.h"
@@ -231,6 +232,31 @@ double valence6_share(const RpdResult& rpd) {
   return nonempty ? (double)six / nonempty : 0;
 }
 
+// Runs f on a thread of its own and joins it when leaving scope, whatever happens meanwhile.
+// An exception in f is dropped: its work is redone by whoever needs it (std::call_once).
+class AsyncTask {
+ public:
+  // Without `async`, nothing runs here (whoever needs f's work does it).
+  template <class F>
+  AsyncTask(bool async, F f) {
+    if (async)
+      thread_ = std::thread([f] {
+        try {
+          f();
+        } catch (...) {
+        }
+      });
+  }
+  ~AsyncTask() {
+    if (thread_.joinable()) thread_.join();
+  }
+  AsyncTask(const AsyncTask&) = delete;
+  AsyncTask& operator=(const AsyncTask&) = delete;
+
+ private:
+  std::thread thread_;
+};
+
 std::string fmt(double x) {
   if (!std::isfinite(x)) return "null";
   char buf[64];
@@ -363,6 +389,11 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
     else for (int32_t k = 0, i = 0; k < K; ++k) for (int32_t j = 0; j < input.group_counts[k]; ++j) groups[i++] = k;
     if (!input.init_weights.empty()) weights = input.init_weights;
   } else {
+    // The first Lloyd step projects onto S, so it needs the AABB tree; build it on a thread of
+    // its own meanwhile: the first evaluation's CGAL insertion leaves a core idle (bunny00:
+    // about 50 ms of tree build hidden). The tree does not depend on when it is built. (Not
+    // when the caller asked for one thread.)
+    AsyncTask tree_build(opt.threads != 1, [&projector] { projector.build_search(); });
     const MeshComponents mc = mesh_components(mesh);
     int32_t i = 0;
     for (int32_t k = 0; k < K; ++k) {
@@ -466,8 +497,11 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
       // and the predicted barycenters; the next evaluation checks the new state.
       double trust = kInitialTrust;
       auto min_mass = [&] { return *std::min_element(rpd.mass.begin(), rpd.mass.end()); };
+      current_phase = "weights";
+      const auto t1 = Clock::now();
       checkpoint("rpd");
       evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
+      t_weights += since(t1);
       if (min_mass() <= 0) {  // duplicate sites: the damped solve separates them
         rpd = RpdResult();
         newton(kRecoveryTolerance, kRecoveryIterations, true);

@@ -45,8 +45,11 @@ class SurfaceProjector {
 
   const SurfaceMesh& mesh() const { return mesh_; }
 
- private:
+  // Build the search structure now (otherwise the first search does). Thread-safe; a search
+  // running concurrently waits for it.
   void build_search() const;  // the AABB tree and the Morton hints, once
+
+ private:
 
   const SurfaceMesh& mesh_;
   struct Tree;
