@@ -165,44 +165,33 @@ TEST(Rpd, TotalMassWithDensityOnSphere) {
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(total[k], expect[k], 1e-12);
 }
 
-// Appendix B, Theorem 6: d m_i / d w_j = -c_ij, d m_i / d w_i = sum_j c_ij.
-TEST(Rpd, HessianMatchesFiniteDifferences) {
+namespace {
+
+// The finite-difference cases: 200 random weighted sites on an icosphere with a linear density.
+struct DerivativeCase {
+  SurfaceMesh m;
+  std::vector<Vec3> x;
+  std::vector<double> w;
+};
+DerivativeCase derivative_case() {
   const Arrays a = icosphere(3);
   std::vector<double> rho(a.nv());
   for (int v = 0; v < a.nv(); ++v) rho[v] = 1.0 + 0.5 * a.V[3 * v + 1];
-  const SurfaceMesh m = build(a, &rho);
-  const auto x = random_surface_points(m, 200, 21);
-  const std::vector<double> w = random_weights(x.size(), 0.005, 9);
-  const RpdResult r = rpd(m, x, w);
-  const double h = 1e-7;
-  int checked = 0;
-  for (int j : {0, 17, 63, 150}) {
-    std::vector<double> wp = w, wm = w;
-    wp[j] += h;
-    wm[j] -= h;
-    const RpdResult rp = rpd(m, x, wp), rm = rpd(m, x, wm);
-    double diag = 0;
-    for (int32_t s = r.adj_offset[j]; s < r.adj_offset[j + 1]; ++s) diag += r.coupling[s];
-    const double fd_jj = (rp.mass[j] - rm.mass[j]) / (2 * h);
-    EXPECT_NEAR(fd_jj, diag, 1e-5 * std::abs(diag)) << "diagonal " << j;
-    for (int32_t s = r.adj_offset[j]; s < r.adj_offset[j + 1]; ++s) {
-      const int32_t i = r.adj_index[s];
-      const double fd_ij = (rp.mass[i] - rm.mass[i]) / (2 * h);
-      EXPECT_NEAR(fd_ij, -r.coupling[s], 1e-5 * diag + 1e-9) << "pair " << i << "," << j;
-      if (r.coupling[s] > 0) ++checked;
-    }
-  }
-  EXPECT_GT(checked, 12);
+  DerivativeCase c{build(a, &rho), {}, {}};
+  c.x = random_surface_points(c.m, 200, 21);
+  c.w = random_weights(c.x.size(), 0.005, 9);
+  return c;
 }
 
-// The moment moves with the mass: d moment_i / d w_j = -g_ij, d moment_i / d w_i = sum_j g_ij.
-TEST(Rpd, MomentDerivativeMatchesFiniteDifferences) {
-  const Arrays a = icosphere(3);
-  std::vector<double> rho(a.nv());
-  for (int v = 0; v < a.nv(); ++v) rho[v] = 1.0 + 0.5 * a.V[3 * v + 1];
-  const SurfaceMesh m = build(a, &rho);
-  const auto x = random_surface_points(m, 200, 21);
-  const std::vector<double> w = random_weights(x.size(), 0.005, 9);
+}  // namespace
+
+// Appendix B, Theorem 6: d m_i / d w_j = -c_ij, d m_i / d w_i = sum_j c_ij; and the moment moves
+// with the mass: d moment_i / d w_j = -g_ij, d moment_i / d w_i = sum_j g_ij.
+TEST(Rpd, HessianMatchesFiniteDifferences) {
+  const DerivativeCase c = derivative_case();
+  const SurfaceMesh& m = c.m;
+  const std::vector<Vec3>& x = c.x;
+  const std::vector<double>& w = c.w;
   RpdOptions o;
   o.want_moment_derivative = true;
   RpdResult r;
@@ -216,19 +205,24 @@ TEST(Rpd, MomentDerivativeMatchesFiniteDifferences) {
     wp[j] += h;
     wm[j] -= h;
     const RpdResult rp = rpd(m, x, wp), rm = rpd(m, x, wm);
-    Vec3 diag;
-    double scale = 0;
+    double diag = 0, moment_scale = 0;
+    Vec3 moment_diag;
     for (int32_t s = r.adj_offset[j]; s < r.adj_offset[j + 1]; ++s) {
-      diag += r.coupling_moment[s];
-      scale += norm(r.coupling_moment[s]);
+      diag += r.coupling[s];
+      moment_diag += r.coupling_moment[s];
+      moment_scale += norm(r.coupling_moment[s]);
     }
-    const Vec3 fd_jj = (1 / (2 * h)) * (rp.moment[j] - rm.moment[j]);
-    for (int k = 0; k < 3; ++k) EXPECT_NEAR(fd_jj[k], diag[k], 1e-5 * scale) << "diagonal " << j;
+    const double fd_jj = (rp.mass[j] - rm.mass[j]) / (2 * h);
+    EXPECT_NEAR(fd_jj, diag, 1e-5 * std::abs(diag)) << "diagonal " << j;
+    const Vec3 fd_moment_jj = (1 / (2 * h)) * (rp.moment[j] - rm.moment[j]);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(fd_moment_jj[k], moment_diag[k], 1e-5 * moment_scale) << "diagonal " << j;
     for (int32_t s = r.adj_offset[j]; s < r.adj_offset[j + 1]; ++s) {
       const int32_t i = r.adj_index[s];
-      const Vec3 fd_ij = (1 / (2 * h)) * (rp.moment[i] - rm.moment[i]);
+      const double fd_ij = (rp.mass[i] - rm.mass[i]) / (2 * h);
+      EXPECT_NEAR(fd_ij, -r.coupling[s], 1e-5 * diag + 1e-9) << "pair " << i << "," << j;
+      const Vec3 fd_moment_ij = (1 / (2 * h)) * (rp.moment[i] - rm.moment[i]);
       for (int k = 0; k < 3; ++k)
-        EXPECT_NEAR(fd_ij[k], -r.coupling_moment[s][k], 1e-5 * scale + 1e-9) << "pair " << i << "," << j;
+        EXPECT_NEAR(fd_moment_ij[k], -r.coupling_moment[s][k], 1e-5 * moment_scale + 1e-9) << "pair " << i << "," << j;
       if (r.coupling[s] > 0) ++checked;
     }
   }
