@@ -19,13 +19,16 @@
 #include "position_relaxation.h"
 #include "restricted_power_diagram.h"
 #include "surface_projection.h"
+#include "weight_solver.h"
 
 namespace capscatter {
 
 // Newton direction dw (L dw = t - m, weight_solver.h) at the evaluated state, scaled by
 // alpha <= 1 so that |alpha (dw_i - dw_j)| <= trust |x_i - x_j|^2 on every restricted edge.
+// `laplacian`: L of `rpd` if already assembled (else it is assembled here); likewise below.
 std::vector<double> trusted_newton_direction(const RpdResult& rpd, const std::vector<double>& targets,
-                                             const std::vector<SurfacePoint>& points, double trust);
+                                             const std::vector<SurfacePoint>& points, double trust,
+                                             const CouplingLaplacian* laplacian = nullptr);
 
 // mass [n], moment [n]: the cells of `rpd` after the weight step dw, to first order (needs
 // rpd.coupling_moment). A cell predicted to lose more than half of its mass keeps its values.
@@ -36,7 +39,8 @@ void predict_cells(const RpdResult& rpd, const std::vector<double>& dw, int thre
 // over its restricted faces, while the sites move from `before` [n] to `after` [n] (needs
 // rpd.coupling_moment). Squared length units, like the weights.
 std::vector<double> diagram_keeping_weights(const RpdResult& rpd, const std::vector<Vec3>& before,
-                                            const std::vector<SurfacePoint>& after);
+                                            const std::vector<SurfacePoint>& after,
+                                            const CouplingLaplacian* laplacian = nullptr);
 
 // One combined round at the evaluated state `rpd` (with coupling moments): moves the sites
 // (those flagged in `mask`, if given) to their predicted barycenters and adds the trusted

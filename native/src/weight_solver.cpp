@@ -101,11 +101,9 @@ double projected_norm(const RpdResult& rpd, const std::vector<double>& targets,
   return std::sqrt(s);
 }
 
-// L x = rhs (rhs already projected onto the range of L), solved by CG to a relative residual
-// `forcing` (for Newton steps, inexact Newton: a loose solve far from the solution, a tight one
-// near it, keeps the fast local convergence at a fraction of the CG iterations).
-void solve_laplacian_cg(const RpdResult& rpd, const Eigen::VectorXd& rhs, Eigen::VectorXd& dw,
-                        double forcing, int max_iterations = -1) {
+// L: -c_ij off the diagonal, sum_j c_ij on it, plus a shift of 1e-12 of the largest diagonal
+// that keeps the Jacobi preconditioner finite for isolated sites (see the notes on the gauge).
+Eigen::SparseMatrix<double> assemble_laplacian(const RpdResult& rpd) {
   const int32_t n = rpd.n;
   std::vector<Eigen::Triplet<double>> trip;
   trip.reserve(rpd.adj_index.size() + n);
@@ -123,6 +121,15 @@ void solve_laplacian_cg(const RpdResult& rpd, const Eigen::VectorXd& rhs, Eigen:
   for (int32_t i = 0; i < n; ++i) trip.emplace_back(i, i, diag[i] + shift);
   Eigen::SparseMatrix<double> L(n, n);
   L.setFromTriplets(trip.begin(), trip.end());
+  return L;
+}
+
+// L x = rhs (rhs already projected onto the range of L), solved by CG to a relative residual
+// `forcing` (for Newton steps, inexact Newton: a loose solve far from the solution, a tight one
+// near it, keeps the fast local convergence at a fraction of the CG iterations).
+void cg_solve(const Eigen::SparseMatrix<double>& L, const Eigen::VectorXd& rhs, Eigen::VectorXd& x,
+              double forcing, int max_iterations) {
+  const int n = static_cast<int>(L.rows());
   Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper,
                            Eigen::DiagonalPreconditioner<double>>
       cg;
@@ -130,7 +137,7 @@ void solve_laplacian_cg(const RpdResult& rpd, const Eigen::VectorXd& rhs, Eigen:
   cg.setMaxIterations(max_iterations > 0 ? max_iterations : std::max(200, 4 * (int)std::sqrt((double)n) * 10));
   cg.compute(L);
   TraceTimer timer;
-  dw = cg.solve(rhs);
+  x = cg.solve(rhs);
   if (trace_enabled()) {
     char label[64];
     std::snprintf(label, sizeof label, "cg: %d iterations to %.2g", static_cast<int>(cg.iterations()), forcing);
@@ -138,27 +145,49 @@ void solve_laplacian_cg(const RpdResult& rpd, const Eigen::VectorXd& rhs, Eigen:
   }
 }
 
+void solve_laplacian_cg(const RpdResult& rpd, const Eigen::VectorXd& rhs, Eigen::VectorXd& dw,
+                        double forcing) {
+  cg_solve(assemble_laplacian(rpd), rhs, dw, forcing, -1);
+}
+
 }  // namespace
 
-void solve_coupling_laplacian(const RpdResult& rpd, const std::vector<double>& rhs, std::vector<double>& x,
-                              double tolerance, int max_iterations) {
-  const int32_t n = rpd.n;
-  std::vector<int32_t> comp;
-  const int32_t ncomp = coupling_components(rpd, comp);
-  std::vector<double> mean(ncomp, 0.0);
-  std::vector<int32_t> cnt(ncomp, 0);
-  for (int32_t i = 0; i < n; ++i) { mean[comp[i]] += rhs[i]; ++cnt[comp[i]]; }
+struct CouplingLaplacian::Impl {
+  std::vector<int32_t> comp, count;
+  Eigen::SparseMatrix<double> L;
+};
+
+CouplingLaplacian::CouplingLaplacian(const RpdResult& rpd) : impl_(new Impl) {
+  const int32_t ncomp = coupling_components(rpd, impl_->comp);
+  impl_->count.assign(ncomp, 0);
+  for (int32_t c : impl_->comp) ++impl_->count[c];
+  impl_->L = assemble_laplacian(rpd);
+}
+
+CouplingLaplacian::~CouplingLaplacian() = default;
+
+void CouplingLaplacian::solve(const std::vector<double>& rhs, std::vector<double>& x, double tolerance,
+                              int max_iterations) const {
+  const int32_t n = static_cast<int32_t>(impl_->comp.size());
+  std::vector<double> mean(impl_->count.size(), 0.0);
+  for (int32_t i = 0; i < n; ++i) mean[impl_->comp[i]] += rhs[i];
   Eigen::VectorXd b(n), y(n);
-  for (int32_t i = 0; i < n; ++i) b[i] = rhs[i] - mean[comp[i]] / cnt[comp[i]];
-  solve_laplacian_cg(rpd, b, y, tolerance, max_iterations);
+  for (int32_t i = 0; i < n; ++i) b[i] = rhs[i] - mean[impl_->comp[i]] / impl_->count[impl_->comp[i]];
+  cg_solve(impl_->L, b, y, tolerance, max_iterations);
   x.assign(y.data(), y.data() + n);
 }
 
+void solve_coupling_laplacian(const RpdResult& rpd, const std::vector<double>& rhs, std::vector<double>& x,
+                              double tolerance, int max_iterations) {
+  CouplingLaplacian(rpd).solve(rhs, x, tolerance, max_iterations);
+}
+
 void newton_direction(const RpdResult& rpd, const std::vector<double>& targets, std::vector<double>& dw,
-                      double tolerance, int max_iterations) {
+                      double tolerance, int max_iterations, const CouplingLaplacian* laplacian) {
   std::vector<double> rhs(rpd.n);
   for (int32_t i = 0; i < rpd.n; ++i) rhs[i] = targets[i] - rpd.mass[i];
-  solve_coupling_laplacian(rpd, rhs, dw, tolerance, max_iterations);
+  if (laplacian) laplacian->solve(rhs, dw, tolerance, max_iterations);
+  else solve_coupling_laplacian(rpd, rhs, dw, tolerance, max_iterations);
 }
 
 WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,

@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include "restricted_power_diagram.h"
@@ -48,12 +49,30 @@ void capacity_errors(const RpdResult& rpd, const std::vector<double>& targets, d
 // `tolerance` or `max_iterations` (-1: enough for any tolerance). Used by the sampler's combined
 // rounds, where the step is applied together with a Lloyd move and checked by the next
 // evaluation instead of a line search.
+class CouplingLaplacian;
 void newton_direction(const RpdResult& rpd, const std::vector<double>& targets, std::vector<double>& dw,
-                      double tolerance, int max_iterations = -1);
+                      double tolerance, int max_iterations = -1, const CouplingLaplacian* laplacian = nullptr);
 
-// Solve L x = rhs for the coupling Laplacian L of `rpd` (rhs projected per coupling component
-// first), by Jacobi-preconditioned CG to relative residual `tolerance` or `max_iterations`
-// (-1: enough for any tolerance).
+// The coupling Laplacian L of an evaluated RPD (minus the Hessian of F, Appendix B) with its
+// connected components, assembled once for several solves (a combined round solves it twice).
+class CouplingLaplacian {
+ public:
+  explicit CouplingLaplacian(const RpdResult& rpd);
+  ~CouplingLaplacian();
+  CouplingLaplacian(const CouplingLaplacian&) = delete;
+  CouplingLaplacian& operator=(const CouplingLaplacian&) = delete;
+  // x [n] with L x = rhs [n] (rhs projected per coupling component first), by Jacobi-
+  // preconditioned CG to relative residual `tolerance` or `max_iterations` (-1: enough for any
+  // tolerance).
+  void solve(const std::vector<double>& rhs, std::vector<double>& x, double tolerance,
+             int max_iterations = -1) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// CouplingLaplacian(rpd).solve(rhs, x, tolerance, max_iterations).
 void solve_coupling_laplacian(const RpdResult& rpd, const std::vector<double>& rhs, std::vector<double>& x,
                               double tolerance, int max_iterations = -1);
 
