@@ -87,7 +87,8 @@ struct PointGrid {
             if (j != self) best2 = std::min(best2, norm2(points[j].position - p));
     return best2;
   }
-  // Calls f(j, squared distance) for every sample j != self closer than r (r <= cell) to p.
+  // Calls f(j, squared distance) once for every sample j != self closer than r (r <= cell) to
+  // p: a sample is taken from its own cell only (two of the 27 cells may share a bucket).
   template <class F>
   void for_each_within(const Vec3& p, double r, int32_t self, F&& f) const {
     const int64_t cx = coord(p.x), cy = coord(p.y), cz = coord(p.z);
@@ -96,7 +97,9 @@ struct PointGrid {
         for (int64_t c = cz - 1; c <= cz + 1; ++c)
           for (int32_t j = head[bucket(a, b, c)]; j >= 0; j = next[j]) {
             if (j == self) continue;
-            const double d2 = norm2(points[j].position - p);
+            const Vec3& q = points[j].position;
+            if (coord(q.x) != a || coord(q.y) != b || coord(q.z) != c) continue;
+            const double d2 = norm2(q - p);
             if (d2 < r * r) f(j, d2);
           }
   }
