@@ -6,6 +6,7 @@
 #include <random>
 
 #include "error.h"
+#include "parallel.h"
 #include "power_triangulation.h"
 #include "restricted_power_diagram.h"
 #include "test_meshes.h"
@@ -417,4 +418,35 @@ TEST(Rpd, RejectsNonFiniteSites) {
   EXPECT_THROW(rpd(m, {}, {}), Error);
   EXPECT_THROW(rpd(m, {{0, 0, 0}}, {INFINITY}), Error);
   EXPECT_THROW(rpd(m, {{0, 0, 0}}, {1.0, 2.0}), Error);
+}
+
+// The ordered reduction behind the RPD (parallel.h): every chunk is produced once, consumed once,
+// in chunk order, from the slot it was produced in; with any thread count.
+TEST(Parallel, OrderedChunksAreConsumedInOrder) {
+  for (int threads : {1, 2, 0}) {
+    const int64_t count = 10007, chunk = 64;
+    const int slots = ordered_slots(threads);
+    std::vector<int64_t> slot_chunk(slots, -1), consumed;
+    std::vector<int> produced(chunk_count(count, chunk), 0);
+    int64_t covered = 0;
+    parallel_chunks_ordered(
+        count, chunk, threads, slots,
+        [&](int64_t c, int64_t begin, int64_t end, int slot) {
+          slot_chunk[slot] = c;
+          ++produced[c];
+          EXPECT_EQ(begin, c * chunk);
+          EXPECT_EQ(end, std::min(count, (c + 1) * chunk));
+        },
+        [&](int64_t c, int slot) {
+          EXPECT_EQ(slot_chunk[slot], c) << "slot reused before its chunk was consumed";
+          consumed.push_back(c);
+          covered += std::min(count, (c + 1) * chunk) - c * chunk;
+        });
+    ASSERT_EQ(consumed.size(), produced.size()) << "threads " << threads;
+    for (size_t c = 0; c < consumed.size(); ++c) {
+      EXPECT_EQ(consumed[c], static_cast<int64_t>(c));
+      EXPECT_EQ(produced[c], 1);
+    }
+    EXPECT_EQ(covered, count);
+  }
 }
