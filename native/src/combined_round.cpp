@@ -38,11 +38,11 @@ constexpr int kRoundSolveIterations = 150;
 // Newton direction at the evaluated state, scaled so that no power bisector moves by more than
 // trust / 2 site distances: |alpha (dw_i - dw_j)| <= trust |x_i - x_j|^2 on every RRT edge (a
 // bisector moves by (dw_i - dw_j) / (2 |x_i - x_j|)).
-std::vector<double> trusted_newton_direction(const RpdResult& rpd, const std::vector<double>& targets,
-                                             const std::vector<SurfacePoint>& points, double trust,
-                                             const CouplingLaplacian* laplacian) {
+std::vector<double> trusted_newton_direction(const RpdResult& rpd, const CouplingLaplacian& laplacian,
+                                             const std::vector<double>& targets,
+                                             const std::vector<SurfacePoint>& points, double trust) {
   std::vector<double> dw;
-  newton_direction(rpd, targets, dw, kRoundSolveTolerance, kRoundSolveIterations, laplacian);
+  newton_direction(rpd, targets, laplacian, kRoundSolveTolerance, kRoundSolveIterations, dw);
   double alpha = 1;
   for (int32_t i = 0; i < rpd.n; ++i)
     for (int32_t s = rpd.adj_offset[i]; s < rpd.adj_offset[i + 1]; ++s) {
@@ -86,9 +86,9 @@ void predict_cells(const RpdResult& rpd, const std::vector<double>& dw, int thre
 // (g_ij / c_ij), the power difference of i and j at p_ij is kept, i.e.
 //   dw_i - dw_j = a_ij - a_ji,   a_ij = |x_i' - p_ij|^2 - |x_i - p_ij|^2,
 // in the least-squares sense with weights c_ij: L dw = r, r_i = sum_j c_ij (a_ij - a_ji).
-std::vector<double> diagram_keeping_weights(const RpdResult& rpd, const std::vector<Vec3>& before,
-                                            const std::vector<SurfacePoint>& after,
-                                            const CouplingLaplacian* laplacian) {
+std::vector<double> diagram_keeping_weights(const RpdResult& rpd, const CouplingLaplacian& laplacian,
+                                            const std::vector<Vec3>& before,
+                                            const std::vector<SurfacePoint>& after) {
   const int32_t n = rpd.n;
   std::vector<double> rhs(n, 0.0), dw;
   for (int32_t i = 0; i < n; ++i)
@@ -101,8 +101,7 @@ std::vector<double> diagram_keeping_weights(const RpdResult& rpd, const std::vec
       const double aj = norm2(after[j].position - p) - norm2(before[j] - p);
       rhs[i] += c * (ai - aj);
     }
-  if (laplacian) laplacian->solve(rhs, dw, kRoundSolveTolerance, kRoundSolveIterations);
-  else solve_coupling_laplacian(rpd, rhs, dw, kRoundSolveTolerance, kRoundSolveIterations);
+  laplacian.solve(rhs, dw, kRoundSolveTolerance, kRoundSolveIterations);
   return dw;
 }
 
@@ -116,14 +115,13 @@ LloydStepStats combined_round(const SurfaceProjector& projector, const RpdResult
   if (rpd.coupling_moment.size() != rpd.adj_index.size())
     fail(CAPSCATTER_ERROR_INTERNAL, "combined round on an evaluation without coupling moments");
   const CouplingLaplacian laplacian(rpd);  // one assembly for the round's two solves
-  const std::vector<double> dw = trusted_newton_direction(rpd, targets, points, trust, &laplacian);
+  const std::vector<double> dw = trusted_newton_direction(rpd, laplacian, targets, points, trust);
   Buffer<double> mass;
   Buffer<Vec3> moment;
   predict_cells(rpd, dw, threads, mass, moment);
-  std::vector<Vec3> before(points.size());
-  for (size_t i = 0; i < points.size(); ++i) before[i] = points[i].position;
+  const std::vector<Vec3> before = positions_of(points);
   const LloydStepStats move = lloyd_step(projector, mass, moment, threads, points, mask);
-  const std::vector<double> keep = diagram_keeping_weights(rpd, before, points, &laplacian);
+  const std::vector<double> keep = diagram_keeping_weights(rpd, laplacian, before, points);
   for (size_t i = 0; i < weights.size(); ++i) weights[i] += dw[i] + keep[i];
   return move;
 }

@@ -23,12 +23,12 @@
 
 namespace capscatter {
 
-// Newton direction dw (L dw = t - m, weight_solver.h) at the evaluated state, scaled by
-// alpha <= 1 so that |alpha (dw_i - dw_j)| <= trust |x_i - x_j|^2 on every restricted edge.
-// `laplacian`: L of `rpd` if already assembled (else it is assembled here); likewise below.
-std::vector<double> trusted_newton_direction(const RpdResult& rpd, const std::vector<double>& targets,
-                                             const std::vector<SurfacePoint>& points, double trust,
-                                             const CouplingLaplacian* laplacian = nullptr);
+// Newton direction dw (L dw = t - m, weight_solver.h; `laplacian` is the L of `rpd`) at the
+// evaluated state, scaled by alpha <= 1 so that |alpha (dw_i - dw_j)| <= trust |x_i - x_j|^2 on
+// every restricted edge.
+std::vector<double> trusted_newton_direction(const RpdResult& rpd, const CouplingLaplacian& laplacian,
+                                             const std::vector<double>& targets,
+                                             const std::vector<SurfacePoint>& points, double trust);
 
 // mass [n], moment [n]: the cells of `rpd` after the weight step dw, to first order (needs
 // rpd.coupling_moment). A cell predicted to lose more than half of its mass keeps its values.
@@ -38,9 +38,9 @@ void predict_cells(const RpdResult& rpd, const std::vector<double>& dw, int thre
 // Weight change [n] that keeps the power diagram of `rpd` in place, in the least-squares sense
 // over its restricted faces, while the sites move from `before` [n] to `after` [n] (needs
 // rpd.coupling_moment). Squared length units, like the weights.
-std::vector<double> diagram_keeping_weights(const RpdResult& rpd, const std::vector<Vec3>& before,
-                                            const std::vector<SurfacePoint>& after,
-                                            const CouplingLaplacian* laplacian = nullptr);
+std::vector<double> diagram_keeping_weights(const RpdResult& rpd, const CouplingLaplacian& laplacian,
+                                            const std::vector<Vec3>& before,
+                                            const std::vector<SurfacePoint>& after);
 
 // One combined round at the evaluated state `rpd` (with coupling moments): moves the sites
 // (those flagged in `mask`, if given) to their predicted barycenters and adds the trusted

@@ -219,12 +219,6 @@ void place_warm_samples(const SurfaceMesh& mesh, const SurfaceProjector& project
   });
 }
 
-std::vector<Vec3> positions_of(const std::vector<SurfacePoint>& pts) {
-  std::vector<Vec3> x(pts.size());
-  for (size_t i = 0; i < pts.size(); ++i) x[i] = pts[i].position;
-  return x;
-}
-
 double valence6_share(const RpdResult& rpd) {
   int32_t nonempty = 0, six = 0;
   for (int32_t i = 0; i < rpd.n; ++i)

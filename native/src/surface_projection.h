@@ -25,6 +25,13 @@ struct SurfacePoint {
   Vec3 normal;       // interpolated vertex normal, unit (face normal where that vanishes)
 };
 
+// The positions [n] of points [n].
+inline std::vector<Vec3> positions_of(const std::vector<SurfacePoint>& points) {
+  std::vector<Vec3> x(points.size());
+  for (size_t i = 0; i < points.size(); ++i) x[i] = points[i].position;
+  return x;
+}
+
 class SurfaceProjector {
  public:
   explicit SurfaceProjector(const SurfaceMesh& mesh);

@@ -145,11 +145,6 @@ void cg_solve(const Eigen::SparseMatrix<double>& L, const Eigen::VectorXd& rhs, 
   }
 }
 
-void solve_laplacian_cg(const RpdResult& rpd, const Eigen::VectorXd& rhs, Eigen::VectorXd& dw,
-                        double forcing) {
-  cg_solve(assemble_laplacian(rpd), rhs, dw, forcing, -1);
-}
-
 }  // namespace
 
 struct CouplingLaplacian::Impl {
@@ -177,17 +172,12 @@ void CouplingLaplacian::solve(const std::vector<double>& rhs, std::vector<double
   x.assign(y.data(), y.data() + n);
 }
 
-void solve_coupling_laplacian(const RpdResult& rpd, const std::vector<double>& rhs, std::vector<double>& x,
-                              double tolerance, int max_iterations) {
-  CouplingLaplacian(rpd).solve(rhs, x, tolerance, max_iterations);
-}
-
-void newton_direction(const RpdResult& rpd, const std::vector<double>& targets, std::vector<double>& dw,
-                      double tolerance, int max_iterations, const CouplingLaplacian* laplacian) {
+void newton_direction(const RpdResult& rpd, const std::vector<double>& targets,
+                      const CouplingLaplacian& laplacian, double tolerance, int max_iterations,
+                      std::vector<double>& dw) {
   std::vector<double> rhs(rpd.n);
   for (int32_t i = 0; i < rpd.n; ++i) rhs[i] = targets[i] - rpd.mass[i];
-  if (laplacian) laplacian->solve(rhs, dw, tolerance, max_iterations);
-  else solve_coupling_laplacian(rpd, rhs, dw, tolerance, max_iterations);
+  laplacian.solve(rhs, dw, tolerance, max_iterations);
 }
 
 WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
@@ -281,7 +271,7 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
       // CG time is a few % of an evaluation either way.
       const double e = std::max(stats.max_rel_error, 1e-300);
       const double forcing = std::min(1e-2, std::max(1e-10, 0.05 * options.tolerance / e));
-      solve_laplacian_cg(rpd, rhs, dw, forcing);
+      cg_solve(assemble_laplacian(rpd), rhs, dw, forcing, -1);
       stats.solve_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const double pnorm = std::sqrt(within2);
       // Start from twice the last accepted step: on strongly nonlinear states (thin parts of

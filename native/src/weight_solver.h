@@ -44,15 +44,6 @@ struct WeightSolverStats {
 void capacity_errors(const RpdResult& rpd, const std::vector<double>& targets, double* max_rel,
                      double* rms_rel);
 
-// One undamped Newton direction at the evaluated state `rpd` (L dw = t - m, right-hand side
-// projected per connected component of the coupling graph), by CG to relative residual
-// `tolerance` or `max_iterations` (-1: enough for any tolerance). Used by the sampler's combined
-// rounds, where the step is applied together with a Lloyd move and checked by the next
-// evaluation instead of a line search.
-class CouplingLaplacian;
-void newton_direction(const RpdResult& rpd, const std::vector<double>& targets, std::vector<double>& dw,
-                      double tolerance, int max_iterations = -1, const CouplingLaplacian* laplacian = nullptr);
-
 // The coupling Laplacian L of an evaluated RPD (minus the Hessian of F, Appendix B) with its
 // connected components, assembled once for several solves (a combined round solves it twice).
 class CouplingLaplacian {
@@ -72,9 +63,13 @@ class CouplingLaplacian {
   std::unique_ptr<Impl> impl_;
 };
 
-// CouplingLaplacian(rpd).solve(rhs, x, tolerance, max_iterations).
-void solve_coupling_laplacian(const RpdResult& rpd, const std::vector<double>& rhs, std::vector<double>& x,
-                              double tolerance, int max_iterations = -1);
+// One undamped Newton direction dw [n] at the evaluated state `rpd` (L dw = t - m), with
+// `laplacian` the L of `rpd`; CG as in CouplingLaplacian::solve. Used by the sampler's combined
+// rounds, where the step is applied together with a Lloyd move and checked by the next
+// evaluation instead of a line search.
+void newton_direction(const RpdResult& rpd, const std::vector<double>& targets,
+                      const CouplingLaplacian& laplacian, double tolerance, int max_iterations,
+                      std::vector<double>& dw);
 
 // Solve for the weights (in/out) of the sites; on entry `rpd` may hold the evaluation at
 // (sites, weights) (rpd.n == sites.size()), otherwise it is computed. On return `rpd` is the

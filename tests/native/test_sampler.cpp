@@ -513,8 +513,7 @@ TEST(CombinedRound, KeepingWeightsHoldTheDiagramWhenSitesTranslate) {
   for (int j = 0; j < k; ++j)
     for (int i = 0; i < k; ++i)
       pts.push_back(proj.project(Vec3((i + 0.5 + jitter(rng)) / k, (j + 0.5 + jitter(rng)) / k, 0)));
-  std::vector<Vec3> before(pts.size());
-  for (size_t i = 0; i < pts.size(); ++i) before[i] = pts[i].position;
+  const std::vector<Vec3> before = positions_of(pts);
   RpdOptions o;
   o.want_moment_derivative = true;
   RpdResult r;
@@ -522,9 +521,8 @@ TEST(CombinedRound, KeepingWeightsHoldTheDiagramWhenSitesTranslate) {
   const Vec3 d(0.01 / k, -0.005 / k, 0);
   std::vector<SurfacePoint> after = pts;
   for (auto& p : after) p = proj.project(p.position + d);
-  const std::vector<double> keep = diagram_keeping_weights(r, before, after);
-  std::vector<Vec3> moved(after.size());
-  for (size_t i = 0; i < after.size(); ++i) moved[i] = after[i].position;
+  const std::vector<double> keep = diagram_keeping_weights(r, CouplingLaplacian(r), before, after);
+  const std::vector<Vec3> moved = positions_of(after);
   RpdResult kept, plain;
   evaluate_rpd(m, moved, keep, o, kept);
   evaluate_rpd(m, moved, {}, o, plain);
