@@ -11,6 +11,15 @@
 
 namespace capscatter {
 
+void with_threads(int threads, const std::function<void()>& f) {
+  if (threads <= 0) {
+    f();
+  } else {
+    tbb::task_arena arena(threads);
+    arena.execute(f);
+  }
+}
+
 void parallel_chunks(int64_t count, int64_t chunk_size, int threads,
                      const std::function<void(int64_t, int64_t, int64_t)>& body) {
   const int64_t chunks = chunk_count(count, chunk_size);
@@ -20,19 +29,13 @@ void parallel_chunks(int64_t count, int64_t chunk_size, int threads,
     for (int64_t c = 0; c < chunks; ++c) run_chunk(c);
     return;
   }
-  auto loop = [&] {
+  with_threads(threads, [&] {
     tbb::parallel_for(tbb::blocked_range<int64_t>(0, chunks, 1),
                       [&](const tbb::blocked_range<int64_t>& r) {
                         for (int64_t c = r.begin(); c != r.end(); ++c) run_chunk(c);
                       },
                       tbb::simple_partitioner());
-  };
-  if (threads <= 0) {
-    loop();
-  } else {
-    tbb::task_arena arena(threads);
-    arena.execute(loop);
-  }
+  });
 }
 
 int ordered_slots(int threads) {
@@ -64,7 +67,7 @@ void parallel_chunks_ordered(int64_t count, int64_t chunk_size, int threads, int
   std::vector<int> free_slots;
   for (int s = slots - 1; s >= 0; --s) free_slots.push_back(s);
   int64_t next = 0;
-  auto pipeline = [&] {
+  with_threads(threads, [&] {
     tbb::parallel_pipeline(
         static_cast<size_t>(slots),
         tbb::make_filter<void, Token>(tbb::filter_mode::serial_in_order,
@@ -88,13 +91,7 @@ void parallel_chunks_ordered(int64_t count, int64_t chunk_size, int threads, int
               std::lock_guard<std::mutex> lock(mutex);
               free_slots.push_back(t.slot);
             }));
-  };
-  if (threads <= 0) {
-    pipeline();
-  } else {
-    tbb::task_arena arena(threads);
-    arena.execute(pipeline);
-  }
+  });
 }
 
 }  // namespace capscatter

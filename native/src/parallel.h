@@ -10,6 +10,9 @@
 
 namespace capscatter {
 
+// Run f with TBB limited to `threads` threads (0 = all cores: the caller's arena).
+void with_threads(int threads, const std::function<void()>& f);
+
 // Run body(chunk_index, begin, end) for the fixed chunks of [0, count) of size chunk_size,
 // on `threads` threads (0 = all cores) with TBB. body must only write chunk-private data.
 void parallel_chunks(int64_t count, int64_t chunk_size, int threads,

@@ -41,7 +41,6 @@
 #include <CGAL/Triangulation_cell_base_with_info_3.h>
 #include <CGAL/Triangulation_vertex_base_with_info_3.h>
 #include <tbb/enumerable_thread_specific.h>
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <atomic>
@@ -221,12 +220,7 @@ void triangulate(const Buffer<std::pair<WPoint, SiteId>>& input, const CGAL::Bbo
   if constexpr (std::is_same_v<Rt, ParallelRt>) {
     typename Rt::Lock_data_structure lock(box, 50);
     rt.set_lock_data_structure(&lock);
-    if (threads > 0) {
-      tbb::task_arena arena(threads);
-      arena.execute([&] { rt.insert(input.begin(), input.end()); });
-    } else {
-      rt.insert(input.begin(), input.end());
-    }
+    with_threads(threads, [&] { rt.insert(input.begin(), input.end()); });
     rt.set_lock_data_structure(nullptr);
   } else {
     (void)box;

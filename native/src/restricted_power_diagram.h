@@ -8,6 +8,7 @@
 // clipped polygons. See restricted_power_diagram.cpp for the implementation notes.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -47,6 +48,9 @@ struct RpdResult {
                                     // d moment_i / d w_j = -g_ij, d moment_i / d w_i = sum_j g_ij
   Buffer<double> boundary_length;   // per slot: length of the shared boundary on S
   Buffer<int32_t> valence;          // [n] slots with boundary_length > 0 (RRT valence)
+
+  // The smallest cell mass (0: some cell is empty); n >= 1.
+  double smallest_mass() const { return *std::min_element(mass.begin(), mass.end()); }
 
   // Weighted barycenter b_i = moment_i / mass_i (the site itself when the cell is empty).
   Vec3 centroid(int32_t i, const Vec3& site) const {

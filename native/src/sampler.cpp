@@ -440,7 +440,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
       t_rpd_newton += st.rpd_seconds;
       merges += st.component_merges;
       if (st.converged || st.iterations > 0 || attempt >= 8) break;
-      if (*std::min_element(rpd.mass.begin(), rpd.mass.end()) > 0) break;  // stalled, not empty
+      if (rpd.smallest_mass() > 0) break;  // stalled, not empty
       // An empty cell at the start: first forget the weights (with W = 0 every site on S owns
       // a neighbourhood of itself), then separate the sites that still have none (duplicates).
       if (std::any_of(weights.begin(), weights.end(), [](double w) { return w != 0; })) {
@@ -490,13 +490,12 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
       // Combined rounds (see the notes): one evaluation per round gives the Newton direction
       // and the predicted barycenters; the next evaluation checks the new state.
       double trust = kInitialTrust;
-      auto min_mass = [&] { return *std::min_element(rpd.mass.begin(), rpd.mass.end()); };
       current_phase = "weights";
       const auto t1 = Clock::now();
       checkpoint("rpd");
       evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
       t_weights += since(t1);
-      if (min_mass() <= 0) {  // duplicate sites: the damped solve separates them
+      if (rpd.smallest_mass() <= 0) {  // duplicate sites: the damped solve separates them
         rpd = RpdResult();
         newton(kRecoveryTolerance, kRecoveryIterations, true);
       }
@@ -515,7 +514,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
         const auto te = Clock::now();
         checkpoint("rpd");
         evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
-        if (min_mass() > 0) {
+        if (rpd.smallest_mass() > 0) {
           trust = std::min(2 * trust, kMaxTrust);
         } else {
           // The step emptied a cell. Dropping only the Newton part never saved one (elk, camel:
@@ -526,7 +525,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
           std::fill(weights.begin(), weights.end(), 0.0);
           checkpoint("rpd");
           evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
-          if (min_mass() <= 0) {
+          if (rpd.smallest_mass() <= 0) {
             rpd = RpdResult();
             t_weights += since(te);
             newton(kRecoveryTolerance, kRecoveryIterations, true);  // separates duplicates
@@ -542,7 +541,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
     RpdOptions first = ropt;
     first.want_moment_derivative = false;  // a touch-up goes straight to the final Newton
     evaluate_rpd(mesh, positions_of(points), weights, first, rpd);
-    if (*std::min_element(rpd.mass.begin(), rpd.mass.end()) > 0) {
+    if (rpd.smallest_mass() > 0) {
       // A small edit (every cell within kWarmKeepLayout of its new target) is absorbed by the
       // weights alone: the layout stays exactly in place and the final Newton starts from this
       // very evaluation. A larger edit relaxes the affected samples (error above
@@ -570,7 +569,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
         if (rpd.n != n || rpd.coupling_moment.empty()) {
           checkpoint("rpd");
           evaluate_rpd(mesh, positions_of(points), weights, ropt, rpd);
-          if (*std::min_element(rpd.mass.begin(), rpd.mass.end()) <= 0) { rpd = RpdResult(); break; }
+          if (rpd.smallest_mass() <= 0) { rpd = RpdResult(); break; }
         }
         current_phase = "positions";
         const auto tp = Clock::now();

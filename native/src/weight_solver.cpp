@@ -77,9 +77,6 @@ int32_t coupling_components(const RpdResult& rpd, std::vector<int32_t>& comp) {
   return count;
 }
 
-template <class Vector>
-double min_of(const Vector& v) { return *std::min_element(v.begin(), v.end()); }
-
 double gradient_norm(const RpdResult& rpd, const std::vector<double>& targets) {
   double s = 0;
   for (int32_t i = 0; i < rpd.n; ++i) s += (targets[i] - rpd.mass[i]) * (targets[i] - rpd.mass[i]);
@@ -200,11 +197,11 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
   };
   if (weights.size() != (size_t)n) weights.assign(n, 0.0);
   if (rpd.n != n || rpd.mass.size() != (size_t)n) evaluate(weights, rpd);
-  if (min_of(rpd.mass) <= 0) {
+  if (rpd.smallest_mass() <= 0) {
     capacity_errors(rpd, targets, &stats.max_rel_error, nullptr);
     return stats;  // not converged: an empty cell at the start (see header)
   }
-  const double min_target = min_of(targets);
+  const double min_target = *std::min_element(targets.begin(), targets.end());
   const double area_per_site = mesh.total_area / std::max(1, n);
   RpdResult trial;
   double last_alpha = 1;
@@ -235,7 +232,7 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
       const double rel = std::abs(gsum[c]) / tsum[c];
       if (rel > worst_aggregate) { worst_aggregate = rel; worst = c; }
     }
-    const double threshold = 0.5 * std::min(min_target, min_of(rpd.mass));
+    const double threshold = 0.5 * std::min(min_target, rpd.smallest_mass());
     const double gnorm = gradient_norm(rpd, targets);
     bool accepted = false;
     if (ncomp > 1 && within2 < aggregate2 && worst_aggregate > 0.1 * options.tolerance) {
@@ -251,7 +248,7 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
         const bool crossed = std::abs(m - msum[worst]) > 1e-10 * std::max(msum[worst], min_target);
         // Mass moved into the component (positive in the wanted direction), against its need.
         const double moved = sign * (m - msum[worst]), need = std::abs(gsum[worst]);
-        const bool keeps_cells = min_of(trial.mass) >= threshold;
+        const bool keeps_cells = trial.smallest_mass() >= threshold;
         if (crossed && keeps_cells && moved >= 0.25 * need && moved <= 1.5 * need) {
           accepted = true;
           break;
@@ -282,8 +279,8 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
         evaluate(wtrial, trial);
         if (trace_enabled())
           std::fprintf(stderr, "[capscatter] newton: error %.3g, step %.3g, smallest cell / threshold %.3g\n",
-                       stats.max_rel_error, alpha, min_of(trial.mass) / threshold);
-        if (min_of(trial.mass) < threshold) continue;
+                       stats.max_rel_error, alpha, trial.smallest_mass() / threshold);
+        if (trial.smallest_mass() < threshold) continue;
         // KMT decrease test, on the part of the gradient Newton acts on (equal to the full
         // gradient when the coupling graph is connected).
         const double tnorm = ncomp > 1 ? projected_norm(trial, targets, comp, ncomp)
