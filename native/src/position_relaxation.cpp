@@ -32,7 +32,7 @@ LloydStepStats lloyd_step(const SurfaceProjector& projector, const Buffer<double
       const Vec3 g = (2.0 * mass[i]) * (points[i].position - bary);
       grad2[c] += norm2(g);
       if (mask && !(*mask)[i]) continue;
-      const SurfacePoint q = projector.project(bary, points[i]);
+      const SurfacePoint q = projector.project_near(bary, points[i]);
       const double d2 = norm2(q.position - points[i].position);
       move2[c] += d2;
       movemax[c] = std::max(movemax[c], d2);

@@ -141,7 +141,7 @@ PerturbStats perturb_samples(const SurfaceProjector& projector, const std::vecto
     tangent_frame(mesh, points[i], t1, t2);
     for (int attempt = 0; attempt < 4; ++attempt) {
       const double a = rng.normal() * sigma[i], b = rng.normal() * sigma[i];
-      const SurfacePoint cand = projector.project(points[i].position + a * t1 + b * t2, points[i]);
+      const SurfacePoint cand = projector.project_near(points[i].position + a * t1 + b * t2, points[i]);
       if (grid.any_within(cand.position, min_separation[i], i)) continue;
       grid.unlink(i);
       points[i] = cand;
@@ -187,7 +187,7 @@ PerturbStats separate_close_samples(const SurfaceProjector& projector, const std
       SurfacePoint chosen;
       bool found = false;
       auto consider = [&](const Vec3& q) {
-        const SurfacePoint cand = projector.project(q, points[i]);
+        const SurfacePoint cand = projector.project_near(q, points[i]);
         const double d = grid.nearest2_within(cand.position, r, i);
         if (d > best) {
           best = d;

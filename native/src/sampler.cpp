@@ -104,6 +104,7 @@ constexpr double kNoiseSigma = 0.3;           // randomness: Gaussian sigma / lo
 constexpr double kNoiseSeparation = 0.7;      // randomness: min distance / local spacing
 constexpr double kSeparationTarget = 0.75;    // separation: wanted nearest distance / local spacing
 constexpr int kSeparationPasses = 6;
+constexpr double kLocalProjectionReach = 0.1;  // local closest points within this * spacing (surface_projection.h)
 constexpr double kWarmKeepLayout = 0.1;       // warm start: weights only below this max error
 constexpr double kWarmErrorThreshold = 1e-2;  // warm start: else relax cells off by more than this
 constexpr int kWarmRounds = 3;
@@ -362,7 +363,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
   };
   const double spacing = std::sqrt(2.0 * mesh.total_area / (std::sqrt(3.0) * n));
 
-  SurfaceProjector projector(mesh);
+  SurfaceProjector projector(mesh, kLocalProjectionReach * spacing);
   std::vector<SurfacePoint> points(n);
   std::vector<int32_t> groups(n);
   std::vector<double> weights(n, 0.0);

@@ -7,6 +7,8 @@
 #include <CGAL/AABB_tree.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
+#include <tbb/enumerable_thread_specific.h>
+
 #include <algorithm>
 #include <mutex>
 
@@ -51,6 +53,17 @@ struct SurfaceProjector::Tree {
   std::once_flag built;
 };
 
+// Per thread: which query last saw each triangle (stamps: nothing is cleared per query), and
+// the triangles still to expand.
+struct SurfaceProjector::LocalScratch {
+  struct Marks {
+    std::vector<uint32_t> seen;
+    uint32_t stamp = 0;
+    std::vector<int32_t> stack;
+  };
+  tbb::enumerable_thread_specific<Marks> marks;
+};
+
 void closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c,
                                double& u, double& v) {
   const Vec3 ab = b - a, ac = c - a, ap = p - a;
@@ -76,10 +89,20 @@ void closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, cons
   v = vc * denom;
 }
 
-SurfaceProjector::SurfaceProjector(const SurfaceMesh& mesh) : mesh_(mesh), tree_(new Tree) {
+SurfaceProjector::SurfaceProjector(const SurfaceMesh& mesh, double local_reach)
+    : mesh_(mesh), local_reach2_(local_reach * local_reach), tree_(new Tree), local_(new LocalScratch) {
   for (int32_t f = 0; f < (int32_t)mesh.faces.size(); ++f)
     if (mesh.face_area[f] > 0 && mesh.face_mass[f] > 0) tree_->faces.push_back(f);
   if (tree_->faces.empty()) fail(CAPSCATTER_ERROR_ZERO_MASS, "no triangle carries density");
+  const size_t nv = mesh.vertices.size();
+  vertex_face_offset_.assign(nv + 1, 0);
+  for (int32_t f : tree_->faces)
+    for (int32_t v : mesh.faces[f]) ++vertex_face_offset_[v + 1];
+  for (size_t v = 0; v < nv; ++v) vertex_face_offset_[v + 1] += vertex_face_offset_[v];
+  vertex_faces_.resize(vertex_face_offset_[nv]);
+  std::vector<int32_t> next(vertex_face_offset_.begin(), vertex_face_offset_.end() - 1);
+  for (int32_t f : tree_->faces)
+    for (int32_t v : mesh.faces[f]) vertex_faces_[next[v]++] = f;
 }
 
 // Built on the first search, not in the constructor: a warm start whose samples come with their
@@ -145,6 +168,55 @@ SurfacePoint SurfaceProjector::project(const Vec3& q, const SurfacePoint& hint) 
   double u, v;
   closest_point_on_triangle(q, mesh_.vertices[t[0]], mesh_.vertices[t[1]], mesh_.vertices[t[2]], u, v);
   return at(f, u, v);
+}
+
+// Depth-first from hint's triangle over massive triangles sharing a vertex, expanding those
+// within d0 of q (see the notes in the header). Ties keep the first triangle found; the visiting
+// order depends on the mesh and the query only, so the answer is deterministic.
+SurfacePoint SurfaceProjector::project_near(const Vec3& q, const SurfacePoint& hint) const {
+  const int32_t f0 = hint.face;
+  if (f0 < 0 || !(mesh_.face_mass[f0] > 0 && mesh_.face_area[f0] > 0)) return project(q);
+  auto distance2 = [&](int32_t f, double& u, double& v) {
+    const auto& t = mesh_.faces[f];
+    const Vec3 &a = mesh_.vertices[t[0]], &b = mesh_.vertices[t[1]], &c = mesh_.vertices[t[2]];
+    closest_point_on_triangle(q, a, b, c, u, v);
+    return norm2((1 - u - v) * a + u * b + v * c - q);
+  };
+  double best_u, best_v;
+  double best = distance2(f0, best_u, best_v);
+  if (best > local_reach2_) return project(q, hint);  // the local answer cannot be taken
+  const double reach = best;
+  int32_t best_face = f0;
+  LocalScratch::Marks& M = local_->marks.local();
+  if (M.seen.size() != mesh_.faces.size()) M.seen.assign(mesh_.faces.size(), 0);
+  if (++M.stamp == 0) {  // wrapped around: forget every old stamp
+    std::fill(M.seen.begin(), M.seen.end(), 0);
+    M.stamp = 1;
+  }
+  M.seen[f0] = M.stamp;
+  M.stack.assign(1, f0);
+  int visited = 1;
+  while (!M.stack.empty()) {
+    const int32_t f = M.stack.back();
+    M.stack.pop_back();
+    for (int32_t vertex : mesh_.faces[f])
+      for (int32_t k = vertex_face_offset_[vertex]; k < vertex_face_offset_[vertex + 1]; ++k) {
+        const int32_t g = vertex_faces_[k];
+        if (M.seen[g] == M.stamp) continue;
+        M.seen[g] = M.stamp;
+        if (++visited > kMaxLocalFaces) return project(q, hint);
+        double u, v;
+        const double d2 = distance2(g, u, v);
+        if (d2 < best) {
+          best = d2;
+          best_face = g;
+          best_u = u;
+          best_v = v;
+        }
+        if (d2 <= reach) M.stack.push_back(g);
+      }
+  }
+  return at(best_face, best_u, best_v);
 }
 
 void SurfaceProjector::project_all(const std::vector<Vec3>& queries, int threads,

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <random>
 
 #include "combined_round.h"
 #include "error.h"
@@ -550,4 +551,50 @@ TEST(Projection, ClosestPointOnTriangleRegions) {
   closest_point_on_triangle(Vec3(3, -1, 0), a, b, c, u, v);
   EXPECT_EQ(u, 1);
   EXPECT_EQ(v, 0);
+}
+
+// project_near gives the global closest point where S near the query is one patch (a sphere:
+// queries up to about two edges from their sample, inside and outside, so that the search walks
+// a few rings), and the tree's answer when local answers are not allowed (local_reach 0).
+TEST(Projection, LocalSearchMatchesTheTreeOnASmoothSurface) {
+  const SurfaceMesh m = capscatter_test::build(capscatter_test::icosphere(3));  // edges about 0.08
+  const SurfaceProjector local(m, 0.5), tree_only(m);
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> N(0.0, 1.0);
+  int far_faces = 0;
+  for (const Vec3& x : capscatter_test::random_surface_points(m, 500, 3)) {
+    const SurfacePoint hint = tree_only.project(x);
+    const Vec3 y = x + 0.12 * Vec3(N(rng), N(rng), N(rng));
+    const Vec3 q = ((1 + 0.01 * N(rng)) / norm(y)) * y;
+    const SurfacePoint a = local.project_near(q, hint), b = tree_only.project(q, hint);
+    ASSERT_LE(norm(a.position - q), 0.5);  // answered by the local search
+    EXPECT_NEAR(norm(a.position - q), norm(b.position - q), 1e-14);
+    EXPECT_LT(norm(a.position - b.position), 1e-9);
+    const SurfacePoint c = tree_only.project_near(q, hint);
+    EXPECT_EQ(c.face, b.face);
+    EXPECT_EQ(c.position.x, b.position.x);
+    bool shares_vertex = false;
+    for (int32_t u : m.faces[hint.face])
+      for (int32_t v : m.faces[b.face]) shares_vertex |= u == v;
+    far_faces += !shares_vertex;
+  }
+  EXPECT_GT(far_faces, 100);  // the answer is often beyond the hint's first ring
+}
+
+// Two parallel sheets 0.01 apart: a query 0.006 above the lower sheet (so 0.004 below the
+// upper one) from a sample on the lower sheet stays on it when a local answer is allowed that
+// far, and gets the global closest point (the upper sheet) when it is not.
+TEST(Projection, LocalSearchStaysOnItsSheetWithinTheReach) {
+  capscatter_test::Arrays a = capscatter_test::grid_square(8), b = capscatter_test::grid_square(8, 0.01);
+  const int32_t offset = a.nv();
+  a.V.insert(a.V.end(), b.V.begin(), b.V.end());
+  for (int32_t v : b.F) a.F.push_back(v + offset);
+  const SurfaceMesh m = capscatter_test::build(a);
+  const SurfaceProjector wide(m, 0.1), narrow(m, 0.001);
+  const SurfacePoint hint = wide.project(Vec3(0.43, 0.52, -0.001));
+  ASSERT_EQ(hint.position.z, 0.0);
+  const Vec3 q(0.47, 0.55, 0.006);
+  EXPECT_NEAR(wide.project_near(q, hint).position.z, 0.0, 1e-15);
+  EXPECT_NEAR(narrow.project_near(q, hint).position.z, 0.01, 1e-15);
+  EXPECT_NEAR(wide.project(q).position.z, 0.01, 1e-15);
 }
