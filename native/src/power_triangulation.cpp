@@ -30,7 +30,16 @@
 //    every site is a vertex (no hidden point, whose status could change), the old triangulation
 //    IS the regular triangulation of the new weighted points — unique, since no test is
 //    degenerate — and its adjacency is returned as it is: bit-identical to a rebuild. Any
-//    degenerate or failed test, or any hidden point, rebuilds from scratch.
+//    degenerate test, or any hidden point, rebuilds from scratch.
+//  - Repair by flips. A late Newton step leaves a few facets non-regular (bunny00 10K: 29-75 of
+//    136K). Those are flipped, Lawson style: a 2-3 flip where the two cells form a convex
+//    bipyramid, else a 3-2 flip of the reflex edge when it has degree 3 (CGAL's checked
+//    Triangulation_3::flip; orientation tests are exact), and the facets around each flip are
+//    queued in turn. The sites are fixed, so no cell inverts; what a flip sequence cannot do is
+//    hide a vertex (a 4-1 flip), and in 3D it can get stuck. So the repaired triangulation
+//    must pass the full certificate above, strictly, to be used; a stuck queue, a degenerate
+//    test, a hull facet or too many flips rebuild from scratch instead. A certified result is
+//    the unique regular triangulation, hence the same rows, bit for bit, as a rebuild.
 #include "power_triangulation.h"
 
 #include <tbb/scalable_allocator.h>
@@ -80,6 +89,11 @@ constexpr int64_t kVerticesPerChunk = 1024;
 // evaluation; 100K: 0.89 vs 1.11 s).
 constexpr int32_t kParallelInsertionMinSites = 30000;
 constexpr int64_t kCellsPerChunk = 8192;
+// Repair by flips only for this few non-regular facets (per cell of the triangulation), with
+// this many flips per such facet at most; beyond, CGAL's insertion is the faster way.
+constexpr double kMaxRepairFacetsPerCell = 0.1;
+constexpr int64_t kMaxFlipsPerRepairFacet = 16;
+constexpr int32_t kDeadCell = -2;  // cell info of a cell a 3-2 flip deletes (repair queue)
 
 }  // namespace
 
@@ -122,6 +136,18 @@ bool has_coincident_sites(const Buffer<std::pair<uint64_t, int32_t>>& keyed, con
         if (std::memcmp(&sites[keyed[a].second], &sites[keyed[b].second], sizeof(Vec3)) == 0) return true;
   }
   return false;
+}
+
+// Number the cells (info) in iteration order and list them in tr.cells.
+template <class Rt>
+void number_cells(Triangulation<Rt>& tr) {
+  int32_t k = 0;
+  tr.cells.clear();
+  tr.cells.reserve(tr.rt.tds().number_of_cells());
+  for (auto c = tr.rt.all_cells_begin(); c != tr.rt.all_cells_end(); ++c) {
+    c->info() = k++;
+    tr.cells.push_back(c);
+  }
 }
 
 // Rows of the adjacency in dimension 3, in parallel (see the notes), for the sites `alive` (any
@@ -240,12 +266,7 @@ void triangulate(const Buffer<std::pair<WPoint, SiteId>>& input, const CGAL::Bbo
     // which stay in cache (in id order, 100K sites spent most of the walk in cache misses).
     for (int32_t id : pt.morton_order)
       if (!pt.hidden[id]) alive.push_back(id);
-    int32_t k = 0;
-    tr.cells.reserve(rt.tds().number_of_cells());
-    for (auto c = rt.all_cells_begin(); c != rt.all_cells_end(); ++c) {
-      c->info() = k++;
-      tr.cells.push_back(c);
-    }
+    number_cells(tr);
     adjacency_from_cells(tr, alive, threads, pt);
     reusable = static_cast<int32_t>(alive.size()) == n;
     timer.lap("rpd: adjacent vertices");
@@ -328,42 +349,186 @@ void build(const std::vector<Vec3>& sites, const std::vector<double>& weights, i
   }
 }
 
-// Is the cached triangulation, with `weights` written into it, the regular triangulation of
-// the weighted sites? (See the notes; the sites are known to be the cached ones.)
+// The power test of facet (c, i): is the vertex across it outside the power sphere of c?
+// ON_UNBOUNDED_SIDE: locally regular; ON_BOUNDARY: degenerate; ON_BOUNDED_SIDE: not regular.
 template <class Rt>
-bool certify(Triangulation<Rt>& tr, int32_t n, const std::vector<double>& weights, int threads) {
-  Rt& rt = tr.rt;
+CGAL::Bounded_side facet_test(const Rt& rt, typename Rt::Cell_handle c, int i) {
+  const typename Rt::Cell_handle d = c->neighbor(i);
+  const typename Rt::Vertex_handle mirror = d->vertex(d->index(c));
+  return mirror == rt.infinite_vertex() ? rt.side_of_power_sphere(d, c->vertex(i)->point(), false)
+                                        : rt.side_of_power_sphere(c, mirror->point(), false);
+}
+
+// Every facet of the cached triangulation, with the current weights, tested once (from its
+// lower-index cell; cells are numbered by tr.cells). Returns false on a degenerate test or
+// when more than `max_bad` facets are not regular; else the non-regular ones are in `bad`, in
+// cell order.
+template <class Rt>
+bool find_irregular_facets(Triangulation<Rt>& tr, int threads, int64_t max_bad,
+                           std::vector<std::pair<typename Rt::Cell_handle, int>>& bad) {
+  using Facet = std::pair<typename Rt::Cell_handle, int>;
+  const Rt& rt = tr.rt;
+  const int64_t n_cells = static_cast<int64_t>(tr.cells.size());
+  std::vector<std::vector<Facet>> found(chunk_count(n_cells, kCellsPerChunk));
+  std::atomic<int64_t> count{0};
+  std::atomic<bool> degenerate{false};
+  parallel_chunks(n_cells, kCellsPerChunk, threads, [&](int64_t chunk, int64_t begin, int64_t end) {
+    for (int64_t k = begin; k < end; ++k) {
+      if (degenerate.load(std::memory_order_relaxed) || count.load(std::memory_order_relaxed) > max_bad) return;
+      const typename Rt::Cell_handle c = tr.cells[k];
+      for (int i = 0; i < 4; ++i) {
+        if (c->neighbor(i)->info() < k) continue;  // each facet once, from its lower-index cell
+        const CGAL::Bounded_side side = facet_test(rt, c, i);
+        if (side == CGAL::ON_UNBOUNDED_SIDE) continue;
+        if (side == CGAL::ON_BOUNDARY) degenerate.store(true, std::memory_order_relaxed);
+        found[chunk].emplace_back(c, i);
+        count.fetch_add(1, std::memory_order_relaxed);
+      }
+    }
+  });
+  if (degenerate.load() || count.load() > max_bad) return false;
+  bad.clear();
+  for (const auto& f : found) bad.insert(bad.end(), f.begin(), f.end());
+  return true;
+}
+
+// Flips the non-regular facets `bad` away (see the notes). Returns true when the queue emptied
+// with at most `max_flips` flips, every test on the way strict and finite; the caller must still
+// certify the whole triangulation. On false the triangulation is valid but not regular.
+template <class Rt>
+bool flip_to_regular(Rt& rt, const std::vector<std::pair<typename Rt::Cell_handle, int>>& bad, int64_t max_flips) {
+  using Cell = typename Rt::Cell_handle;
+  using Vertex = typename Rt::Vertex_handle;
+  // A queued facet names its cell and its three vertices: flips reuse cells, so an entry whose
+  // cell no longer holds those vertices (or was deleted) is stale and skipped.
+  struct Entry {
+    Cell c;
+    Vertex v[3];
+  };
+  std::vector<Entry> queue;
+  auto push = [&](Cell c, int i) {
+    Entry e{c, {}};
+    for (int k = 0, m = 0; k < 4; ++k)
+      if (k != i) e.v[m++] = c->vertex(k);
+    queue.push_back(e);
+  };
+  for (const auto& f : bad) push(f.first, f.second);
+  std::vector<Entry> stuck;
+  int64_t flips = 0;
+  // Facets neither flip can take now may become flippable once their neighbourhood changed:
+  // they are retried in further passes while a pass flips anything (flips only ever lower the
+  // lifted surface, so there are no cycles; a stuck facet ends the repair).
+  for (int64_t flips_before = -1; flips != flips_before && !queue.empty();) {
+    flips_before = flips;
+    while (!queue.empty()) {
+      const Entry e = queue.back();
+      queue.pop_back();
+      const Cell c = e.c;
+      if (c->info() == kDeadCell) continue;
+      int i = -1, found = 0;
+      for (int k = 0; k < 4; ++k) {
+        const Vertex u = c->vertex(k);
+        if (u == e.v[0] || u == e.v[1] || u == e.v[2]) ++found;
+        else i = k;
+      }
+      if (found != 3) continue;  // stale: the facet is gone
+      const CGAL::Bounded_side side = facet_test(rt, c, i);
+      if (side == CGAL::ON_UNBOUNDED_SIDE) continue;
+      if (side == CGAL::ON_BOUNDARY || rt.is_infinite(c) || rt.is_infinite(c->neighbor(i))) return false;
+      if (flips >= max_flips) return false;
+      const Vertex p = c->vertex(i);
+      const Cell n = c->neighbor(i);
+      const Vertex q = n->vertex(n->index(c));
+      if (rt.flip(c, i)) {  // 2-3: three cells around the new edge pq; queue their outer facets
+        ++flips;
+        int a = c->index(p), b = c->index(q);
+        typename Rt::Cell_circulator cc = rt.incident_cells(c, a, b), done = cc;
+        do {
+          const Cell x = cc;
+          x->info() = 0;
+          push(x, x->index(p));
+          push(x, x->index(q));
+        } while (++cc != done);
+        continue;
+      }
+      // Not convex: try the 3-2 flip of a reflex edge of the facet (degree 3 checked by CGAL).
+      bool flipped = false;
+      for (int k = 0; k < 3 && !flipped; ++k) {
+        const Vertex a = e.v[k], b = e.v[(k + 1) % 3];
+        const Vertex r = e.v[(k + 2) % 3];  // the new facet will be p q r
+        const int ia = c->index(a), ib = c->index(b);
+        const int32_t info = c->info();
+        c->info() = kDeadCell;  // CGAL deletes c in a 3-2 flip
+        if (rt.flip(c, ia, ib)) {
+          flipped = true;
+          ++flips;
+          Cell x;
+          int xi, xj, xk;
+          if (!rt.is_facet(p, q, r, x, xi, xj, xk)) return false;  // cannot happen
+          for (const Cell y : {x, x->neighbor(6 - xi - xj - xk)}) {
+            y->info() = 0;
+            for (int m = 0; m < 4; ++m)
+              if (y->vertex(m) != p && y->vertex(m) != q && y->vertex(m) != r) {
+                // the cell's own vertex off pqr is opposite pqr; queue the other three facets
+                for (int t = 0; t < 4; ++t)
+                  if (t != m) push(y, t);
+              }
+          }
+        } else {
+          c->info() = info;
+        }
+      }
+      if (!flipped) stuck.push_back(e);
+    }
+    queue.swap(stuck);
+    stuck.clear();
+  }
+  for (const Entry& e : queue) {  // still stuck after the last pass?
+    const Cell c = e.c;
+    if (c->info() == kDeadCell) continue;
+    int i = -1, found = 0;
+    for (int k = 0; k < 4; ++k) {
+      const Vertex u = c->vertex(k);
+      if (u == e.v[0] || u == e.v[1] || u == e.v[2]) ++found;
+      else i = k;
+    }
+    if (found == 3 && facet_test(rt, c, i) != CGAL::ON_UNBOUNDED_SIDE) return false;
+  }
+  return true;
+}
+
+// Is the cached triangulation, with `weights` written into it, the regular triangulation of
+// the weighted sites, possibly after a repair by flips? (See the notes; the sites are known to be
+// the cached ones.) On true, pt's rows are up to date.
+template <class Rt>
+bool certify_or_repair(Triangulation<Rt>& tr, PowerTriangulation& pt, const std::vector<double>& weights,
+                       int threads, bool& repaired) {
+  repaired = false;
+  const int32_t n = pt.n;
   for (int32_t i = 0; i < n; ++i) {
     const typename Rt::Vertex_handle v = tr.vertex_of[i];
     v->set_point(WPoint(v->point().point(), weights.empty() ? 0.0 : weights[i]));
   }
-  const int64_t n_cells = static_cast<int64_t>(tr.cells.size());
-  std::atomic<bool> regular{true};
-  const auto infinite = rt.infinite_vertex();
-  parallel_chunks(n_cells, kCellsPerChunk, threads, [&](int64_t, int64_t begin, int64_t end) {
-    for (int64_t k = begin; k < end && regular.load(std::memory_order_relaxed); ++k) {
-      const typename Rt::Cell_handle c = tr.cells[k];
-      for (int i = 0; i < 4; ++i) {
-        const typename Rt::Cell_handle d = c->neighbor(i);
-        if (d->info() < k) continue;  // each facet once, from its lower-index cell
-        const typename Rt::Vertex_handle mirror = d->vertex(d->index(c));
-        const bool ok = mirror == infinite
-                            ? rt.side_of_power_sphere(d, c->vertex(i)->point(), false) == CGAL::ON_UNBOUNDED_SIDE
-                            : rt.side_of_power_sphere(c, mirror->point(), false) == CGAL::ON_UNBOUNDED_SIDE;
-        if (!ok) {
-          regular.store(false, std::memory_order_relaxed);
-          break;
-        }
-      }
-    }
-  });
-  return regular.load();
+  const int64_t max_bad = static_cast<int64_t>(kMaxRepairFacetsPerCell * static_cast<double>(tr.cells.size()));
+  std::vector<std::pair<typename Rt::Cell_handle, int>> bad;
+  if (!find_irregular_facets(tr, threads, max_bad, bad)) return false;
+  if (bad.empty()) return true;
+  if (n < 6) return false;  // CGAL's flips need a few vertices; rebuilding costs nothing here
+  if (!flip_to_regular(tr.rt, bad, kMaxFlipsPerRepairFacet * static_cast<int64_t>(bad.size()))) return false;
+  number_cells(tr);
+  if (!find_irregular_facets(tr, threads, 0, bad) || !bad.empty()) return false;
+  Buffer<int32_t> alive(pt.morton_order.begin(), pt.morton_order.end());  // every site is a vertex
+  std::fill(pt.adj_offset.begin(), pt.adj_offset.end(), 0);
+  pt.adj_index.clear();
+  adjacency_from_cells(tr, alive, threads, pt);
+  repaired = true;
+  return true;
 }
 
-bool certify(State& st, const std::vector<double>& weights, int threads) {
+bool certify_or_repair(State& st, const std::vector<double>& weights, int threads, bool& repaired) {
   if (!st.reusable) return false;
-  return st.parallel ? certify(*st.parallel, st.pt.n, weights, threads)
-                     : certify(*st.sequential, st.pt.n, weights, threads);
+  return st.parallel ? certify_or_repair(*st.parallel, st.pt, weights, threads, repaired)
+                     : certify_or_repair(*st.sequential, st.pt, weights, threads, repaired);
 }
 
 bool same_sites(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
@@ -378,9 +543,12 @@ const PowerTriangulation& build_power_triangulation(const std::vector<Vec3>& sit
   if (!cache.state) cache.state = std::make_unique<State>();
   State& st = *cache.state;
   TraceTimer timer;
-  if (same_sites(st.sites, sites) && certify(st, weights, threads)) {
+  bool repaired = false;
+  if (same_sites(st.sites, sites) && certify_or_repair(st, weights, threads, repaired)) {
     ++cache.reuses;
-    timer.lap("rpd: triangulation reused (certified regular)");
+    if (repaired) ++cache.repairs;
+    timer.lap(repaired ? "rpd: triangulation repaired by flips (certified regular)"
+                       : "rpd: triangulation reused (certified regular)");
   } else {
     ++cache.builds;
     build(sites, weights, threads, st);

@@ -648,6 +648,7 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
      << ", \"rounds\": " << rounds << ", \"newton_iterations\": " << newton_iterations
      << ", \"rpd_evaluations\": " << evaluations << ", \"final_solve_evaluations\": " << final_evals << ", \"triangulations_built\": " << triangulation_cache.builds
      << ", \"triangulations_reused\": " << triangulation_cache.reuses
+     << ", \"triangulations_repaired\": " << triangulation_cache.repairs
      << ", \"component_merges\": " << merges
      << ", \"round_resets\": " << round_resets << ", \"init_evaluations\": " << init_evals
      << ", \"time_seconds\": {\"init\": " << fmt(t_init) << ", \"weights\": " << fmt(t_weights)

@@ -334,15 +334,17 @@ TEST(Rpd, BitIdenticalWhateverTheThreadCount) {
 }
 
 // The triangulation cache (Newton steps keep the sites) must never change a result: reused when
-// the old triangulation is certified regular for the new weights, rebuilt otherwise.
+// the old triangulation is certified regular for the new weights, repaired by flips when a few
+// facets are not, rebuilt otherwise.
 TEST(Rpd, TriangulationCacheGivesTheSameBits) {
   const SurfaceMesh m = build(icosphere(3));
   const auto x = random_surface_points(m, 600, 17);
   const std::vector<double> w0 = random_weights(x.size(), 1e-3, 2);
-  std::vector<double> tiny = w0, large = w0;
+  std::vector<double> tiny = w0, small = w0, large = w0;
   for (size_t i = 0; i < x.size(); ++i) {
     tiny[i] += 1e-13 * double(i % 7);         // no power test can change sign
-    large[i] += 4e-3 * double((i * 7919) % 13) / 13.0;  // flips many facets
+    small[i] += 2e-4 * double((i * 7919) % 13) / 13.0;  // flips a few facets
+    large[i] += 4e-2 * double((i * 7919) % 13) / 13.0;  // flips many facets
   }
   // A site at the centre with a very negative weight is hidden (sites on the sphere never are:
   // they are all extreme points).
@@ -368,8 +370,13 @@ TEST(Rpd, TriangulationCacheGivesTheSameBits) {
   EXPECT_EQ(cache.builds, 1);
   expect_same(x, tiny);
   EXPECT_EQ(cache.reuses, 1) << "a change far below every power test's margin keeps the triangulation";
+  expect_same(x, small);
+  EXPECT_EQ(cache.builds, 1);
+  EXPECT_EQ(cache.repairs, 1) << "a few non-regular facets are flipped away";
+  expect_same(x, w0);  // and back
+  EXPECT_EQ(cache.repairs, 2);
   expect_same(x, large);
-  EXPECT_EQ(cache.builds, 2) << "large weight changes flip facets";
+  EXPECT_EQ(cache.builds, 2) << "large weight changes flip too many facets to repair";
   expect_same(with_centre, hiding);
   expect_same(with_centre, hiding);
   EXPECT_EQ(cache.builds, 4) << "a triangulation with a hidden site is never reused";
@@ -378,7 +385,8 @@ TEST(Rpd, TriangulationCacheGivesTheSameBits) {
   expect_same(moved, w0);
   EXPECT_EQ(cache.builds, 5) << "moved sites always rebuild";
   expect_same(moved, tiny);
-  EXPECT_EQ(cache.reuses, 2);
+  EXPECT_EQ(cache.reuses, 4);
+  EXPECT_EQ(cache.repairs, 2);
 }
 
 // Large inputs use CGAL's parallel insertion on several threads (its order depends on thread
@@ -396,6 +404,29 @@ TEST(Rpd, ParallelInsertionGivesTheSameBits) {
     EXPECT_EQ(0, std::memcmp(one.mass.data(), two.mass.data(), one.mass.size() * sizeof(double)));
     EXPECT_EQ(0, std::memcmp(one.coupling.data(), two.coupling.data(), one.coupling.size() * sizeof(double)));
   }
+  // A repair by flips of the parallel insertion's triangulation (CGAL's concurrent data
+  // structure) gives the rows of a rebuild on one thread.
+  PowerTriangulationCache cache;
+  RpdOptions o;
+  o.threads = 2;
+  o.triangulation_cache = &cache;
+  RpdResult cached;
+  // On an ellipsoid every site is extreme, so none is hidden (a hidden site always rebuilds);
+  // unlike a sphere, its points are not all co-spherical (every power test near degenerate).
+  std::vector<Vec3> y = random_surface_points(m, 40000, 5);
+  for (Vec3& p : y) {
+    p = (1.0 / norm(p)) * p;
+    p.y *= 0.7;
+    p.z *= 1.3;
+  }
+  evaluate_rpd(m, y, w, o, cached);
+  std::vector<double> stepped = w;
+  for (size_t i = 0; i < y.size(); ++i) stepped[i] += 2e-7 * double((i * 7919) % 13) / 13.0;
+  evaluate_rpd(m, y, stepped, o, cached);
+  EXPECT_EQ(cache.repairs, 1);
+  const RpdResult fresh = rpd(m, y, stepped, false, 1);
+  ASSERT_EQ(cached.adj_index, fresh.adj_index);
+  EXPECT_EQ(0, std::memcmp(cached.mass.data(), fresh.mass.data(), fresh.mass.size() * sizeof(double)));
   const SurfaceMesh plane = build(grid_square(40));
   std::vector<Vec3> lattice;
   for (int j = 0; j < 200; ++j)
