@@ -73,7 +73,6 @@ int main(int argc, char** argv) {
       const double t = now();
       typename RT<CGAL::Parallel_tag>::T rt(in.begin(), in.end());
       if (r) pseq.push_back((now() - t) * 1e3);
-      if (r) par.push_back((now() - t) * 1e3);
     }
   }
   std::printf("{\"n\": %d, \"sequential_ms\": %.2f, \"parallel_tag_ms\": %.2f, \"parallel_tag_structure_sequential_ms\": %.2f}\n", n, median(seq), median(par), median(pseq));
