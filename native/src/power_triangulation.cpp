@@ -412,6 +412,17 @@ bool flip_to_regular(Rt& rt, const std::vector<std::pair<typename Rt::Cell_handl
       if (k != i) e.v[m++] = c->vertex(k);
     queue.push_back(e);
   };
+  // The index in e.c of the vertex opposite e's facet, or -1 if the entry is stale.
+  auto facet_index = [](const Entry& e) {
+    if (e.c->info() == kDeadCell) return -1;
+    int i = -1, found = 0;
+    for (int k = 0; k < 4; ++k) {
+      const Vertex u = e.c->vertex(k);
+      if (u == e.v[0] || u == e.v[1] || u == e.v[2]) ++found;
+      else i = k;
+    }
+    return found == 3 ? i : -1;
+  };
   for (const auto& f : bad) push(f.first, f.second);
   std::vector<Entry> stuck;
   int64_t flips = 0;
@@ -424,14 +435,8 @@ bool flip_to_regular(Rt& rt, const std::vector<std::pair<typename Rt::Cell_handl
       const Entry e = queue.back();
       queue.pop_back();
       const Cell c = e.c;
-      if (c->info() == kDeadCell) continue;
-      int i = -1, found = 0;
-      for (int k = 0; k < 4; ++k) {
-        const Vertex u = c->vertex(k);
-        if (u == e.v[0] || u == e.v[1] || u == e.v[2]) ++found;
-        else i = k;
-      }
-      if (found != 3) continue;  // stale: the facet is gone
+      const int i = facet_index(e);
+      if (i < 0) continue;  // stale: the facet is gone
       const CGAL::Bounded_side side = facet_test(rt, c, i);
       if (side == CGAL::ON_UNBOUNDED_SIDE) continue;
       if (side == CGAL::ON_BOUNDARY || rt.is_infinite(c) || rt.is_infinite(c->neighbor(i))) return false;
@@ -484,15 +489,8 @@ bool flip_to_regular(Rt& rt, const std::vector<std::pair<typename Rt::Cell_handl
     stuck.clear();
   }
   for (const Entry& e : queue) {  // still stuck after the last pass?
-    const Cell c = e.c;
-    if (c->info() == kDeadCell) continue;
-    int i = -1, found = 0;
-    for (int k = 0; k < 4; ++k) {
-      const Vertex u = c->vertex(k);
-      if (u == e.v[0] || u == e.v[1] || u == e.v[2]) ++found;
-      else i = k;
-    }
-    if (found == 3 && facet_test(rt, c, i) != CGAL::ON_UNBOUNDED_SIDE) return false;
+    const int i = facet_index(e);
+    if (i >= 0 && facet_test(rt, e.c, i) != CGAL::ON_UNBOUNDED_SIDE) return false;
   }
   return true;
 }
