@@ -14,9 +14,9 @@
 // around the sample instead: from the sample's triangle, every triangle reachable through
 // triangles within d0 of q (d0: the distance of q to the start triangle; sharing a vertex
 // counts as adjacent). That is the global answer whenever S within d0 of q is one connected
-// patch. It is taken when it lies within `local_reach` of q (the sampler passes a tenth of the
-// mean spacing); otherwise, or when the patch passes kMaxLocalFaces triangles, the tree
-// answers. So a local answer can differ from the global one only where another sheet of S
+// patch. It runs only when d0 is within `local_reach` (the sampler passes a tenth of the mean
+// spacing), so its answer is too; otherwise, or when the patch passes kMaxLocalFaces
+// triangles, the tree answers. So a local answer can differ from the global one only where another sheet of S
 // passes closer to q than local_reach, i.e. in features thinner than a tenth of the spacing,
 // which cells of that size do not resolve anyway; a far target (a cell wrapped around a thin
 // leg, whose barycenter lies inside it) always gets the global closest point. (A local answer
@@ -60,7 +60,7 @@ class SurfaceProjector {
   // (a Lloyd target lies near its site, so this prunes most of the traversal).
   SurfacePoint project(const Vec3& q, const SurfacePoint& hint) const;
   // Closest point to q: the local search around `hint` (a point on S near q, see the notes
-  // above) when its answer is within local_reach of q, else project(q, hint).
+  // above) when hint's triangle is within local_reach of q, else project(q, hint).
   SurfacePoint project_near(const Vec3& q, const SurfacePoint& hint) const;
   static constexpr int kMaxLocalFaces = 256;
   // The point at barycentric (u, v) of face f, with its normal (no search).
