@@ -60,9 +60,10 @@ PerturbStats perturb_samples(const SurfaceProjector& projector, const std::vecto
                              std::vector<SurfacePoint>& points);
 
 // Separation (our addition to paper 4.4): a sample closer than min_separation[i] to another one
-// (a relaxation that stopped early, or two sides of a part thinner than the spacing) gets up to
-// 8 Gaussian tangent offsets of standard deviation sigma[i], and takes the one farthest from
-// every other sample if that is farther than where it is. Each of up to `passes` passes visits
+// (a relaxation that stopped early, or two sides of a part thinner than the spacing) gets a
+// repulsion push away from its close neighbours (half and a quarter of it) and 4 Gaussian
+// tangent offsets of standard deviation sigma[i], and takes the candidate farthest from every
+// other sample if that is farther than where it is. Each of up to `passes` passes visits
 // the samples still too close, in order of increasing nearest-neighbour distance (ties by
 // index); no pair distance ever decreases below the old minimum, so delta_min can only grow.
 // Updates points in place; `flagged` counts visits, `moved` accepted moves.

@@ -384,9 +384,10 @@ SamplerResult run_sampler(const SurfaceMesh& mesh, const SamplerInput& input,
     else for (int32_t k = 0, i = 0; k < K; ++k) for (int32_t j = 0; j < input.group_counts[k]; ++j) groups[i++] = k;
     if (!input.init_weights.empty()) weights = input.init_weights;
   } else {
-    // The first Lloyd step projects onto S, so it needs the AABB tree; build it on a thread of
-    // its own meanwhile: the first evaluation's CGAL insertion leaves a core idle (bunny00:
-    // about 50 ms of tree build hidden). The tree does not depend on when it is built. (Not
+    // The first Lloyd steps move far from random starts, beyond the local search's reach
+    // (surface_projection.h), so they need the AABB tree; build it on a thread of its own
+    // meanwhile: the first evaluation's CGAL insertion leaves a core idle (bunny00: about 50 ms
+    // of tree build hidden). The tree does not depend on when it is built. (Not
     // when the caller asked for one thread.)
     AsyncTask tree_build(opt.threads != 1, [&projector] { projector.build_search(); });
     const MeshComponents mc = mesh_components(mesh);
