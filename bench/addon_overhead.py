@@ -85,22 +85,25 @@ def main():
     obj = terrain(args.grid)
     rocks = [rock("Rock%d" % k, 0.1 * (k + 1)) for k in range(3)]
     n = args.count
-    counts = cs.api.split_by_share(n, [6, 3, 1])
-    specs = [cs.api.GroupSpec(name=r.name, instance=r, count=c, capacity=float(4 ** k),
-                              scale_min=0.8, scale_max=1.2, scale_to_footprint=True)
+    counts = cs.scatter_spec.split_by_share(n, [6, 3, 1])
+    specs = [cs.scatter_spec.GroupSpec(name=r.name, instance=r, count=c, capacity=float(4 ** k),
+                                       scale_min=0.8, scale_max=1.2,
+                                       scale_to_footprint=True)
              for k, (r, c) in enumerate(zip(rocks, counts))]
     dg = bpy.context.evaluated_depsgraph_get()
 
     t = time.perf_counter()
     job_c = cs.api.prepare(obj, depsgraph=dg, counts_total=None, specs=specs,
-                           density=("COLOR", "paint"))
+                           settings=cs.api.SamplerSettings(),
+                           density=cs.api.density_spec(("COLOR", "paint")))
     read_color = time.perf_counter() - t
     del job_c
 
     t = time.perf_counter()
     job = cs.api.prepare(obj, depsgraph=dg, counts_total=None, specs=specs,
-                         density=("VERTEX_GROUP", "density"), tolerance=1e-2, max_rounds=1,
-                         randomness=False)
+                         settings=cs.api.SamplerSettings(tolerance=1e-2, max_rounds=1,
+                                                         randomness=False),
+                         density=cs.api.density_spec(("VERTEX_GROUP", "density")))
     read_vgroup = time.perf_counter() - t
 
     job.run()

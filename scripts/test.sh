@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The README's test command: install + build if needed, then run ALL tests:
 #   1. native GoogleTest suite (ctest)      2. CLI / reference tests (pytest, Debian's python3)
-#   3. Blender add-on tests (pytest inside Blender 3.4, background mode)
+#   3. add-on logic without Blender (pytest) 4. Blender add-on tests (pytest inside Blender 3.4)
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 export CAPSCATTER_BUILD="${CAPSCATTER_BUILD:-$root/build}"
@@ -15,6 +15,9 @@ echo "=== native tests (ctest)"
 
 echo "=== CLI and reference tests (pytest)"
 /usr/bin/python3 -m pytest -q "$root/tests/python" || status=1
+
+echo "=== add-on logic without Blender (pytest)"
+/usr/bin/python3 -m pytest -q "$root/tests/addon" || status=1
 
 echo "=== Blender add-on tests (pytest in Blender)"
 "$root/tests/blender/run.sh" || status=1

@@ -15,10 +15,12 @@ bl_info = {
 
 if "bpy" in locals():
     import importlib
-    for _m in (native, density, instancing, properties, api, operators, ui_lists, panels):
+    for _m in (native, parameters, scatter_spec, density, instancing, properties, api,
+               operators, ui_lists, panels):
         importlib.reload(_m)
 else:
-    from . import native, density, instancing, properties, api, operators, ui_lists, panels
+    from . import (native, parameters, scatter_spec, density, instancing, properties, api,
+                   operators, ui_lists, panels)
 
 import bpy  # noqa: E402
 

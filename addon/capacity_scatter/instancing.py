@@ -23,23 +23,6 @@ ATTRIBUTES = ("sample_normal", "group", "capacity", "mass", "weight", "id", "foo
 DISPLAY_MODES = ("FULL", "BOUNDS", "POINTS")
 
 
-class GroupInstancing:
-    """What the node tree needs to know about one capacity group."""
-
-    __slots__ = ("name", "instance", "align_to_normal", "random_spin", "scale_min", "scale_max",
-                 "scale_to_footprint")
-
-    def __init__(self, name="", instance=None, align_to_normal=True, random_spin=1.0,
-                 scale_min=1.0, scale_max=1.0, scale_to_footprint=False):
-        self.name = name
-        self.instance = instance
-        self.align_to_normal = bool(align_to_normal)
-        self.random_spin = float(random_spin)
-        self.scale_min = float(scale_min)
-        self.scale_max = float(scale_max)
-        self.scale_to_footprint = bool(scale_to_footprint)
-
-
 # ------------------------------------------------------------------------------------------
 # Point cloud mesh
 # ------------------------------------------------------------------------------------------
@@ -197,7 +180,7 @@ def _rotation(b, g, k, seed, y):
 
 
 def build_node_tree(ng, groups, display="FULL", seed=0):
-    """(Re)build the instancing node tree for a list of GroupInstancing."""
+    """(Re)build the instancing node tree for a list of scatter_spec.GroupSpec."""
     if display not in DISPLAY_MODES:
         raise ValueError("display must be one of %s" % (DISPLAY_MODES,))
     ng.nodes.clear()

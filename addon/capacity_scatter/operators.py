@@ -7,7 +7,7 @@ import bpy
 from bpy.props import BoolProperty, EnumProperty
 
 from . import api, instancing
-from .properties import group_instancing
+from .properties import group_spec
 
 
 def surface_object(context):
@@ -29,15 +29,11 @@ def job_from_settings(context, obj, warm):
         raise api.ScatterError("add at least one capacity group")
     specs = []
     for k, g in enumerate(st.groups):
-        gi = group_instancing(g)
-        label = "group %d ('%s')" % (k, g.name)
-        inst = api._lookup_instance(gi.instance, label)
-        specs.append(api.GroupSpec(
-            name=g.name, instance=inst,
-            count=g.count if st.count_mode == "PER_GROUP" else None, share=g.share,
-            capacity=g.capacity, align_to_normal=g.align_to_normal, random_spin=g.random_spin,
-            scale_min=g.scale_min, scale_max=g.scale_max,
-            scale_to_footprint=g.scale_to_footprint))
+        spec = group_spec(g)
+        spec.instance = api.resolve_instance(spec.instance, "group %d ('%s')" % (k, g.name))
+        if st.count_mode != "PER_GROUP":
+            spec.count = None
+        specs.append(spec)
     density = None
     if st.density_source == "VERTEX_GROUP":
         density = ("VERTEX_GROUP", st.density_vertex_group)
@@ -49,9 +45,11 @@ def job_from_settings(context, obj, warm):
     return api.prepare(
         obj, depsgraph=context.evaluated_depsgraph_get(),
         counts_total=None if st.count_mode == "PER_GROUP" else st.count, specs=specs,
-        density=density, density_channel=st.density_channel,
-        density_exponent=st.density_exponent, density_invert=st.density_invert, seed=st.seed,
-        tolerance=st.tolerance, max_rounds=st.max_rounds or None, randomness=st.randomness,
+        settings=api.SamplerSettings(seed=st.seed, tolerance=st.tolerance,
+                                     max_rounds=st.max_rounds or None,
+                                     randomness=st.randomness),
+        density=api.density_spec(density, st.density_channel, st.density_exponent,
+                                 st.density_invert),
         display=st.display, target=target, warm=warm)
 
 

@@ -6,6 +6,8 @@ from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProp
                        IntProperty, PointerProperty, StringProperty)
 from bpy.types import PropertyGroup
 
+from .scatter_spec import GroupSpec
+
 
 def _settings_owner(self):
     """The object whose settings ``self`` (a settings or group struct) belongs to."""
@@ -41,20 +43,20 @@ def _refresh_instancing(self, context):
     ng = instancing.modifier_tree(result)
     if ng is None:
         return
-    groups = [group_instancing(g) for g in settings.groups]
+    groups = [group_spec(g) for g in settings.groups]
     try:
         instancing.build_node_tree(ng, groups, settings.display, settings.seed)
     except (KeyError, ValueError, RuntimeError) as ex:
         print("Capacity Scatter: could not rebuild the node tree:", ex)
 
 
-def group_instancing(g):
-    from . import instancing
+def group_spec(g):
+    """The GroupSpec of a panel group (its count, whatever the count mode)."""
     inst = g.instance_collection if g.instance_type == "COLLECTION" else g.instance_object
-    return instancing.GroupInstancing(
-        name=g.name, instance=inst, align_to_normal=g.align_to_normal,
-        random_spin=g.random_spin, scale_min=g.scale_min, scale_max=g.scale_max,
-        scale_to_footprint=g.scale_to_footprint)
+    return GroupSpec(
+        name=g.name, instance=inst, count=g.count, share=g.share, capacity=g.capacity,
+        align_to_normal=g.align_to_normal, random_spin=g.random_spin, scale_min=g.scale_min,
+        scale_max=g.scale_max, scale_to_footprint=g.scale_to_footprint)
 
 
 def _poll_instance_object(self, obj):

@@ -99,7 +99,7 @@ def test_counts_do_not_add_up(scene):
     _expect_error("do not add up", plane, count=10,
                   groups=[dict(instance=rock, count=10), dict(instance=rock)])
     _expect_error("no count", plane, groups=[dict(instance=rock)])
-    _expect_error("at least 1", plane, count=0, groups=[dict(instance=rock)])
+    _expect_error(r"count must be an integer in \[1,", plane, count=0, groups=[dict(instance=rock)])
 
 
 def test_missing_instance_object(scene):
@@ -112,7 +112,7 @@ def test_missing_instance_object(scene):
     bpy.data.objects.remove(gone)
     _expect_error("removed", plane, count=10, groups=[dict(instance=gone)])
     _expect_error("unknown keys", plane, count=10, groups=[dict(instance=rock, colour=1)])
-    _expect_error("capacity must be > 0", plane, count=10,
+    _expect_error("capacity must be a number > 0", plane, count=10,
                   groups=[dict(instance=rock, capacity=0.0)])
 
 
