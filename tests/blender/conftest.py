@@ -1,5 +1,6 @@
 """Fixtures and scene builders for the add-on tests (run inside Blender: see run.sh)."""
 
+import glob
 import os
 import subprocess
 import sys
@@ -17,8 +18,19 @@ if ADDON_DIR not in sys.path:
 
 import capacity_scatter  # noqa: E402
 
+# The suite runs in Blender's own executable (Debian's blender) or in PyPI's bpy module, which has
+# no executable (binary_path is empty): fresh Blender processes are started accordingly.
+IS_BPY_MODULE = not bpy.app.binary_path
+BPY_LAUNCH = os.path.join(HERE, "bpy_launch.py")
+
 # Quality used by most tests: the sampler's tolerance on relative capacity error.
 TOL = 1e-3
+
+
+def pytest_configure(config):
+    config.addinivalue_line(
+        "markers", "windowed: needs a window (Blender's executable under xvfb-run); "
+                   "tests/blender/run.sh deselects these in bpy runs")
 
 
 @pytest.fixture(scope="session", autouse=True)
@@ -134,7 +146,36 @@ def point_data(point_obj):
     return capacity_scatter.instancing.read_points(point_obj)
 
 
-def run_blender(args, timeout=600):
-    cmd = [os.environ.get("BLENDER", "blender"), "-b", "--factory-startup",
-           "--python-exit-code", "1"] + list(args)
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+def built_zip():
+    """The installable zip the CMake build packs (build/dist/), or $CAPSCATTER_ZIP."""
+    z = os.environ.get("CAPSCATTER_ZIP")
+    if z:
+        return z
+    build = os.environ.get("CAPSCATTER_BUILD", os.path.join(ROOT, "build"))
+    found = sorted(glob.glob(os.path.join(build, "dist", "capacity_scatter-*.zip")))
+    assert found, "no %s/dist/capacity_scatter-*.zip: build the project first" % build
+    return found[-1]
+
+
+def empty_user_env(tmp_path):
+    """The environment of a fresh Blender whose user folders are empty directories under
+    tmp_path, using the library it installs itself (no CAPSCATTER_LIBRARY)."""
+    env = dict(os.environ)
+    env.pop("CAPSCATTER_LIBRARY", None)
+    for var in ("RESOURCES", "CONFIG", "SCRIPTS", "EXTENSIONS", "DATAFILES"):
+        env["BLENDER_USER_" + var] = str(tmp_path / ("user_" + var.lower()))
+    return env
+
+
+def blender_command(args):
+    """The command line of a fresh background Blender of the kind running the suite, for
+    `blender -b [FILE.blend] -P SCRIPT [-- ARGS]` style arguments."""
+    if IS_BPY_MODULE:
+        return [sys.executable, BPY_LAUNCH] + list(args)
+    return [os.environ.get("BLENDER", "blender"), "-b", "--factory-startup",
+            "--python-exit-code", "1"] + list(args)
+
+
+def run_blender(args, timeout=600, env=None):
+    return subprocess.run(blender_command(args), capture_output=True, text=True,
+                          timeout=timeout, env=env)

@@ -1,5 +1,6 @@
 """The modal Scatter operator in a real window (Xvfb): runs, applies, and Esc cancels with the
-scene unchanged. Needs xvfb-run (Debian package xvfb); skipped without it."""
+scene unchanged. Needs Blender's executable and xvfb-run (Debian package xvfb): a missing
+xvfb-run fails; tests/blender/run.sh deselects these tests in bpy runs (no window there)."""
 
 import json
 import os
@@ -8,12 +9,21 @@ import subprocess
 
 import pytest
 
+from conftest import IS_BPY_MODULE
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
-@pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="xvfb-run not installed (xvfb)")
+def _xvfb_run():
+    assert not IS_BPY_MODULE, "windowed tests need Blender's executable, not the bpy module"
+    path = shutil.which("xvfb-run")
+    assert path, "xvfb-run not found: install the Debian package xvfb (scripts/install_deps.sh)"
+    return path
+
+
+@pytest.mark.windowed
 def test_modal_operator_runs_and_esc_cancels():
-    cmd = ["xvfb-run", "-a", "-s", "-screen 0 1280x800x24",
+    cmd = [_xvfb_run(), "-a", "-s", "-screen 0 1280x800x24",
            os.environ.get("BLENDER", "blender"), "--factory-startup", "--enable-event-simulate",
            "-P", os.path.join(HERE, "modal_session.py")]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
@@ -27,9 +37,9 @@ def test_modal_operator_runs_and_esc_cancels():
     assert proc.returncode == 0
 
 
-@pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="xvfb-run not installed (xvfb)")
+@pytest.mark.windowed
 def test_panels_draw_without_errors():
-    cmd = ["xvfb-run", "-a", "-s", "-screen 0 1280x800x24",
+    cmd = [_xvfb_run(), "-a", "-s", "-screen 0 1280x800x24",
            os.environ.get("BLENDER", "blender"), "--factory-startup",
            "-P", os.path.join(HERE, "panel_session.py")]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
