@@ -1,5 +1,8 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""Capacity Scatter: capacity-constrained blue-noise scattering on mesh surfaces."""
+"""Capacity Scatter: capacity-constrained blue-noise scattering on mesh surfaces.
+
+Runs on Blender 3.4 and on 4.2 or newer (versions.py; tested ones in the README), as a legacy
+add-on (bl_info) or as an extension (blender_manifest.toml)."""
 
 bl_info = {
     "name": "Capacity Scatter",
@@ -15,12 +18,12 @@ bl_info = {
 
 if "bpy" in locals():
     import importlib
-    for _m in (native, parameters, scatter_spec, density, instancing, properties, api,
-               operators, ui_lists, panels):
+    for _m in (versions, native, parameters, scatter_spec, density, instancing, properties,
+               api, operators, ui_lists, panels, cli):
         importlib.reload(_m)
 else:
-    from . import (native, parameters, scatter_spec, density, instancing, properties, api,
-                   operators, ui_lists, panels)
+    from . import (versions, native, parameters, scatter_spec, density, instancing,
+                   properties, api, operators, ui_lists, panels, cli)
 
 import bpy  # noqa: E402
 
@@ -28,21 +31,30 @@ from .api import ScatterCancelled, ScatterError, scatter  # noqa: E402,F401
 
 _modules = (properties, operators, ui_lists, panels)
 _registered = False
+_cli_command = None
 
 
 def register():
-    global _registered
+    global _registered, _cli_command
     if _registered:
         return
+    reason = versions.unsupported_reason()
+    if reason:
+        raise RuntimeError(reason)
     for m in _modules:
         m.register()
+    if versions.has_cli_commands():  # blender -c capacity_scatter ...
+        _cli_command = bpy.utils.register_cli_command(cli.COMMAND, cli.command)
     _registered = True
 
 
 def unregister():
-    global _registered
+    global _registered, _cli_command
     if not _registered:
         return
+    if _cli_command is not None:
+        bpy.utils.unregister_cli_command(_cli_command)
+        _cli_command = None
     for m in reversed(_modules):
         m.unregister()
     _registered = False

@@ -1,26 +1,55 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
 """Command-line scatter in background Blender.
 
-    blender -b scene.blend -P <addon>/capacity_scatter/cli.py -- \\
-        --object Terrain --count 5000 --density vgroup:Clearing \\
-        --group Rock_small:3000:1 --group Rock_big::4 --seed 3 --output out.blend
+    blender -c capacity_scatter --blend scene.blend --object Terrain --count 5000 \\
+        --density vgroup:Clearing --group Rock_small:3000:1 --group Rock_big::4 --seed 3 \\
+        --output out.blend                        (4.2+, the add-on enabled: a command it registers)
+    blender -b scene.blend -P <addon>/capacity_scatter/cli.py -- --object Terrain ... \\
+        --output out.blend                        (any version; the add-on need not be enabled)
 
 Exit status: 0 on success, 2 on bad arguments or a failed scatter (a one-line message on stderr).
 The output file is written atomically (a temporary file in the same folder, then renamed).
 """
 
 import argparse
+import importlib
+import importlib.util
 import os
 import sys
 
+COMMAND = "capacity_scatter"
+PACKAGE = "capacity_scatter"
+
 
 def _import_addon():
-    here = os.path.dirname(os.path.abspath(__file__))
-    parent = os.path.dirname(here)
-    if parent not in sys.path:
-        sys.path.insert(0, parent)
-    import capacity_scatter
-    return capacity_scatter
+    """The add-on package this file belongs to, found without touching sys.path: the parent
+    package when imported as its submodule (``bl_ext.<repo>.capacity_scatter`` for an extension,
+    ``capacity_scatter`` for a legacy add-on); when run as a script (-P), the package already
+    imported from this folder (an enabled add-on), else this folder imported as
+    ``capacity_scatter``."""
+    package = globals().get("__package__")
+    if package:
+        return importlib.import_module(package)
+    here = os.path.dirname(os.path.realpath(__file__))
+    init = os.path.join(here, "__init__.py")
+    for mod in list(sys.modules.values()):
+        path = getattr(mod, "__file__", None)
+        if path and os.path.realpath(path) == init:
+            return mod
+    other = sys.modules.get(PACKAGE)
+    if other is not None:
+        raise ImportError("another %s is loaded (%s): run the cli.py beside it"
+                          % (PACKAGE, getattr(other, "__file__", "?")))
+    spec = importlib.util.spec_from_file_location(PACKAGE, init,
+                                                  submodule_search_locations=[here])
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[PACKAGE] = mod
+    try:
+        spec.loader.exec_module(mod)
+    except BaseException:
+        del sys.modules[PACKAGE]
+        raise
+    return mod
 
 
 def _argv():
@@ -36,14 +65,16 @@ class _Parser(argparse.ArgumentParser):
         sys.exit(2)
 
 
-def build_parser():
+def build_parser(prog="blender -b scene.blend -P cli.py --"):
     p = _Parser(
-        prog="blender -b scene.blend -P cli.py --",
+        prog=prog,
         description="Scatter capacity-constrained blue-noise instances on a mesh object of the "
                     "open .blend and save the result.",
         epilog="Groups: --group INSTANCE[:COUNT[:CAPACITY]] where INSTANCE names an object or a "
                "collection; COUNT may be empty (then the rest of --count is split evenly). "
                "Without --group only the points are made.")
+    p.add_argument("--blend", default=None, metavar="FILE",
+                   help="the .blend file to open first (default: the open file)")
     p.add_argument("--object", required=True, help="name of the mesh object to scatter on")
     p.add_argument("--count", type=int, help="total number of samples (optional when every "
                    "group has a count)")
@@ -115,8 +146,8 @@ def save_atomic(bpy, output):
     return output
 
 
-def main(argv=None):
-    args = build_parser().parse_args(_argv() if argv is None else argv)
+def main(argv=None, prog=None):
+    args = build_parser(*([prog] if prog else [])).parse_args(_argv() if argv is None else argv)
     import bpy
     cs = _import_addon()
 
@@ -124,6 +155,14 @@ def main(argv=None):
         sys.stderr.write("capacity_scatter: error: %s\n" % msg)
         sys.stderr.flush()
         sys.exit(2)
+
+    if args.blend is not None:
+        if not os.path.isfile(args.blend):
+            fail("no file %s" % args.blend)
+        try:
+            bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
+        except RuntimeError as ex:
+            fail("could not open %s: %s" % (args.blend, ex))
 
     obj = bpy.data.objects.get(args.object)
     if obj is None:
@@ -157,6 +196,14 @@ def main(argv=None):
     print("capacity_scatter: %d samples on '%s' -> object '%s', saved %s"
           % (len(points.data.vertices), obj.name, points.name, out))
     return 0
+
+
+def command(argv):
+    """``blender -c capacity_scatter ARGS``: the exit status of main()."""
+    try:
+        return main(list(argv), prog="blender -c %s" % COMMAND)
+    except SystemExit as ex:
+        return ex.code if isinstance(ex.code, int) else (0 if ex.code is None else 2)
 
 
 if __name__ == "__main__":

@@ -18,6 +18,9 @@ import math
 import bpy
 import numpy as np
 
+from . import versions
+from .transform import world_positions
+
 MODIFIER_NAME = "Capacity Scatter"
 ATTRIBUTES = ("sample_normal", "group", "capacity", "mass", "weight", "id", "footprint")
 DISPLAY_MODES = ("FULL", "BOUNDS", "POINTS")
@@ -68,8 +71,7 @@ def read_points(obj):
     n = len(mesh.vertices)
     co = np.empty(n * 3, np.float32)
     mesh.vertices.foreach_get("co", co)
-    m = np.array(obj.matrix_world, dtype=np.float64)
-    out = {"positions": co.reshape(n, 3).astype(np.float64) @ m[:3, :3].T + m[:3, 3]}
+    out = {"positions": world_positions(co.reshape(n, 3), obj.matrix_world)}
     for name in ATTRIBUTES:
         attr = mesh.attributes.get(name)
         if attr is None or attr.domain != "POINT":
@@ -100,18 +102,13 @@ def _sock(sockets, name, index=0):
     return found[index]
 
 
-def _has_node(idname):
-    return hasattr(bpy.types, idname)
-
-
 def _new_interface(ng):
-    if hasattr(ng, "interface"):  # Blender 4.0+
+    if versions.has_node_interface():
         ng.interface.new_socket(name="Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
         ng.interface.new_socket(name="Geometry", in_out="OUTPUT",
                                 socket_type="NodeSocketGeometry")
-        if hasattr(ng, "is_modifier"):
-            ng.is_modifier = True
-    else:  # Blender 3.x
+        ng.is_modifier = True
+    else:
         ng.inputs.new("NodeSocketGeometry", "Geometry")
         ng.outputs.new("NodeSocketGeometry", "Geometry")
 
@@ -149,9 +146,7 @@ class _Builder:
 def _rotation(b, g, k, seed, y):
     """Output socket of the rotation for group k (aligned to the normal, spun about it)."""
     spin = max(0.0, min(1.0, g.random_spin)) * 2.0 * math.pi
-    use_rotation_type = (_has_node("FunctionNodeAlignRotationToVector")
-                         and _has_node("FunctionNodeRotateRotation")
-                         and _has_node("FunctionNodeAxisAngleToRotation"))
+    use_rotation_type = versions.has_rotation_sockets()
     rot = None
     if g.align_to_normal:
         idname = ("FunctionNodeAlignRotationToVector" if use_rotation_type
