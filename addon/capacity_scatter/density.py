@@ -3,6 +3,8 @@
 
 import numpy as np
 
+from .transform import world_positions
+
 CHANNELS = ("VALUE", "R", "G", "B", "A")
 
 
@@ -98,8 +100,7 @@ def read_surface(obj, depsgraph, source="NONE", name="", channel="VALUE", expone
         nv = len(mesh.vertices)
         co = np.empty(nv * 3, np.float32)
         mesh.vertices.foreach_get("co", co)
-        if hasattr(mesh, "calc_loop_triangles"):  # 4.1+ computes them on demand
-            mesh.calc_loop_triangles()
+        mesh.calc_loop_triangles()
         nt = len(mesh.loop_triangles)
         if nt == 0:
             raise InputError("object '%s' has no faces to scatter on" % obj.name)
@@ -117,8 +118,7 @@ def read_surface(obj, depsgraph, source="NONE", name="", channel="VALUE", expone
     finally:
         obj_eval.to_mesh_clear()
 
-    m = np.array(obj_eval.matrix_world, dtype=np.float64)
-    v = co.reshape(nv, 3).astype(np.float64) @ m[:3, :3].T + m[:3, 3]
+    v = world_positions(co.reshape(nv, 3), obj_eval.matrix_world)
     if not np.all(np.isfinite(v)):
         raise InputError("object '%s' has non-finite vertex coordinates" % obj.name)
     t = tris.reshape(nt, 3)
