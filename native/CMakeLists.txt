@@ -32,6 +32,9 @@ set_target_properties(capscatter PROPERTIES CXX_VISIBILITY_PRESET hidden
 # Keep the static dependencies' symbols out of the dynamic symbol table: the .so exports only
 # the capscatter_* C functions, so Blender's own libraries can never clash with ours.
 target_link_options(capscatter PRIVATE -Wl,--exclude-libs,ALL)
+# RUNPATH $ORIGIN: the add-on ships the TBB and GMP it needs beside it (addon/bundle_runtime.sh),
+# found there before the system's; where they are absent (build/lib) the system's are used.
+set_target_properties(capscatter PROPERTIES BUILD_RPATH "\$ORIGIN" INSTALL_RPATH "\$ORIGIN")
 
 add_executable(capscatter_cli ${CLI_SOURCES})
 set_target_properties(capscatter_cli PROPERTIES OUTPUT_NAME capscatter

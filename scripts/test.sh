@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The README's test command: install + build if needed, then run ALL tests:
 #   1. native GoogleTest suite (ctest)      2. CLI / reference tests (pytest, Debian's python3)
-#   3. add-on logic without Blender (pytest)
-#   4. Blender add-on tests: pytest in every Blender of this machine's matrix (Debian's blender,
+#   3. add-on logic without Blender (pytest)  4. the zip's native code, self-contained (pytest)
+#   5. Blender add-on tests: pytest in every Blender of this machine's matrix (Debian's blender,
 #      windowed tests under Xvfb; PyPI's bpy LTS and 5.x in venvs under build/blender-venvs/),
 #      see tests/blender/run.sh
 set -uo pipefail
@@ -21,6 +21,9 @@ echo "=== CLI and reference tests (pytest)"
 
 echo "=== add-on logic without Blender (pytest)"
 /usr/bin/python3 -m pytest -q "$root/tests/addon" || status=1
+
+echo "=== packaged native code (pytest: NEEDED allow-list, loads in a bare chroot)"
+/usr/bin/python3 -m pytest -q "$root/tests/packaging" || status=1
 
 echo "=== Blender add-on tests (pytest in each Blender of tests/blender/run.sh --list)"
 "$root/tests/blender/run.sh" || status=1
