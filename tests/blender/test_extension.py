@@ -41,6 +41,10 @@ out["n"] = len(pts.data.vertices)
 # The command `blender -c capacity_scatter ...` runs cs.cli.command with the arguments after it.
 out["cli_status"] = cs.cli.command(["--blend", scene, "--object", "Ground", "--count", "30",
                                     "--group", "Rock", "--seed", "2", "--output", output])
+# cli.py run as a script (-P) from the extension's folder uses the enabled extension.
+import runpy
+cli = runpy.run_path(os.path.join(os.path.dirname(cs.__file__), "cli.py"), run_name="cli")
+out["cli_script_uses_extension"] = cli["_import_addon"]() is cs
 out["top_level_after_cli"] = "capacity_scatter" in sys.modules
 addon_utils.disable(%(module)r, default_set=True, handle_error=None)
 out["registered_after_disable"] = hasattr(bpy.types.Object, "capacity_scatter")
@@ -126,7 +130,7 @@ def test_extension_installs_scatters_and_uninstalls(tmp_path):
     assert r["load_error"] == ""
     assert r["registered"] and r["cli_command"]
     assert r["n"] == 40
-    assert r["cli_status"] == 0
+    assert r["cli_status"] == 0 and r["cli_script_uses_extension"] is True
     assert output.is_file()
     # The extension never imports a second, top-level copy of itself.
     assert not r["top_level"] and not r["top_level_after_cli"]

@@ -134,11 +134,18 @@ def test_loads_and_scatters_with_only_glibc_and_libstdcxx(lib_dir, tmp_path):
 
 
 def test_readme_states_the_glibc_floor():
+    """The README gives the floor of the zip built on Debian 12 (the reference build); a build on
+    another release is held to the floor the script reads, which must be found."""
     out = subprocess.run([os.path.join(ROOT, "scripts", "glibc_floor.sh")], capture_output=True,
                          text=True, check=True).stdout
-    glibc = re.search(r"^glibc (\S+)$", out, re.M).group(1)
-    cxx = re.search(r"^libstdc\+\+ (\S+)$", out, re.M).group(1)
+    glibc = re.search(r"^glibc (2\.\d+)$", out, re.M)
+    cxx = re.search(r"^libstdc\+\+ (GLIBCXX_3\.4\.\d+)$", out, re.M)
+    assert glibc and cxx, out
+    with open("/etc/debian_version") as f:
+        release = f.read().split(".")[0]
     with open(os.path.join(ROOT, "README.md")) as f:
         readme = f.read()
-    assert "glibc %s" % glibc in readme, out
-    assert cxx in readme, out
+    assert "built on Debian 12" in readme
+    if release == "12":
+        assert "glibc %s or newer" % glibc.group(1) in readme, out
+        assert "(%s)" % cxx.group(1) in readme, out
