@@ -197,6 +197,7 @@ def build_node_tree(ng, groups, display="FULL", seed=0):
             src.inputs["Collection"].default_value = g.instance
             _sock(src.inputs, "Separate Children").default_value = True
             _sock(src.inputs, "Reset Children").default_value = True
+            # The output is "Geometry" in 3.4 and "Instances" in 4.2+ (both tested).
             geo = _sock(src.outputs, "Instances" if "Instances" in src.outputs else "Geometry")
         else:
             src = b.node("GeometryNodeObjectInfo", -850, y + 300, transform_space="ORIGINAL")
