@@ -16,7 +16,8 @@
 #            `windowed` are deselected there, and the run says so.
 # A requirements file names the Python it needs ("# python: 3.11") and the Debian releases
 # whose matrix it belongs to ("# debian: 12"; "# debian-if-python: 13" = there too when that
-# Python is installed). Debian 12's python3 is 3.11 (bpy 4.2, 4.5, 5.0), Debian 13's is 3.13.
+# Python is installed). Debian 12's python3 is 3.11 (bpy 4.2, 4.5, 5.0; bpy 5.3 needs a 3.13,
+# e.g. pyenv's), Debian 13's is 3.13.
 #
 # The add-on's library: addon/capacity_scatter/lib/libcapscatter.so (the CMake build copies it
 # there), else build/lib/libcapscatter.so, or $CAPSCATTER_LIBRARY.
