@@ -3,7 +3,7 @@
 usage: rpd_phases.py [--repeats R]
 Runs capscatter_rpd_hessian (the full evaluation) on bunny00 (75K triangles) with 10K and 100K
 random sites on the surface (weights 0), on all cores and on 1 thread, with CAPSCATTER_TRACE=1
-so the library prints the time of each phase to stderr (native/src/trace.h), in a child process
+so the library prints the time of each phase to stderr (native/src/base/trace.h), in a child process
 per case. Reports the median over R evaluations (after one warm-up) of each phase and writes
 bench/results/rpd_phases.json. The "CGAL insertion" phase is CGAL's Regular_triangulation_3
 range insertion alone (sequential): it bounds from below what any evaluation built on it can

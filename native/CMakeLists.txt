@@ -1,9 +1,11 @@
 # libcapscatter: the pipeline mesh -> power diagram -> weight solver -> position relaxation ->
 # sampler -> C ABI. Internal code is a static library so tests can reach the C++ functions; the
-# shared library exports only the C ABI (capi*.cpp).
-file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-list(FILTER CORE_SOURCES EXCLUDE REGEX "/capi[^/]*\\.cpp$")
-file(GLOB CAPI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/capi*.cpp)
+# shared library exports only the C ABI (src/capi/).
+# Sources are grouped by layer (src/base, geometry, diagram, solver, sampling, metrics, capi);
+# includes name the layer ("diagram/restricted_power_diagram.h").
+file(GLOB_RECURSE CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+list(FILTER CORE_SOURCES EXCLUDE REGEX "/src/capi/")
+file(GLOB CAPI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/capi/*.cpp)
 file(GLOB CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 # Developer aid: leave out sources matching a regex (e.g. a half-written file of a colleague).
 set(CAPSCATTER_SKIP_SOURCES "" CACHE STRING "Regex of source files to leave out (development only)")

@@ -17,12 +17,12 @@
 #include <string>
 #include <vector>
 
-#include "power_triangulation.h"
-#include "restricted_power_diagram.h"
-#include "sampler.h"
-#include "surface_mesh.h"
+#include "diagram/power_triangulation.h"
+#include "diagram/restricted_power_diagram.h"
+#include "geometry/surface_mesh.h"
+#include "sampling/sampler.h"
+#include "solver/weight_solver.h"
 #include "test_meshes.h"
-#include "weight_solver.h"
 
 using namespace capscatter;
 using capscatter_test::Arrays;

@@ -8,7 +8,7 @@
 #include <utility>
 #include <vector>
 
-#include "surface_mesh.h"
+#include "geometry/surface_mesh.h"
 
 namespace capscatter_test {
 

@@ -7,10 +7,10 @@
 #include <random>
 #include <vector>
 
-#include "error.h"
-#include "metrics.h"
-#include "nearest_neighbours.h"
-#include "surface_mesh.h"
+#include "base/error.h"
+#include "geometry/nearest_neighbours.h"
+#include "geometry/surface_mesh.h"
+#include "metrics/metrics.h"
 
 using namespace capscatter;
 

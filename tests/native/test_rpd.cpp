@@ -5,10 +5,10 @@
 #include <cstring>
 #include <random>
 
-#include "error.h"
-#include "parallel.h"
-#include "power_triangulation.h"
-#include "restricted_power_diagram.h"
+#include "base/error.h"
+#include "base/parallel.h"
+#include "diagram/power_triangulation.h"
+#include "diagram/restricted_power_diagram.h"
 #include "test_meshes.h"
 
 using namespace capscatter;

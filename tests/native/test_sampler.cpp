@@ -6,15 +6,15 @@
 #include <map>
 #include <random>
 
-#include "combined_round.h"
-#include "error.h"
-#include "randomness.h"
-#include "restricted_power_diagram.h"
-#include "sampler.h"
-#include "surface_mesh.h"
-#include "surface_projection.h"
+#include "base/error.h"
+#include "diagram/restricted_power_diagram.h"
+#include "geometry/surface_mesh.h"
+#include "geometry/surface_projection.h"
+#include "sampling/randomness.h"
+#include "sampling/sampler.h"
+#include "solver/combined_round.h"
+#include "solver/weight_solver.h"
 #include "test_meshes.h"
-#include "weight_solver.h"
 
 using namespace capscatter;
 

@@ -1,7 +1,7 @@
 """rpd_reference.py -- an independent, exact restricted power diagram (RPD) in numpy.
 
 This module is the project's *reference evaluator*: it shares no code, no algorithm and no data
-structure with the C++ engine (native/src/restricted_power_diagram.cpp), so that agreement
+structure with the C++ engine (native/src/diagram/restricted_power_diagram.cpp), so that agreement
 between the two is evidence of correctness. It is deliberately simple and brute force:
 
   for every triangle t of the mesh

@@ -1,0 +1,68 @@
+// restricted_power_diagram.h — exact restricted power diagram (RPD) of weighted sites on a mesh.
+//
+// For sites x_i with weights w_i, the power cell of i is {p : |p-x_i|^2 - w_i <= |p-x_j|^2 - w_j
+// for all j}; its restriction to the surface S is computed by clipping every triangle of S by the
+// bisector half-spaces of the cell (Sutherland-Hodgman on convex polygons), with the neighbours j
+// taken from the 3D regular triangulation (CGAL). No sampling anywhere: masses, moments, boundary
+// integrals and energies are closed-form integrals of the piecewise-linear density over the
+// clipped polygons. See restricted_power_diagram.cpp for the implementation notes.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+#include <vector>
+
+#include "base/buffer.h"
+#include "base/vec3.h"
+#include "geometry/surface_mesh.h"
+
+namespace capscatter {
+
+class PowerTriangulationCache;
+
+struct RpdOptions {
+  int threads = 0;           // 0 = all cores; results do not depend on it
+  // Optional: keeps the regular triangulation between evaluations, so that evaluations with the
+  // same sites and new weights (Newton steps) reuse it when it is still regular
+  // (power_triangulation.h). Never changes a result.
+  PowerTriangulationCache* triangulation_cache = nullptr;
+  bool want_hessian = true;  // fill RpdResult::coupling
+  bool want_moment_derivative = false;  // fill RpdResult::coupling_moment (needs want_hessian)
+  bool want_energy = false;  // fill RpdResult::energy
+};
+
+struct RpdResult {
+  int32_t n = 0;
+  Buffer<double> mass;       // [n] integral of density over cell i restricted to S
+  Buffer<Vec3> moment;       // [n] integral of density * p over the cell
+  Buffer<double> energy;     // [n] integral of density * |p - x_i|^2 (if want_energy)
+  Buffer<uint8_t> hidden;    // [n] 1 if site i has an empty 3D power cell (not in the RT)
+
+  // Neighbours of each site in the 3D regular triangulation, CSR, sorted by neighbour index.
+  // Every pair of cells sharing a boundary on S appears here (both directions); most slots of a
+  // site off the surface have zero boundary.
+  Buffer<int32_t> adj_offset;       // [n+1]
+  Buffer<int32_t> adj_index;        // [adj_offset[n]]
+  Buffer<double> coupling;          // per slot: Hessian coupling c_ij (Appendix B, Thm 6)
+  Buffer<Vec3> coupling_moment;     // per slot: g_ij, the same integral weighted by p (if asked):
+                                    // d moment_i / d w_j = -g_ij, d moment_i / d w_i = sum_j g_ij
+  Buffer<double> boundary_length;   // per slot: length of the shared boundary on S
+  Buffer<int32_t> valence;          // [n] slots with boundary_length > 0 (RRT valence)
+
+  // The smallest cell mass (0: some cell is empty); n >= 1.
+  double smallest_mass() const { return *std::min_element(mass.begin(), mass.end()); }
+
+  // Weighted barycenter b_i = moment_i / mass_i (the site itself when the cell is empty).
+  Vec3 centroid(int32_t i, const Vec3& site) const {
+    return mass[i] > 0 ? (1.0 / mass[i]) * moment[i] : site;
+  }
+};
+
+// Evaluate the RPD of sites [n] with weights [n] (same size, or empty for all zero) on mesh.
+// c_ij is symmetric up to rounding (each side integrates its own copy of the shared boundary);
+// the value stored in both slots is the one computed from the side with the smaller index, so
+// coupling is exactly symmetric.
+void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
+                  const std::vector<double>& weights, const RpdOptions& options, RpdResult& out);
+
+}  // namespace capscatter

@@ -1,0 +1,74 @@
+// randomness.h — portable seeded random numbers and the randomness improvement (paper 4.4).
+//
+// Rng: std::mt19937_64 (its output sequence is fixed by the standard) with our own
+// bits -> double conversions, so a seed gives the same samples with every standard library
+// (std::*_distribution is implementation-defined).
+//
+// Randomness improvement: relaxation (Lloyd / capacity-constrained Lloyd) crystallizes the
+// samples into hexagonal patches (paper 4.4, Fig. 9). We detect regular samples (valence 6 in
+// the restricted regular triangulation with every neighbour of valence 6, as in de Goes et al.
+// 2012), then move them and their one-ring by a Gaussian offset in the tangent plane of their
+// triangle and put them back on the surface, so they stay on the mesh. A move is rejected when it
+// would bring the sample closer than `min_separation` to any other sample, which keeps the
+// minimum-distance (delta_min) property that blue noise needs.
+#pragma once
+
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "base/vec3.h"
+#include "diagram/restricted_power_diagram.h"
+#include "geometry/surface_projection.h"
+
+namespace capscatter {
+
+class Rng {
+ public:
+  explicit Rng(uint64_t seed) : engine_(seed) {}
+  uint64_t bits() { return engine_(); }
+  // Uniform in [0, 1) with 53 random bits.
+  double uniform() { return (double)(engine_() >> 11) * (1.0 / 9007199254740992.0); }
+  // Uniform in (0, 1] (safe for log).
+  double uniform_open0() { return ((double)(engine_() >> 11) + 1.0) * (1.0 / 9007199254740992.0); }
+  // Standard normal by Box-Muller (two uniforms per draw; no cached second value, for clarity).
+  double normal();
+
+ private:
+  std::mt19937_64 engine_;
+};
+
+// Derive an independent stream seed from (seed, stream) (splitmix64 finalizer).
+uint64_t derive_seed(uint64_t seed, uint64_t stream);
+
+// Samples to perturb: regular ones (valence 6, all RRT neighbours valence 6) and their one-ring.
+// Returns a 0/1 flag per site; `regular_count` receives the number of regular centres.
+std::vector<uint8_t> detect_regular_regions(const RpdResult& rpd, int32_t* regular_count);
+
+struct PerturbStats {
+  int32_t flagged = 0;   // samples selected for a move
+  int32_t moved = 0;     // moves accepted
+};
+
+// Gaussian tangent offsets of standard deviation sigma[i] for the flagged samples (in index
+// order, deterministic), re-projected onto the surface; a move that brings sample i closer than
+// min_separation[i] to another sample is retried (up to 4 draws) and otherwise dropped.
+// Updates points in place.
+PerturbStats perturb_samples(const SurfaceProjector& projector, const std::vector<uint8_t>& flags,
+                             const std::vector<double>& sigma,
+                             const std::vector<double>& min_separation, Rng& rng,
+                             std::vector<SurfacePoint>& points);
+
+// Separation (our addition to paper 4.4): a sample closer than min_separation[i] to another one
+// (a relaxation that stopped early, or two sides of a part thinner than the spacing) gets a
+// repulsion push away from its close neighbours (half and a quarter of it) and 4 Gaussian
+// tangent offsets of standard deviation sigma[i], and takes the candidate farthest from every
+// other sample if that is farther than where it is. Each of up to `passes` passes visits
+// the samples still too close, in order of increasing nearest-neighbour distance (ties by
+// index); no pair distance ever decreases below the old minimum, so delta_min can only grow.
+// Updates points in place; `flagged` counts visits, `moved` accepted moves.
+PerturbStats separate_close_samples(const SurfaceProjector& projector, const std::vector<double>& sigma,
+                                    const std::vector<double>& min_separation, int passes, Rng& rng,
+                                    std::vector<SurfacePoint>& points);
+
+}  // namespace capscatter

@@ -1,0 +1,301 @@
+// weight_solver.cpp — damped Newton on the concave F(W) (paper 4.2, Appendix B).
+//
+// Implementation notes
+//  * Gauge. L has the constant vector of every connected component of the coupling graph in its
+//    kernel (adding a constant to all weights of a component changes no cell while the component
+//    touches no other one). The right-hand side is projected onto the range (its per-component
+//    mean removed), a tiny diagonal shift keeps the Jacobi preconditioner finite for isolated
+//    sites, and the system is solved by preconditioned conjugate gradients.
+//  * Disconnected coupling graph. On a mesh made of several components far apart in 3D, the
+//    cells of one mesh component never touch those of another, so Newton can only equalize the
+//    errors inside each one; the total target of the sites of a component differs from the
+//    component's mass by a fraction of a cell in general, and exact capacity then requires a cell
+//    that reaches across the gap (a cell split into pieces). When the remaining error is mostly
+//    such an aggregate imbalance, a "merge" step raises (or lowers) all weights of the worst
+//    component by one offset s, found by growing s geometrically until its cells grab mass from
+//    elsewhere and then bisecting until the mass moved across is between 1/4 and 3/2 of the
+//    component's imbalance with no cell below the KMT threshold. A barely touching contact
+//    would leave a near-singular L (tiny coupling) and Newton would crawl through hundreds of
+//    damped steps; a contact of the right size gives ordinary couplings. The graph is then
+//    connected there and Newton continues. Each merge joins two components, so there are at most
+//    (number of components - 1) merges.
+//  * Hidden sites (empty 3D power cell) and empty restricted cells only ever occur in rejected
+//    line-search trials: the KMT test rejects any state whose smallest cell is below half of the
+//    smallest target or current mass.
+#include "solver/weight_solver.h"
+
+#include <Eigen/IterativeLinearSolvers>
+#include <Eigen/Sparse>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+
+#include "base/error.h"
+#include "base/trace.h"
+
+namespace capscatter {
+
+void capacity_errors(const RpdResult& rpd, const std::vector<double>& targets, double* max_rel,
+                     double* rms_rel) {
+  double mx = 0, sum2 = 0;
+  for (int32_t i = 0; i < rpd.n; ++i) {
+    const double e = std::abs(rpd.mass[i] - targets[i]) / targets[i];
+    mx = std::max(mx, e);
+    sum2 += e * e;
+  }
+  if (max_rel) *max_rel = mx;
+  if (rms_rel) *rms_rel = rpd.n ? std::sqrt(sum2 / rpd.n) : 0;
+}
+
+namespace {
+
+// Connected components of the coupling graph (edges with c_ij > 0); returns the count.
+int32_t coupling_components(const RpdResult& rpd, std::vector<int32_t>& comp) {
+  const int32_t n = rpd.n;
+  std::vector<int32_t> parent(n);
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int32_t a) {
+    while (parent[a] != a) a = parent[a] = parent[parent[a]];
+    return a;
+  };
+  for (int32_t i = 0; i < n; ++i)
+    for (int32_t s = rpd.adj_offset[i]; s < rpd.adj_offset[i + 1]; ++s)
+      if (rpd.coupling[s] > 0) {
+        const int32_t a = find(i), b = find(rpd.adj_index[s]);
+        if (a != b) parent[std::max(a, b)] = std::min(a, b);
+      }
+  comp.assign(n, -1);
+  int32_t count = 0;
+  std::vector<int32_t> label(n, -1);
+  for (int32_t i = 0; i < n; ++i) {
+    const int32_t r = find(i);
+    if (label[r] < 0) label[r] = count++;
+    comp[i] = label[r];
+  }
+  return count;
+}
+
+double gradient_norm(const RpdResult& rpd, const std::vector<double>& targets) {
+  double s = 0;
+  for (int32_t i = 0; i < rpd.n; ++i) s += (targets[i] - rpd.mass[i]) * (targets[i] - rpd.mass[i]);
+  return std::sqrt(s);
+}
+
+// Norm of the gradient with its per-component mean removed (the part Newton can reduce).
+double projected_norm(const RpdResult& rpd, const std::vector<double>& targets,
+                      const std::vector<int32_t>& comp, int32_t ncomp) {
+  std::vector<double> mean(ncomp, 0.0);
+  std::vector<int32_t> cnt(ncomp, 0);
+  for (int32_t i = 0; i < rpd.n; ++i) { mean[comp[i]] += targets[i] - rpd.mass[i]; ++cnt[comp[i]]; }
+  for (int32_t c = 0; c < ncomp; ++c) mean[c] /= cnt[c];
+  double s = 0;
+  for (int32_t i = 0; i < rpd.n; ++i) {
+    const double g = targets[i] - rpd.mass[i] - mean[comp[i]];
+    s += g * g;
+  }
+  return std::sqrt(s);
+}
+
+// L: -c_ij off the diagonal, sum_j c_ij on it, plus a shift of 1e-12 of the largest diagonal
+// that keeps the Jacobi preconditioner finite for isolated sites (see the notes on the gauge).
+Eigen::SparseMatrix<double> assemble_laplacian(const RpdResult& rpd) {
+  const int32_t n = rpd.n;
+  std::vector<Eigen::Triplet<double>> trip;
+  trip.reserve(rpd.adj_index.size() + n);
+  std::vector<double> diag(n, 0.0);
+  for (int32_t i = 0; i < n; ++i)
+    for (int32_t s = rpd.adj_offset[i]; s < rpd.adj_offset[i + 1]; ++s) {
+      const double c = rpd.coupling[s];
+      if (c > 0) {
+        trip.emplace_back(i, rpd.adj_index[s], -c);
+        diag[i] += c;
+      }
+    }
+  const double dmax = *std::max_element(diag.begin(), diag.end());
+  const double shift = 1e-12 * (dmax > 0 ? dmax : 1.0);
+  for (int32_t i = 0; i < n; ++i) trip.emplace_back(i, i, diag[i] + shift);
+  Eigen::SparseMatrix<double> L(n, n);
+  L.setFromTriplets(trip.begin(), trip.end());
+  return L;
+}
+
+// L x = rhs (rhs already projected onto the range of L), solved by CG to a relative residual
+// `forcing` (for Newton steps, inexact Newton: a loose solve far from the solution, a tight one
+// near it, keeps the fast local convergence at a fraction of the CG iterations).
+void cg_solve(const Eigen::SparseMatrix<double>& L, const Eigen::VectorXd& rhs, Eigen::VectorXd& x,
+              double forcing, int max_iterations) {
+  const int n = static_cast<int>(L.rows());
+  Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper,
+                           Eigen::DiagonalPreconditioner<double>>
+      cg;
+  cg.setTolerance(forcing);
+  cg.setMaxIterations(max_iterations > 0 ? max_iterations : std::max(200, 4 * (int)std::sqrt((double)n) * 10));
+  cg.compute(L);
+  TraceTimer timer;
+  x = cg.solve(rhs);
+  if (trace_enabled()) {
+    char label[64];
+    std::snprintf(label, sizeof label, "cg: %d iterations to %.2g", static_cast<int>(cg.iterations()), forcing);
+    timer.lap(label);
+  }
+}
+
+}  // namespace
+
+struct CouplingLaplacian::Impl {
+  std::vector<int32_t> comp, count;
+  Eigen::SparseMatrix<double> L;
+};
+
+CouplingLaplacian::CouplingLaplacian(const RpdResult& rpd) : impl_(new Impl) {
+  const int32_t ncomp = coupling_components(rpd, impl_->comp);
+  impl_->count.assign(ncomp, 0);
+  for (int32_t c : impl_->comp) ++impl_->count[c];
+  impl_->L = assemble_laplacian(rpd);
+}
+
+CouplingLaplacian::~CouplingLaplacian() = default;
+
+void CouplingLaplacian::solve(const std::vector<double>& rhs, std::vector<double>& x, double tolerance,
+                              int max_iterations) const {
+  const int32_t n = static_cast<int32_t>(impl_->comp.size());
+  std::vector<double> mean(impl_->count.size(), 0.0);
+  for (int32_t i = 0; i < n; ++i) mean[impl_->comp[i]] += rhs[i];
+  Eigen::VectorXd b(n), y(n);
+  for (int32_t i = 0; i < n; ++i) b[i] = rhs[i] - mean[impl_->comp[i]] / impl_->count[impl_->comp[i]];
+  cg_solve(impl_->L, b, y, tolerance, max_iterations);
+  x.assign(y.data(), y.data() + n);
+}
+
+void newton_direction(const RpdResult& rpd, const std::vector<double>& targets,
+                      const CouplingLaplacian& laplacian, double tolerance, int max_iterations,
+                      std::vector<double>& dw) {
+  std::vector<double> rhs(rpd.n);
+  for (int32_t i = 0; i < rpd.n; ++i) rhs[i] = targets[i] - rpd.mass[i];
+  laplacian.solve(rhs, dw, tolerance, max_iterations);
+}
+
+WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
+                                const std::vector<double>& targets, const WeightSolverOptions& options,
+                                const Checkpoint& checkpoint, std::vector<double>& weights,
+                                RpdResult& rpd) {
+  const int32_t n = (int32_t)sites.size();
+  WeightSolverStats stats;
+  RpdOptions ropt;
+  ropt.threads = options.threads;
+  ropt.want_hessian = true;
+  ropt.triangulation_cache = options.triangulation_cache;
+  ropt.want_moment_derivative = options.want_moment_derivative;
+  auto evaluate = [&](const std::vector<double>& w, RpdResult& out) {
+    if (checkpoint) checkpoint("weights");
+    const auto t0 = std::chrono::steady_clock::now();
+    evaluate_rpd(mesh, sites, w, ropt, out);
+    stats.rpd_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ++stats.evaluations;
+  };
+  if (weights.size() != (size_t)n) weights.assign(n, 0.0);
+  if (rpd.n != n || rpd.mass.size() != (size_t)n) evaluate(weights, rpd);
+  if (rpd.smallest_mass() <= 0) {
+    capacity_errors(rpd, targets, &stats.max_rel_error, nullptr);
+    return stats;  // not converged: an empty cell at the start (see header)
+  }
+  const double min_target = *std::min_element(targets.begin(), targets.end());
+  const double area_per_site = mesh.total_area / std::max(1, n);
+  RpdResult trial;
+  double last_alpha = 1;
+  std::vector<int32_t> comp;
+  std::vector<double> wtrial(n);
+  Eigen::VectorXd rhs(n), dw(n);
+  for (;;) {
+    capacity_errors(rpd, targets, &stats.max_rel_error, nullptr);
+    if (stats.max_rel_error <= options.tolerance) { stats.converged = true; return stats; }
+    if (stats.iterations >= options.max_iterations) return stats;
+    const int32_t ncomp = coupling_components(rpd, comp);
+    std::vector<double> gsum(ncomp, 0.0), tsum(ncomp, 0.0), msum(ncomp, 0.0);
+    std::vector<int32_t> cnt(ncomp, 0);
+    for (int32_t i = 0; i < n; ++i) {
+      gsum[comp[i]] += targets[i] - rpd.mass[i];
+      tsum[comp[i]] += targets[i];
+      msum[comp[i]] += rpd.mass[i];
+      ++cnt[comp[i]];
+    }
+    double within2 = 0, aggregate2 = 0, worst_aggregate = 0;
+    int32_t worst = -1;
+    for (int32_t i = 0; i < n; ++i) {
+      rhs[i] = targets[i] - rpd.mass[i] - gsum[comp[i]] / cnt[comp[i]];
+      within2 += rhs[i] * rhs[i];
+    }
+    for (int32_t c = 0; c < ncomp; ++c) {
+      aggregate2 += gsum[c] * gsum[c] / cnt[c];
+      const double rel = std::abs(gsum[c]) / tsum[c];
+      if (rel > worst_aggregate) { worst_aggregate = rel; worst = c; }
+    }
+    const double threshold = 0.5 * std::min(min_target, rpd.smallest_mass());
+    const double gnorm = gradient_norm(rpd, targets);
+    bool accepted = false;
+    if (ncomp > 1 && within2 < aggregate2 && worst_aggregate > 0.1 * options.tolerance) {
+      // Merge step (see the implementation notes): offset the weights of component `worst`.
+      const double sign = gsum[worst] > 0 ? 1.0 : -1.0;
+      double s = area_per_site, lo = 0, hi = -1;
+      for (int k = 0; k < 200 && !accepted; ++k) {
+        if (hi > 0) s = 0.5 * (lo + hi);
+        for (int32_t i = 0; i < n; ++i) wtrial[i] = weights[i] + (comp[i] == worst ? sign * s : 0.0);
+        evaluate(wtrial, trial);
+        double m = 0;
+        for (int32_t i = 0; i < n; ++i) if (comp[i] == worst) m += trial.mass[i];
+        const bool crossed = std::abs(m - msum[worst]) > 1e-10 * std::max(msum[worst], min_target);
+        // Mass moved into the component (positive in the wanted direction), against its need.
+        const double moved = sign * (m - msum[worst]), need = std::abs(gsum[worst]);
+        const bool keeps_cells = trial.smallest_mass() >= threshold;
+        if (crossed && keeps_cells && moved >= 0.25 * need && moved <= 1.5 * need) {
+          accepted = true;
+          break;
+        }
+        if (crossed && (!keeps_cells || moved > 1.5 * need)) hi = s; else lo = s;
+        if (hi < 0) s *= 4;
+        if (hi > 0 && hi - lo <= 1e-15 * hi) break;
+      }
+      if (accepted) ++stats.component_merges;
+    } else {
+      const auto t0 = std::chrono::steady_clock::now();
+      // Forcing term: the inexact solve adds about forcing * e to the next error, so
+      // forcing = tolerance / (20 e) (capped at 1e-2) lets any step whose Newton model reaches
+      // the tolerance actually reach it. (A looser max(e, ...) rule, which assumes the next
+      // error is e^2 anyway, cost the warm start one evaluation: after a 5% density edit the
+      // first step left 1.5%, not 0.2%, and the second stopped at 8e-5 for a 5e-5 target.)
+      // CG time is a few % of an evaluation either way.
+      const double e = std::max(stats.max_rel_error, 1e-300);
+      const double forcing = std::min(1e-2, std::max(1e-10, 0.05 * options.tolerance / e));
+      cg_solve(assemble_laplacian(rpd), rhs, dw, forcing, -1);
+      stats.solve_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const double pnorm = std::sqrt(within2);
+      // Start from twice the last accepted step: on strongly nonlinear states (thin parts of
+      // a mesh) the full step keeps failing, and each rejected trial costs one evaluation.
+      double alpha = std::min(1.0, 2 * last_alpha);
+      for (int k = 0; k < 40; ++k, alpha *= 0.5) {
+        for (int32_t i = 0; i < n; ++i) wtrial[i] = weights[i] + alpha * dw[i];
+        evaluate(wtrial, trial);
+        if (trace_enabled())
+          std::fprintf(stderr, "[capscatter] newton: error %.3g, step %.3g, smallest cell / threshold %.3g\n",
+                       stats.max_rel_error, alpha, trial.smallest_mass() / threshold);
+        if (trial.smallest_mass() < threshold) continue;
+        // KMT decrease test, on the part of the gradient Newton acts on (equal to the full
+        // gradient when the coupling graph is connected).
+        const double tnorm = ncomp > 1 ? projected_norm(trial, targets, comp, ncomp)
+                                       : gradient_norm(trial, targets);
+        if (trace_enabled())
+          std::fprintf(stderr, "[capscatter] newton: gradient ratio %.3g (accepted if <= %.3g)\n",
+                       tnorm / (ncomp > 1 ? pnorm : gnorm), 1 - 0.5 * alpha);
+        if (tnorm <= (1 - 0.5 * alpha) * (ncomp > 1 ? pnorm : gnorm)) { accepted = true; last_alpha = alpha; break; }
+      }
+    }
+    if (!accepted) return stats;
+    std::swap(rpd, trial);
+    weights.swap(wtrial);
+    ++stats.iterations;
+  }
+}
+
+}  // namespace capscatter

@@ -1,0 +1,84 @@
+// weight_solver.h — optimal power weights for fixed sites (paper 4.2; Kitagawa-Merigot-Thibert).
+//
+// For fixed sites X, F(W) = E(X, W) - sum_i w_i (m_i - t_i) is concave in W with gradient
+// dF/dw_i = t_i - m_i and Hessian -L, L the weighted graph Laplacian of the couplings c_ij of
+// Appendix B (Theorem 6). Its maximizer makes every restricted cell mass equal its target.
+// Damped Newton: solve L dw = t - m, then halve the step until (KMT 2019, Algorithm 1)
+//   min_i m_i(w + a dw) >= 0.5 min(min_i t_i, min_i m_i(w))   and   |t - m(w + a dw)| <= (1 - a/2)|t - m(w)|,
+// which keeps every cell non-empty and converges globally (quadratically near the solution).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "base/vec3.h"
+#include "diagram/restricted_power_diagram.h"
+#include "geometry/surface_mesh.h"
+
+namespace capscatter {
+
+// Called before every RPD evaluation with a phase label; it may throw Error(CANCELLED).
+using Checkpoint = std::function<void(const char* phase)>;
+
+struct WeightSolverOptions {
+  double tolerance = 1e-4;     // stop when max_i |m_i - t_i| / t_i <= tolerance
+  int max_iterations = 100;    // Newton iterations (each one RPD evaluation + line search)
+  int threads = 0;
+  PowerTriangulationCache* triangulation_cache = nullptr;  // see RpdOptions
+  bool want_moment_derivative = false;  // the returned evaluation carries coupling moments
+};
+
+struct WeightSolverStats {
+  int iterations = 0;          // accepted Newton steps
+  int evaluations = 0;         // RPD evaluations (including rejected line-search trials)
+  int component_merges = 0;    // disconnected coupling components joined (see .cpp)
+  double max_rel_error = 0;    // at return
+  double solve_seconds = 0;    // time in the sparse linear solves
+  double rpd_seconds = 0;      // time in RPD evaluations
+  bool converged = false;
+};
+
+// Relative capacity errors of an RPD: max_i and RMS of |m_i - t_i| / t_i.
+void capacity_errors(const RpdResult& rpd, const std::vector<double>& targets, double* max_rel,
+                     double* rms_rel);
+
+// The coupling Laplacian L of an evaluated RPD (minus the Hessian of F, Appendix B) with its
+// connected components, assembled once for several solves (a combined round solves it twice).
+class CouplingLaplacian {
+ public:
+  explicit CouplingLaplacian(const RpdResult& rpd);
+  ~CouplingLaplacian();
+  CouplingLaplacian(const CouplingLaplacian&) = delete;
+  CouplingLaplacian& operator=(const CouplingLaplacian&) = delete;
+  // x [n] with L x = rhs [n] (rhs projected per coupling component first), by Jacobi-
+  // preconditioned CG to relative residual `tolerance` or `max_iterations` (-1: enough for any
+  // tolerance).
+  void solve(const std::vector<double>& rhs, std::vector<double>& x, double tolerance,
+             int max_iterations = -1) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// One undamped Newton direction dw [n] at the evaluated state `rpd` (L dw = t - m), with
+// `laplacian` the L of `rpd`; CG as in CouplingLaplacian::solve. Used by the sampler's combined
+// rounds, where the step is applied together with a Lloyd move and checked by the next
+// evaluation instead of a line search.
+void newton_direction(const RpdResult& rpd, const std::vector<double>& targets,
+                      const CouplingLaplacian& laplacian, double tolerance, int max_iterations,
+                      std::vector<double>& dw);
+
+// Solve for the weights (in/out) of the sites; on entry `rpd` may hold the evaluation at
+// (sites, weights) (rpd.n == sites.size()), otherwise it is computed. On return `rpd` is the
+// evaluation at the returned weights (so callers get masses, moments and adjacency for free).
+// Every cell must be non-empty at the start (else stats.converged is false and weights are
+// unchanged; the caller resets them or moves the sites). Never returns a state with an empty cell.
+WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
+                                const std::vector<double>& targets, const WeightSolverOptions& options,
+                                const Checkpoint& checkpoint, std::vector<double>& weights,
+                                RpdResult& rpd);
+
+}  // namespace capscatter
