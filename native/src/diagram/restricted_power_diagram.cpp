@@ -14,6 +14,11 @@
 //    sites across every bisector edge of the clipped polygon. The pieces of a convex triangle
 //    cut by convex cells are edge-connected, so this visits exactly the cells meeting t.
 //    Triangles are independent: the loop is parallel over triangles with no shared state.
+//  * Traversal and integration are separate (as geogram's generic RVD separates its traversal
+//    from the polygon and halfedge actions): OwnerSearch, clip_triangle_by_cell and
+//    flood_triangle visit every (triangle, cell) piece and its bisector edges; CellIntegrator
+//    says what is integrated over a piece (integrate_piece: mass, moment, energy) and over a
+//    bisector edge (integrate_bisector_edge: length, Hessian coupling, its moment).
 //  * Clipping is Sutherland-Hodgman on a convex polygon whose vertices carry the density (linear,
 //    interpolated at every cut) and the label of the edge leaving them: a mesh edge, or the
 //    triangulation slot of the bisector that produced it. Points on a bisector belong to both
@@ -58,6 +63,8 @@ namespace {
 
 constexpr int64_t kTrianglesPerChunk = 512;
 
+// ---- traversal ------------------------------------------------------------------------------
+
 // A vertex of a polygon being clipped, relative to the site x_i of the cell (q = p - x_i).
 // `label` names the edge from this vertex to the next one: < 0 for a piece of the triangle's own
 // boundary, else the adjacency slot of the bisector.
@@ -66,37 +73,98 @@ struct ClipVertex {
   double rho;
   int32_t label;
 };
+using Polygon = Buffer<ClipVertex>;
 
-// Per-piece and per-boundary-edge contributions, reduced later in chunk order.
-struct PieceRecord {
-  int32_t site;
-  double mass;
-  Vec3 moment;
-  double energy;
-};
-struct EdgeRecord {
-  int32_t slot;
-  double coupling;
-  double length;
-  Vec3 coupling_moment;
-};
-struct ChunkOutput {
-  Buffer<PieceRecord> pieces;
-  Buffer<EdgeRecord> edges;
+// The weighted sites and their regular triangulation, with each site's neighbour slots ordered
+// by distance (the security radius of clip_triangle_by_cell needs that order).
+struct PowerCells {
+  const std::vector<Vec3>& sites;
+  const std::vector<double>& weights;  // [n] or empty (all zero)
+  const PowerTriangulation& pt;
+  Buffer<int32_t> clip_order;          // per row of pt.adj_index: its slots by increasing |x_j - x_i|
+  Buffer<double> clip_distance;        // |x_j - x_i| in clip order
+  Buffer<double> max_neighbour_weight; // [n]
+
+  double weight(int32_t i) const { return weights.empty() ? 0.0 : weights[i]; }
 };
 
-struct ThreadScratch {
-  Buffer<int64_t> visited_by;  // [n] last triangle (+1) that queued the site
-  Buffer<ClipVertex> poly, next;
-  Buffer<int32_t> queue;
-};
+void order_neighbours(PowerCells& cells, int threads) {
+  const Buffer<int32_t>& adj_offset = cells.pt.adj_offset;
+  const Buffer<int32_t>& adj_index = cells.pt.adj_index;
+  const int32_t n = static_cast<int32_t>(cells.sites.size());
+  cells.clip_order.assign(adj_index.size(), 0);
+  cells.clip_distance.assign(adj_index.size(), 0.0);
+  cells.max_neighbour_weight.assign(n, -std::numeric_limits<double>::infinity());
+  parallel_chunks(n, 4096, threads, [&](int64_t, int64_t begin, int64_t end) {
+    std::vector<std::pair<double, int32_t>> row;
+    for (int64_t i = begin; i < end; ++i) {
+      const int32_t b = adj_offset[i], e = adj_offset[i + 1];
+      row.clear();
+      for (int32_t s = b; s < e; ++s) {
+        const int32_t j = adj_index[s];
+        row.emplace_back(norm2(cells.sites[j] - cells.sites[i]), s);
+        cells.max_neighbour_weight[i] = std::max(cells.max_neighbour_weight[i], cells.weight(j));
+      }
+      std::sort(row.begin(), row.end());
+      for (int32_t k = 0; k < e - b; ++k) {
+        cells.clip_order[b + k] = row[k].second;
+        cells.clip_distance[b + k] = std::sqrt(row[k].first);
+      }
+    }
+  });
+}
 
 inline double power(const Vec3& p, const Vec3& x, double w) { return norm2(p - x) - w; }
 
+// Owner search: the site whose power cell holds p, by greedy descent of the power distance over
+// triangulation neighbours (see the notes), started from a hint or from the site nearest to p in
+// Morton order (hidden sites skipped).
+class OwnerSearch {
+ public:
+  explicit OwnerSearch(const PowerCells& cells) : cells_(cells) {
+    const PowerTriangulation& pt = cells.pt;
+    for (size_t k = 0; k < pt.morton_order.size(); ++k)
+      if (!pt.hidden[pt.morton_order[k]]) {
+        alive_order_.push_back(pt.morton_order[k]);
+        alive_key_.push_back(pt.morton_key[k]);
+      }
+  }
+
+  int32_t owner(const Vec3& p, int32_t hint) const {
+    int32_t cur = hint < 0 ? morton_start(p) : hint;
+    double best = power(p, cells_.sites[cur], cells_.weight(cur));
+    for (;;) {
+      int32_t next = cur;
+      for (int32_t s = cells_.pt.adj_offset[cur]; s < cells_.pt.adj_offset[cur + 1]; ++s) {
+        const int32_t j = cells_.pt.adj_index[s];
+        const double pj = power(p, cells_.sites[j], cells_.weight(j));
+        if (pj < best || (pj == best && j < next)) {
+          best = pj;
+          next = j;
+        }
+      }
+      if (next == cur) return cur;
+      cur = next;
+    }
+  }
+
+ private:
+  int32_t morton_start(const Vec3& p) const {
+    const uint64_t key = morton_code(p, cells_.pt.key_lo, cells_.pt.key_inv_extent);
+    size_t k = std::lower_bound(alive_key_.begin(), alive_key_.end(), key) - alive_key_.begin();
+    if (k == alive_key_.size()) --k;
+    return alive_order_[k];
+  }
+
+  const PowerCells& cells_;
+  Buffer<int32_t> alive_order_;
+  Buffer<uint64_t> alive_key_;
+};
+
 // Clip `poly` (relative to x_i) by h_ij (slot s); result in `out`.
 // f(q) = 2 q.d - |d|^2 - w_i + w_j <= 0 with q = p - x_i, d = x_j - x_i.
-inline void clip_by_bisector(const Buffer<ClipVertex>& poly, Buffer<ClipVertex>& out,
-                             const Vec3& d, double offset, int32_t slot) {
+inline void clip_by_bisector(const Polygon& poly, Polygon& out, const Vec3& d, double offset,
+                             int32_t slot) {
   out.clear();
   const size_t n = poly.size();
   double f_first = 0, f_prev = 0;
@@ -121,6 +189,114 @@ inline void clip_by_bisector(const Buffer<ClipVertex>& poly, Buffer<ClipVertex>&
   }
 }
 
+// A mesh triangle as the traversal sees it.
+struct Triangle {
+  int32_t face;
+  const Vec3* vertex[3];
+  double rho[3];
+  Vec3 normal;
+  Vec3 centroid;
+  double bounding_radius;  // of the sphere about the centroid holding the triangle, enlarged by 1e-12
+};
+
+Triangle triangle_of(const SurfaceMesh& mesh, int32_t f) {
+  const auto& tri = mesh.faces[f];
+  Triangle t;
+  t.face = f;
+  for (int v = 0; v < 3; ++v) {
+    t.vertex[v] = &mesh.vertices[tri[v]];
+    t.rho[v] = mesh.density[tri[v]];
+  }
+  t.normal = mesh.face_normal[f];
+  t.centroid = (1.0 / 3.0) * (*t.vertex[0] + *t.vertex[1] + *t.vertex[2]);
+  t.bounding_radius = 0;
+  for (int v = 0; v < 3; ++v) t.bounding_radius = std::max(t.bounding_radius, norm(*t.vertex[v] - t.centroid));
+  t.bounding_radius *= 1 + 1e-12;
+  return t;
+}
+
+inline double max_norm2(const Polygon& poly) {
+  double r2 = 0;
+  for (const ClipVertex& v : poly) r2 = std::max(r2, norm2(v.p));
+  return r2;
+}
+
+// poly = triangle t clipped by the power cell of site i, relative to x_i (fewer than 3 vertices:
+// they do not meet in an area); `next` is scratch.
+void clip_triangle_by_cell(const PowerCells& cells, const Triangle& t, int32_t i, Polygon& poly,
+                           Polygon& next) {
+  const Vec3& xi = cells.sites[i];
+  const double wi = cells.weight(i);
+  poly.clear();
+  for (int v = 0; v < 3; ++v) poly.push_back({*t.vertex[v] - xi, t.rho[v], -1 - v});
+  const Vec3 centre = t.centroid - xi;
+  // Security radius (as in Levy's kNN-based Voronoi cells): the polygon lies within R of x_i,
+  // so neighbour j can only cut it if 2 R |d| >= |d|^2 + w_i - w_j. With neighbours by
+  // increasing |d| and w_j <= w_max, no later neighbour can cut once |d| > R + sqrt(R^2 + w_max - w_i).
+  double radius2 = max_norm2(poly);
+  const double slack = std::max(0.0, cells.max_neighbour_weight[i] - wi);
+  double reach = std::sqrt(radius2) + std::sqrt(radius2 + slack);
+  for (int32_t s = cells.pt.adj_offset[i]; s < cells.pt.adj_offset[i + 1] && poly.size() >= 3; ++s) {
+    if (cells.clip_distance[s] > reach * (1 + 1e-12)) break;
+    const int32_t slot = cells.clip_order[s];
+    const int32_t j = cells.pt.adj_index[slot];
+    const Vec3 d = cells.sites[j] - xi;
+    const double offset = norm2(d) + wi - cells.weight(j);
+    // Quick rejects: the triangle's bounding sphere, then every vertex, strictly inside the
+    // half-space: nothing to clip or label.
+    if (2 * dot(centre, d) + 2 * t.bounding_radius * cells.clip_distance[s] - offset < 0) continue;
+    bool all_inside = true;
+    for (const ClipVertex& v : poly)
+      if (2 * dot(v.p, d) - offset >= 0) {
+        all_inside = false;
+        break;
+      }
+    if (all_inside) continue;
+    clip_by_bisector(poly, next, d, offset, slot);
+    poly.swap(next);
+    radius2 = max_norm2(poly);
+    reach = std::sqrt(radius2) + std::sqrt(radius2 + slack);
+  }
+}
+
+struct FloodScratch {
+  Buffer<int64_t> visited_by;  // [n] last triangle (+1) that queued the site
+  Polygon poly, next;
+  Buffer<int32_t> queue;
+};
+
+// Flood fill of triangle t from `start`, the owner of a point of t: every cell meeting t is
+// clipped once, action.piece(t, i, poly) is told its piece (relative to x_i) and returns whether
+// the piece's bisector edges count, then action.edge(t, i, j, a, b) is told each bisector edge
+// a -> b shared with cell j. The flood crosses every bisector edge, which reaches exactly the
+// cells meeting t (see the notes). `stamp` is unique per triangle.
+template <class Action>
+void flood_triangle(const PowerCells& cells, const Triangle& t, int32_t start, int64_t stamp,
+                    FloodScratch& S, Action& action) {
+  S.queue.clear();
+  S.queue.push_back(start);
+  S.visited_by[start] = stamp;
+  for (size_t qi = 0; qi < S.queue.size(); ++qi) {
+    const int32_t i = S.queue[qi];
+    clip_triangle_by_cell(cells, t, i, S.poly, S.next);
+    if (S.poly.size() < 3) continue;
+    const bool edges_count = action.piece(t, i, S.poly);
+    const size_t np = S.poly.size();
+    for (size_t m = 0; m < np; ++m) {
+      const ClipVertex& a = S.poly[m];
+      if (a.label < 0) continue;
+      const int32_t j = cells.pt.adj_index[a.label];
+      if (edges_count) action.edge(t, i, j, a, S.poly[m + 1 == np ? 0 : m + 1]);
+      if (S.visited_by[j] != stamp) {
+        S.visited_by[j] = stamp;
+        S.queue.push_back(j);
+      }
+    }
+  }
+}
+
+// ---- integrators ----------------------------------------------------------------------------
+
 // Integral of a cubic over a triangle: Strang & Fix 4-point rule (weights -27/48, 25/48 x3).
 inline double energy_of_triangle(double area, const Vec3& q0, const Vec3& q1, const Vec3& q2,
                                  double r0, double r1, double r2) {
@@ -133,252 +309,139 @@ inline double energy_of_triangle(double area, const Vec3& q0, const Vec3& q1, co
   return area * (-27.0 / 48.0 * c + 25.0 / 48.0 * e);
 }
 
-}  // namespace
+// What a piece of cell i contributes: density-weighted area, first moment, energy.
+struct PieceRecord {
+  int32_t site;
+  double mass;
+  Vec3 moment;
+  double energy;
+};
 
-void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
-                  const std::vector<double>& weights, const RpdOptions& options, RpdResult& out) {
+// Integrals over the fan (p0, pk, pk+1) of a piece relative to x_i, with the density linear and
+// the areas from the triangle's unit normal; `area` gets the piece's area.
+PieceRecord integrate_piece(int32_t i, const Vec3& xi, const Polygon& poly, const Vec3& normal,
+                            bool want_energy, double& area) {
+  PieceRecord piece{i, 0.0, Vec3(), 0.0};
+  area = 0;
+  const ClipVertex& v0 = poly[0];
+  for (size_t m = 1; m + 1 < poly.size(); ++m) {
+    const ClipVertex& v1 = poly[m];
+    const ClipVertex& v2 = poly[m + 1];
+    const double a = 0.5 * dot(cross(v1.p - v0.p, v2.p - v0.p), normal);
+    if (!(a > 0)) continue;
+    area += a;
+    piece.mass += a * (v0.rho + v1.rho + v2.rho) / 3.0;
+    piece.moment += (a / 12.0) * ((2 * v0.rho + v1.rho + v2.rho) * v0.p + (v0.rho + 2 * v1.rho + v2.rho) * v1.p +
+                                  (v0.rho + v1.rho + 2 * v2.rho) * v2.p);
+    if (want_energy) piece.energy += energy_of_triangle(a, v0.p, v1.p, v2.p, v0.rho, v1.rho, v2.rho);
+  }
+  piece.moment += piece.mass * xi;  // the fan integrated q = p - x_i
+  return piece;
+}
+
+// What a bisector edge of cell i with neighbour j (slot) contributes.
+struct EdgeRecord {
+  int32_t slot;
+  double coupling;        // Hessian coupling c_ij (if wanted)
+  double length;
+  Vec3 coupling_moment;   // g_ij (if wanted)
+};
+
+// Integrals along the bisector edge a -> b (relative to x_i; d = x_j - x_i) in a triangle with
+// unit normal `normal`: its length, the Hessian coupling (paper Appendix B, Theorem 6: the
+// density integral over the segment / (2 |d_t|), d_t the projection of d onto the triangle's
+// plane) and its moment (the same integral weighted by p).
+EdgeRecord integrate_bisector_edge(const ClipVertex& a, const ClipVertex& b, const Vec3& xi, const Vec3& d,
+                                   const Vec3& normal, bool want_hessian, bool want_moment_derivative) {
+  EdgeRecord e{a.label, 0.0, norm(b.p - a.p), Vec3()};
+  if (!want_hessian) return e;
+  const double proj = norm(d - dot(d, normal) * normal);
+  if (!(proj > 0)) return e;
+  e.coupling = e.length * 0.5 * (a.rho + b.rho) / (2 * proj);
+  // integral of rho q along the segment (rho and q linear), shifted back by x_i
+  if (want_moment_derivative)
+    e.coupling_moment =
+        (e.length / (6 * 2 * proj)) * ((2 * a.rho + b.rho) * a.p + (a.rho + 2 * b.rho) * b.p) + e.coupling * xi;
+  return e;
+}
+
+// The records of one chunk of triangles, reduced later in chunk order.
+struct ChunkOutput {
+  Buffer<PieceRecord> pieces;
+  Buffer<EdgeRecord> edges;
+};
+
+// The flood fill's action: integrates every piece and, for a piece with area (one of zero area,
+// where the cell touches t along an edge or at a point, has no boundary of its own), every
+// bisector edge of positive length, into the chunk's records.
+struct CellIntegrator {
+  const std::vector<Vec3>& sites;
+  bool want_energy, want_hessian, want_moment_derivative;
+  ChunkOutput* out;
+
+  bool piece(const Triangle& t, int32_t i, const Polygon& poly) {
+    double area;
+    const PieceRecord r = integrate_piece(i, sites[i], poly, t.normal, want_energy, area);
+    if (!(area > 0)) return false;
+    out->pieces.push_back(r);
+    return true;
+  }
+  void edge(const Triangle& t, int32_t i, int32_t j, const ClipVertex& a, const ClipVertex& b) {
+    const EdgeRecord e =
+        integrate_bisector_edge(a, b, sites[i], sites[j] - sites[i], t.normal, want_hessian, want_moment_derivative);
+    if (e.length > 0) out->edges.push_back(e);
+  }
+};
+
+void validate_sites(const std::vector<Vec3>& sites, const std::vector<double>& weights) {
   const int32_t n = static_cast<int32_t>(sites.size());
   if (n <= 0) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "no sites given");
   if (!weights.empty() && static_cast<int32_t>(weights.size()) != n)
     fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "weights and sites differ in count");
   for (int32_t i = 0; i < n; ++i) {
-    const double w = weights.empty() ? 0.0 : weights[i];
     if (!std::isfinite(sites[i].x) || !std::isfinite(sites[i].y) || !std::isfinite(sites[i].z))
       fail(CAPSCATTER_ERROR_INVALID_ARGUMENT,
            "site " + std::to_string(i) + " has a non-finite coordinate (NaN or inf)");
-    if (!std::isfinite(w))
+    if (!weights.empty() && !std::isfinite(weights[i]))
       fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "weight of site " + std::to_string(i) + " is not finite");
   }
-  auto weight = [&](int32_t i) { return weights.empty() ? 0.0 : weights[i]; };
+}
 
-  keep_large_buffers_cached();
-  TraceTimer timer;
-  PowerTriangulationCache local_cache;
-  const PowerTriangulation& pt = build_power_triangulation(
-      sites, weights, options.threads,
-      options.triangulation_cache ? *options.triangulation_cache : local_cache);
-  timer.lap("rpd: regular triangulation");
-  const Buffer<int32_t>& adj_offset = pt.adj_offset;
-  const Buffer<int32_t>& adj_index = pt.adj_index;
-
-  // Per site, the slots of its neighbours ordered by distance (the security radius below needs
-  // that order), with the largest neighbour weight.
-  Buffer<int32_t> clip_order(adj_index.size());
-  Buffer<double> clip_distance(adj_index.size());  // |x_j - x_i| in clip order
-  Buffer<double> max_neighbour_weight(n, -std::numeric_limits<double>::infinity());
-  parallel_chunks(n, 4096, options.threads, [&](int64_t, int64_t begin, int64_t end) {
-    std::vector<std::pair<double, int32_t>> row;
-    for (int64_t i = begin; i < end; ++i) {
-      const int32_t b = adj_offset[i], e = adj_offset[i + 1];
-      row.clear();
-      for (int32_t s = b; s < e; ++s) {
-        const int32_t j = adj_index[s];
-        row.emplace_back(norm2(sites[j] - sites[i]), s);
-        max_neighbour_weight[i] = std::max(max_neighbour_weight[i], weight(j));
-      }
-      std::sort(row.begin(), row.end());
-      for (int32_t k = 0; k < e - b; ++k) {
-        clip_order[b + k] = row[k].second;
-        clip_distance[b + k] = std::sqrt(row[k].first);
-      }
-    }
-  });
-
-  // Point location start: the site nearest in Morton order, skipping hidden ones.
-  Buffer<int32_t> alive_order;
-  Buffer<uint64_t> alive_key;
-  for (int32_t k = 0; k < n; ++k)
-    if (!pt.hidden[pt.morton_order[k]]) {
-      alive_order.push_back(pt.morton_order[k]);
-      alive_key.push_back(pt.morton_key[k]);
-    }
-  auto morton_start = [&](const Vec3& p) {
-    const uint64_t key = morton_code(p, pt.key_lo, pt.key_inv_extent);
-    size_t k = std::lower_bound(alive_key.begin(), alive_key.end(), key) - alive_key.begin();
-    if (k == alive_key.size()) --k;
-    return alive_order[k];
-  };
-  // Greedy descent of the power distance over triangulation neighbours (see notes).
-  auto owner_of = [&](const Vec3& p, int32_t start) {
-    int32_t cur = start;
-    double best = power(p, sites[cur], weight(cur));
-    for (;;) {
-      int32_t next = cur;
-      for (int32_t s = adj_offset[cur]; s < adj_offset[cur + 1]; ++s) {
-        const int32_t j = adj_index[s];
-        const double pj = power(p, sites[j], weight(j));
-        if (pj < best || (pj == best && j < next)) {
-          best = pj;
-          next = j;
-        }
-      }
-      if (next == cur) return cur;
-      cur = next;
-    }
-  };
-
-  timer.lap("rpd: neighbour order");
-  const std::vector<int32_t>& order = mesh.spatial_order;
-  const int64_t n_tri = static_cast<int64_t>(order.size());
-  // Chunk records live in a small pool of slots, reduced in chunk order as the clipping goes
-  // (parallel_chunks_ordered): the same sums, in the same order, as storing every chunk first.
-  const int slots = ordered_slots(options.threads);
-  Buffer<ChunkOutput> pool(slots);
-  tbb::enumerable_thread_specific<ThreadScratch> scratch([&] {
-    ThreadScratch s;
-    s.visited_by.assign(n, 0);
-    return s;
-  });
-  const bool want_energy = options.want_energy;
-  const bool want_hessian = options.want_hessian;
-  const bool want_moment_derivative = options.want_hessian && options.want_moment_derivative;
-
+void reset_outputs(const RpdOptions& options, const PowerTriangulation& pt, RpdResult& out) {
+  const int32_t n = pt.n;
+  const size_t slots = pt.adj_index.size();
   out.n = n;
   out.mass.assign(n, 0.0);
   out.moment.assign(n, Vec3());
-  out.energy.assign(want_energy ? n : 0, 0.0);
+  out.energy.assign(options.want_energy ? n : 0, 0.0);
   out.hidden = pt.hidden;
-  out.coupling.assign(adj_index.size(), 0.0);
-  out.boundary_length.assign(adj_index.size(), 0.0);
-  out.coupling_moment.assign(want_moment_derivative ? adj_index.size() : 0, Vec3());
-  auto clip_chunk = [&](int64_t, int64_t begin, int64_t end, int slot) {
-    ThreadScratch& S = scratch.local();
-    ChunkOutput& C = pool[slot];
-    C.pieces.clear();
-    C.edges.clear();
-    int32_t hint = -1;
-    for (int64_t k = begin; k < end; ++k) {
-      const int32_t f = order[k];
-      const auto& tri = mesh.faces[f];
-      const Vec3& nrm = mesh.face_normal[f];
-      const Vec3 centroid =
-          (1.0 / 3.0) * (mesh.vertices[tri[0]] + mesh.vertices[tri[1]] + mesh.vertices[tri[2]]);
-      double bounding_radius = 0;  // of the sphere about the centroid holding the triangle
-      for (int v = 0; v < 3; ++v)
-        bounding_radius = std::max(bounding_radius, norm(mesh.vertices[tri[v]] - centroid));
-      bounding_radius *= 1 + 1e-12;
-      hint = owner_of(centroid, hint < 0 ? morton_start(centroid) : hint);
-      const int64_t stamp = k + 1;
-      S.queue.clear();
-      S.queue.push_back(hint);
-      S.visited_by[hint] = stamp;
-      for (size_t qi = 0; qi < S.queue.size(); ++qi) {
-        const int32_t i = S.queue[qi];
-        const Vec3& xi = sites[i];
-        const double wi = weight(i);
-        S.poly.clear();
-        for (int v = 0; v < 3; ++v)
-          S.poly.push_back({mesh.vertices[tri[v]] - xi, mesh.density[tri[v]], -1 - v});
-        const Vec3 centre = centroid - xi;
-        // Security radius (as in Levy's kNN-based Voronoi cells): the polygon lies within R of
-        // x_i, so neighbour j can only cut it if 2 R |d| >= |d|^2 + w_i - w_j. With neighbours
-        // by increasing |d| and w_j <= w_max, no later neighbour can cut once
-        // |d| > R + sqrt(R^2 + w_max - w_i).
-        double radius2 = 0;
-        for (const ClipVertex& v : S.poly) radius2 = std::max(radius2, norm2(v.p));
-        const double slack = std::max(0.0, max_neighbour_weight[i] - wi);
-        double reach = std::sqrt(radius2) + std::sqrt(radius2 + slack);
-        for (int32_t s = adj_offset[i]; s < adj_offset[i + 1] && S.poly.size() >= 3; ++s) {
-          if (clip_distance[s] > reach * (1 + 1e-12)) break;
-          const int32_t slot = clip_order[s];
-          const int32_t j = adj_index[slot];
-          const Vec3 d = sites[j] - xi;
-          const double offset = norm2(d) + wi - weight(j);
-          // Quick rejects: the triangle's bounding sphere, then every vertex, strictly inside
-          // the half-space: nothing to clip or label.
-          if (2 * dot(centre, d) + 2 * bounding_radius * clip_distance[s] - offset < 0) continue;
-          bool all_inside = true;
-          for (const ClipVertex& v : S.poly)
-            if (2 * dot(v.p, d) - offset >= 0) {
-              all_inside = false;
-              break;
-            }
-          if (all_inside) continue;
-          clip_by_bisector(S.poly, S.next, d, offset, slot);
-          S.poly.swap(S.next);
-          radius2 = 0;
-          for (const ClipVertex& v : S.poly) radius2 = std::max(radius2, norm2(v.p));
-          reach = std::sqrt(radius2) + std::sqrt(radius2 + slack);
-        }
-        if (S.poly.size() < 3) continue;
+  out.coupling.assign(slots, 0.0);
+  out.boundary_length.assign(slots, 0.0);
+  out.coupling_moment.assign(options.want_hessian && options.want_moment_derivative ? slots : 0, Vec3());
+}
 
-        // Integrate over the fan (p0, pk, pk+1); area from the triangle's unit normal.
-        PieceRecord piece{i, 0.0, Vec3(), 0.0};
-        double piece_area = 0;
-        const ClipVertex& v0 = S.poly[0];
-        for (size_t m = 1; m + 1 < S.poly.size(); ++m) {
-          const ClipVertex& v1 = S.poly[m];
-          const ClipVertex& v2 = S.poly[m + 1];
-          const double area = 0.5 * dot(cross(v1.p - v0.p, v2.p - v0.p), nrm);
-          if (!(area > 0)) continue;
-          piece_area += area;
-          piece.mass += area * (v0.rho + v1.rho + v2.rho) / 3.0;
-          piece.moment += (area / 12.0) * ((2 * v0.rho + v1.rho + v2.rho) * v0.p +
-                                           (v0.rho + 2 * v1.rho + v2.rho) * v1.p +
-                                           (v0.rho + v1.rho + 2 * v2.rho) * v2.p);
-          if (want_energy)
-            piece.energy += energy_of_triangle(area, v0.p, v1.p, v2.p, v0.rho, v1.rho, v2.rho);
-        }
-        piece.moment += piece.mass * xi;  // the fan integrated q = p - x_i
-        // A piece of zero area (the cell touches t along an edge or at a point) has no boundary
-        // of its own: record nothing, but still flood through it (it may be the start cell).
-        const bool has_area = piece_area > 0;
-        if (has_area) C.pieces.push_back(piece);
+void add_records(const ChunkOutput& C, RpdResult& out) {
+  for (const PieceRecord& r : C.pieces) {
+    out.mass[r.site] += r.mass;
+    out.moment[r.site] += r.moment;
+    if (!out.energy.empty()) out.energy[r.site] += r.energy;
+  }
+  for (const EdgeRecord& e : C.edges) {
+    out.coupling[e.slot] += e.coupling;
+    out.boundary_length[e.slot] += e.length;
+    if (!out.coupling_moment.empty()) out.coupling_moment[e.slot] += e.coupling_moment;
+  }
+}
 
-        // Bisector edges: Hessian couplings, boundary lengths, and the flood fill.
-        const size_t np = S.poly.size();
-        for (size_t m = 0; m < np; ++m) {
-          const ClipVertex& a = S.poly[m];
-          if (a.label < 0) continue;
-          const ClipVertex& b = S.poly[m + 1 == np ? 0 : m + 1];
-          const int32_t j = adj_index[a.label];
-          const double length = norm(b.p - a.p);
-          if (has_area && length > 0) {
-            double coupling = 0;
-            Vec3 coupling_moment;
-            if (want_hessian) {
-              const Vec3 d = sites[j] - xi;
-              const double proj = norm(d - dot(d, nrm) * nrm);
-              if (proj > 0) {
-                coupling = length * 0.5 * (a.rho + b.rho) / (2 * proj);
-                // integral of rho q along the segment (rho and q linear), shifted back by x_i
-                if (want_moment_derivative)
-                  coupling_moment = (length / (6 * 2 * proj)) * ((2 * a.rho + b.rho) * a.p + (a.rho + 2 * b.rho) * b.p) +
-                                    coupling * xi;
-              }
-            }
-            C.edges.push_back({a.label, coupling, length, coupling_moment});
-          }
-          if (S.visited_by[j] != stamp) {
-            S.visited_by[j] = stamp;
-            S.queue.push_back(j);
-          }
-        }
-      }
-    }
-  };
-  auto reduce_chunk = [&](int64_t, int slot) {
-    const ChunkOutput& C = pool[slot];
-    for (const PieceRecord& r : C.pieces) {
-      out.mass[r.site] += r.mass;
-      out.moment[r.site] += r.moment;
-      if (want_energy) out.energy[r.site] += r.energy;
-    }
-    for (const EdgeRecord& e : C.edges) {
-      out.coupling[e.slot] += e.coupling;
-      out.boundary_length[e.slot] += e.length;
-      if (want_moment_derivative) out.coupling_moment[e.slot] += e.coupling_moment;
-    }
-  };
-  parallel_chunks_ordered(n_tri, kTrianglesPerChunk, options.threads, slots, clip_chunk, reduce_chunk);
-  pool.clear();
-
-  timer.lap("rpd: clipping and ordered reduction");
-  // Symmetrize from the smaller-index side; count the RRT valence. A boundary shorter than a
-  // rounding-level fraction of the model size is a numerical sliver, not an adjacency.
-  const double min_length = 1e-10 * std::max(mesh.bbox_diagonal(), 1e-300);
-  out.valence.assign(n, 0);
-  for (int32_t i = 0; i < n; ++i) {
+// Both slots of a pair get the values integrated from the smaller index's side; the RRT valence
+// counts the pairs whose boundary is longer than a rounding-level fraction of the model size
+// (a shorter one is a numerical sliver, not an adjacency).
+void symmetrize_and_count_valences(const PowerTriangulation& pt, double min_length, RpdResult& out) {
+  const Buffer<int32_t>& adj_offset = pt.adj_offset;
+  const Buffer<int32_t>& adj_index = pt.adj_index;
+  const bool moments = !out.coupling_moment.empty();
+  out.valence.assign(out.n, 0);
+  for (int32_t i = 0; i < out.n; ++i) {
     for (int32_t s = adj_offset[i]; s < adj_offset[i + 1]; ++s) {
       const int32_t j = adj_index[s];
       if (j <= i) continue;
@@ -388,17 +451,68 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
       const int32_t r = static_cast<int32_t>(it - adj_index.begin());
       out.coupling[r] = out.coupling[s];
       out.boundary_length[r] = out.boundary_length[s];
-      if (want_moment_derivative) out.coupling_moment[r] = out.coupling_moment[s];
-      const double len = out.boundary_length[s];
-      if (len > min_length) {
+      if (moments) out.coupling_moment[r] = out.coupling_moment[s];
+      if (out.boundary_length[s] > min_length) {
         ++out.valence[i];
         ++out.valence[j];
       }
     }
   }
+}
+
+}  // namespace
+
+void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
+                  const std::vector<double>& weights, const RpdOptions& options, RpdResult& out) {
+  validate_sites(sites, weights);
+  const int32_t n = static_cast<int32_t>(sites.size());
+  keep_large_buffers_cached();
+  TraceTimer timer;
+  PowerTriangulationCache local_cache;
+  PowerCells cells{sites, weights,
+                   build_power_triangulation(sites, weights, options.threads,
+                                             options.triangulation_cache ? *options.triangulation_cache : local_cache),
+                   {}, {}, {}};
+  timer.lap("rpd: regular triangulation");
+  order_neighbours(cells, options.threads);
+  const OwnerSearch owners(cells);
+  timer.lap("rpd: neighbour order");
+
+  reset_outputs(options, cells.pt, out);
+  // Chunk records live in a small pool of slots, reduced in chunk order as the clipping goes
+  // (parallel_chunks_ordered): the same sums, in the same order, as storing every chunk first.
+  const int slots = ordered_slots(options.threads);
+  Buffer<ChunkOutput> pool(slots);
+  tbb::enumerable_thread_specific<FloodScratch> scratch([&] {
+    FloodScratch s;
+    s.visited_by.assign(n, 0);
+    return s;
+  });
+  const std::vector<int32_t>& order = mesh.spatial_order;
+  auto clip_chunk = [&](int64_t, int64_t begin, int64_t end, int slot) {
+    FloodScratch& S = scratch.local();
+    ChunkOutput& C = pool[slot];
+    C.pieces.clear();
+    C.edges.clear();
+    CellIntegrator integrator{sites, options.want_energy, options.want_hessian,
+                              options.want_hessian && options.want_moment_derivative, &C};
+    int32_t hint = -1;  // the owner of the previous triangle's centroid (spatial order: close by)
+    for (int64_t k = begin; k < end; ++k) {
+      const Triangle t = triangle_of(mesh, order[k]);
+      hint = owners.owner(t.centroid, hint);
+      flood_triangle(cells, t, hint, k + 1, S, integrator);
+    }
+  };
+  auto reduce_chunk = [&](int64_t, int slot) { add_records(pool[slot], out); };
+  parallel_chunks_ordered(static_cast<int64_t>(order.size()), kTrianglesPerChunk, options.threads, slots,
+                          clip_chunk, reduce_chunk);
+  pool.clear();
+  timer.lap("rpd: clipping and ordered reduction");
+
+  symmetrize_and_count_valences(cells.pt, 1e-10 * std::max(mesh.bbox_diagonal(), 1e-300), out);
   timer.lap("rpd: reduction");
-  out.adj_offset = adj_offset;
-  out.adj_index = adj_index;
+  out.adj_offset = cells.pt.adj_offset;
+  out.adj_index = cells.pt.adj_index;
 }
 
 }  // namespace capscatter
