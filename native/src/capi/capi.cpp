@@ -6,6 +6,7 @@
 #include "base/buffer.h"
 #include "capi/capi_guard.h"
 #include "capi/capi_handles.h"
+#include "capi/capi_inputs.h"
 #include "capscatter.h"
 #include "diagram/restricted_power_diagram.h"
 
@@ -17,27 +18,6 @@ thread_local std::string g_last_error;
 
 void set_last_error(const std::string& message) { g_last_error = message; }
 
-namespace {
-
-RpdOptions rpd_options_from(const capscatter_rpd_options* given) {
-  const capscatter_rpd_options o = read_options(given, capscatter_rpd_options_defaults);
-  if (o.threads < 0) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "threads must be >= 0 (0 = all cores)");
-  RpdOptions r;
-  r.threads = o.threads;
-  return r;
-}
-
-void read_sites(const double* sites, const double* weights, int32_t n, std::vector<Vec3>& x,
-                std::vector<double>& w) {
-  if (n < 1) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "n_sites must be >= 1 (got " + std::to_string(n) + ")");
-  if (!sites) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "sites is NULL");
-  x.resize(n);
-  for (int32_t i = 0; i < n; ++i) x[i] = Vec3(sites[3 * i], sites[3 * i + 1], sites[3 * i + 2]);
-  if (weights) w.assign(weights, weights + n);
-  else w.clear();
-}
-
-}  // namespace
 }  // namespace capscatter
 
 using namespace capscatter;
@@ -83,7 +63,7 @@ int capscatter_rpd_evaluate(const capscatter_mesh* mesh, const double* sites, co
                             double* centroids, int32_t* valences, double* energy) {
   return guarded([&] {
     const SurfaceMesh& m = mesh_of(mesh);
-    RpdOptions ro = rpd_options_from(options);
+    RpdOptions ro = read_rpd_options(options);
     ro.want_hessian = false;
     ro.want_energy = energy != nullptr;
     std::vector<Vec3> x;
@@ -113,16 +93,20 @@ int capscatter_rpd_hessian(const capscatter_mesh* mesh, const double* sites, con
   return guarded([&] {
     const SurfaceMesh& m = mesh_of(mesh);
     if (!n_pairs) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "n_pairs is NULL");
-    RpdOptions ro = rpd_options_from(options);
+    RpdOptions ro = read_rpd_options(options);
     std::vector<Vec3> x;
     std::vector<double> w;
     read_sites(sites, weights, n_sites, x, w);
     RpdResult r;
     evaluate_rpd(m, x, w, ro, r);
+    // The pairs i < j with c_ij > 0, row by row.
+    auto for_each_pair = [&r, n_sites](auto&& f) {
+      for (int32_t i = 0; i < n_sites; ++i)
+        for (int32_t s = r.adj_offset[i]; s < r.adj_offset[i + 1]; ++s)
+          if (r.adj_index[s] > i && r.coupling[s] > 0) f(i, s);
+    };
     int64_t count = 0;
-    for (int32_t i = 0; i < n_sites; ++i)
-      for (int32_t s = r.adj_offset[i]; s < r.adj_offset[i + 1]; ++s)
-        if (r.adj_index[s] > i && r.coupling[s] > 0) ++count;
+    for_each_pair([&count](int32_t, int32_t) { ++count; });
     if (!pairs) {
       *n_pairs = count;
       return;
@@ -132,14 +116,12 @@ int capscatter_rpd_hessian(const capscatter_mesh* mesh, const double* sites, con
                                                   " entries, " + std::to_string(count) + " needed");
     if (!values) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "values is NULL");
     int64_t k = 0;
-    for (int32_t i = 0; i < n_sites; ++i)
-      for (int32_t s = r.adj_offset[i]; s < r.adj_offset[i + 1]; ++s)
-        if (r.adj_index[s] > i && r.coupling[s] > 0) {
-          pairs[2 * k] = i;
-          pairs[2 * k + 1] = r.adj_index[s];
-          values[k] = r.coupling[s];
-          ++k;
-        }
+    for_each_pair([&](int32_t i, int32_t s) {
+      pairs[2 * k] = i;
+      pairs[2 * k + 1] = r.adj_index[s];
+      values[k] = r.coupling[s];
+      ++k;
+    });
     *n_pairs = count;
   });
 }

@@ -6,6 +6,7 @@
 
 #include "capi/capi_guard.h"
 #include "capi/capi_handles.h"
+#include "capi/capi_inputs.h"
 #include "capscatter.h"
 #include "metrics/metrics.h"
 
@@ -25,18 +26,12 @@ int capscatter_metrics_evaluate(const capscatter_mesh* mesh, const double* sites
       fail(CAPSCATTER_ERROR_INVALID_ARGUMENT,
            "out_metrics->struct_size is " + std::to_string(size) +
                "; set it to sizeof(capscatter_metrics)");
-    const capscatter_rpd_options o = read_options(options, capscatter_rpd_options_defaults);
-    if (o.threads < 0) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "threads must be >= 0 (0 = all cores)");
-    if (n_sites < 1)
-      fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "n_sites must be >= 1 (got " + std::to_string(n_sites) + ")");
-    if (!sites) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "sites is NULL");
-
-    std::vector<Vec3> x(n_sites);
-    for (int32_t i = 0; i < n_sites; ++i) x[i] = Vec3(sites[3 * i], sites[3 * i + 1], sites[3 * i + 2]);
+    const RpdOptions ro = read_rpd_options(options);
+    std::vector<Vec3> x;
     std::vector<double> w, t;
-    if (weights) w.assign(weights, weights + n_sites);
+    read_sites(sites, weights, n_sites, x, w);
     if (targets) t.assign(targets, targets + n_sites);
-    const Metrics r = evaluate_metrics(m, x, w, t, o.threads);
+    const Metrics r = evaluate_metrics(m, x, w, t, ro.threads);
 
     capscatter_metrics full;
     std::memset(&full, 0, sizeof(full));

@@ -6,6 +6,7 @@
 #include "base/buffer.h"
 #include "capi/capi_guard.h"
 #include "capi/capi_handles.h"
+#include "capi/capi_inputs.h"
 #include "capscatter.h"
 #include "sampling/sampler.h"
 
@@ -70,9 +71,7 @@ int capscatter_sample_located(const capscatter_mesh* mesh, int32_t n_groups, con
     if (init_positions) {
       for (int32_t c : in.group_counts)
         if (c < 1) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "every group count must be >= 1");
-      in.init_positions.resize(n);
-      for (int64_t i = 0; i < n; ++i)
-        in.init_positions[i] = Vec3(init_positions[3 * i], init_positions[3 * i + 1], init_positions[3 * i + 2]);
+      in.init_positions = read_points(init_positions, n);
       if (init_weights) in.init_weights.assign(init_weights, init_weights + n);
       if (init_groups) in.init_groups.assign(init_groups, init_groups + n);
       if ((init_faces != nullptr) != (init_barycentric != nullptr))
