@@ -192,7 +192,7 @@ CAPSCATTER_API int capscatter_result_stats_json(const capscatter_result* result,
                                                 size_t buffer_size, size_t* needed);
 
 /* ---------------------------------------------------------------------------------------------
- * Quality metrics of any point set on a mesh (issue: evidence).
+ * Quality metrics of any point set on a mesh.
  * ------------------------------------------------------------------------------------------- */
 typedef struct capscatter_metrics {
   uint32_t struct_size;          /* sizeof(capscatter_metrics), set by the caller */

@@ -1,8 +1,9 @@
 // error.h — the library's internal error type.
 //
 // Inside the library, failures are C++ exceptions of type capscatter::Error carrying the C ABI
-// status code; the C ABI layer (capi.cpp) is the only place that catches them and turns them into
-// a status + thread-local message. Keep messages one line, starting with what was wrong.
+// status code; the C ABI layer is the only place that catches them (guarded() in
+// capi/capi_guard.h) and turns them into a status + thread-local message. Keep messages one
+// line, starting with what was wrong.
 #pragma once
 
 #include <stdexcept>

@@ -31,8 +31,8 @@
 //    IS the regular triangulation of the new weighted points — unique, since no test is
 //    degenerate — and its adjacency is returned as it is: bit-identical to a rebuild. Any
 //    degenerate test, or any hidden point, rebuilds from scratch.
-//  - Repair by flips. A late Newton step leaves a few facets non-regular (bunny00 10K: 29-75 of
-//    136K). Those are flipped, Lawson style: a 2-3 flip where the two cells form a convex
+//  - Repair by flips. A late Newton step leaves a few facets non-regular (a small fraction of
+//    them: bench/README.md). Those are flipped, Lawson style: a 2-3 flip where the two cells form a convex
 //    bipyramid, else a 3-2 flip of the reflex edge when it has degree 3 (CGAL's checked
 //    Triangulation_3::flip; orientation tests are exact), and the facets around each flip are
 //    queued in turn. The sites are fixed, so no cell inverts; what a flip sequence cannot do is
@@ -76,8 +76,7 @@ using Vb = CGAL::Triangulation_vertex_base_with_info_3<SiteId, K, Vb0>;
 using Cb0 = CGAL::Triangulation_cell_base_with_info_3<int32_t, K>;
 using Cb = CGAL::Regular_triangulation_cell_base_3<K, Cb0, CGAL::Discard_hidden_points>;
 // Two data structures: CGAL's concurrent one (Parallel_tag) for the parallel insertion, and
-// the sequential one otherwise, whose plain containers insert 15-20% faster (bunny00 10K:
-// 36-41 vs 43-49 ms, bench/cgal/cgal_insertion.cpp).
+// the sequential one otherwise, whose plain containers insert faster (bench/cgal_insertion.sh).
 template <class ConcurrencyTag>
 using RtOf = CGAL::Regular_triangulation_3<K, CGAL::Triangulation_data_structure_3<Vb, Cb, ConcurrencyTag>>;
 using SequentialRt = RtOf<CGAL::Sequential_tag>;
@@ -85,8 +84,7 @@ using ParallelRt = RtOf<CGAL::Parallel_tag>;
 using WPoint = K::Weighted_point_3;
 
 constexpr int64_t kVerticesPerChunk = 1024;
-// Below this CGAL's parallel insertion was no faster on 2 cores (bunny00 10K: 89 vs 90 ms per
-// evaluation; 100K: 0.89 vs 1.11 s).
+// Below this CGAL's parallel insertion is no faster on 2 cores (bench/README.md).
 constexpr int32_t kParallelInsertionMinSites = 30000;
 constexpr int64_t kCellsPerChunk = 8192;
 // Repair by flips only for this few non-regular facets (per cell of the triangulation), with

@@ -114,8 +114,8 @@ void SurfaceProjector::build_search() const {
     tree_->tree.build();
     // Unhinted queries start from the massive face whose centroid is next along a Morton
     // curve (any start gives the exact closest point; a near one prunes the search). This
-    // replaces CGAL's distance accelerator, a kd-tree that cost as much as the tree itself
-    // (about 40 ms for 75K triangles) and that CGAL would build lazily with a race.
+    // replaces CGAL's distance accelerator, a kd-tree that costs as much as the tree itself
+    // and that CGAL would build lazily with a race.
     const Vec3 lo = mesh_.bbox_min, hi = mesh_.bbox_max;
     const double extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
     hint_lo_ = lo;

@@ -4,13 +4,13 @@
 // which lies off a curved S, and the paper (section 4.3) projects it back. The projector answers
 // "closest point of S to q" as (position, triangle, barycentric u v, interpolated unit normal).
 // Only triangles carrying mass (face_mass > 0) are indexed: a sample never lands on a degenerate
-// triangle or in a zero-density region (issue 3, item 9: zero-density regions get no samples).
+// triangle or in a zero-density region (zero-density regions get no samples).
 // Queries are const and thread-safe; the search structure is built by the first search (and
 // only then: at() needs none).
 //
 // Local queries (project_near). A Lloyd target, a perturbation or a separation try lies a
 // fraction of a spacing from its sample, and the tree descent costs most of such a query
-// (2-2.5 us at 3K-75K triangles, 5-10x a triangle test). project_near searches the triangles
+// (several times a triangle test). project_near searches the triangles
 // around the sample instead: from the sample's triangle, every triangle reachable through
 // triangles within d0 of q (d0: the distance of q to the start triangle; sharing a vertex
 // counts as adjacent). That is the global answer whenever S within d0 of q is one connected
@@ -20,7 +20,7 @@
 // passes closer to q than local_reach, i.e. in features thinner than a tenth of the spacing,
 // which cells of that size do not resolve anyway; a far target (a cell wrapped around a thin
 // leg, whose barycenter lies inside it) always gets the global closest point. (A local answer
-// for every query, taken alone, cost elk and camel 2-4 more evaluations a run: measured.)
+// for far queries too costs thin models more RPD evaluations per run: bench/README.md.)
 #pragma once
 
 #include <cstdint>

@@ -1,6 +1,6 @@
 // metrics.h — quality metrics of any point set on a surface (capacity accuracy, blue noise).
 //
-// Definitions (issue 5; the paper's section 5):
+// Definitions (the paper's section 5):
 //  - cells are the restricted power cells of the sites with their weights (weights 0: restricted
 //    Voronoi cells), masses m_i = integral of density over cell i (restricted_power_diagram.h);
 //  - targets t_i: given, or equal t_i = M / n with M the total mass;

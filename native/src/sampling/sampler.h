@@ -1,10 +1,10 @@
 // sampler.h — capacity-constrained blue-noise sampling on a surface (the paper's Algorithm 1).
 //
 // Pipeline: density-proportional random initialization per capacity group (paper 4.1) + a few
-// Lloyd steps, then rounds of (Newton on the weights to a loose tolerance, one Lloyd step on the
-// positions) until the positions settle (paper 4.2-4.3, Algorithm 1 lines 5-10), a final Newton
-// to the requested tolerance, and the randomness improvement (paper 4.4) followed by a last
-// Newton. A warm start (positions/weights/groups of a previous run) skips the random
+// Lloyd steps, then rounds of Algorithm 1 (weights, then positions; one RPD evaluation each,
+// solver/combined_round.h) until the positions settle (paper 4.2-4.3, lines 5-10), the
+// randomness improvement (paper 4.4), and a final Newton on the weights to the requested
+// tolerance. A warm start (positions/weights/groups of a previous run) skips the random
 // initialization and relaxes only the samples whose cells were affected by the change.
 #pragma once
 
@@ -27,7 +27,7 @@ struct SamplerOptions {
   uint64_t seed = 0;
   double tolerance = 1e-4;       // max relative capacity error of the result
   // Interleaved (weights, positions) rounds; -1 = automatic: 12 with the randomness
-  // improvement, 60 without (see sampler.cpp, "Rounds stop").
+  // improvement, 60 without (sampler.cpp says why).
   int max_rounds = -1;
   int max_newton_iterations = 100;
   int lloyd_init_steps = 3;
@@ -57,13 +57,13 @@ struct SamplerResult {
   std::vector<double> masses;        // [n] achieved cell masses
   std::vector<int32_t> groups;       // [n]
   // Run statistics, one JSON object: n, groups, warm_start, rounds, newton_iterations,
-  // rpd_evaluations (init_evaluations, final_solve_evaluations), component_merges,
-  // round_fallbacks/round_resets (combined rounds that emptied a cell), time_seconds {init,
-  // weights (weights_rpd, weights_linear_solve), positions, randomness, total},
+  // rpd_evaluations (of which init_evaluations, final_solve_evaluations),
+  // triangulations_built/reused/repaired (power_triangulation.h), component_merges,
+  // round_resets (combined rounds that emptied a cell), time_seconds {init, weights
+  // (weights_rpd, weights_linear_solve), positions, randomness, total},
   // max/rms_rel_capacity_error, empty_cells, hidden_sites, valence_histogram[16] (15 = ">= 15"),
   // valence6_share_before_randomness, valence6_share, regular_samples, perturbed_samples,
-  // separated_moves (separation moves, see sampler.cpp),
-  // warm_relaxed_samples.
+  // separated_moves (separation moves, sampler.cpp), warm_relaxed_samples.
   std::string stats_json;
 };
 

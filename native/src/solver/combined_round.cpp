@@ -28,9 +28,8 @@ namespace capscatter {
 namespace {
 // The two linear solves of a round (Newton direction, diagram-keeping weights) are steps of a
 // heuristic that the next evaluation checks, so they stop at 1% relative residual or 150 CG
-// iterations. Uncapped, the smooth modes, which Jacobi CG converges slowest on, took most of
-// the round at 100K sites (bunny00 100K: 26.5 -> 18.9 s per run, 10K and 1K runs unchanged in
-// evaluations and quality).
+// iterations. Uncapped, the smooth modes, which Jacobi CG converges slowest on, take most of
+// a round at 100K sites without saving evaluations (bench/README.md).
 constexpr double kRoundSolveTolerance = 1e-2;
 constexpr int kRoundSolveIterations = 150;
 }  // namespace

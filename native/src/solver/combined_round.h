@@ -10,7 +10,9 @@
 //   3. the weight change that keeps the diagram in place while the sites move
 //      (diagram_keeping_weights), added to W together with dw.
 // Without 2 and 3, weights carried over between rounds act as an integrator and the rounds
-// oscillate (see sampler.cpp for the measurements). The next evaluation checks the new state.
+// oscillate: the smooth weight field that drove sites from crowded to empty regions stays after
+// they have moved and drives them again (bench/README.md has the measurements). The next
+// evaluation checks the new state.
 #pragma once
 
 #include <cstdint>

@@ -26,7 +26,7 @@ LloydStepStats lloyd_step(const SurfaceProjector& projector, const RpdResult& rp
                           std::vector<SurfacePoint>& points, const std::vector<uint8_t>* mask = nullptr);
 
 // The same step towards the barycenters of cells given by their masses [n] and moments [n]
-// (e.g. cells predicted after a weight change, see sampler.cpp).
+// (e.g. cells predicted after a weight change, combined_round.h).
 LloydStepStats lloyd_step(const SurfaceProjector& projector, const Buffer<double>& mass,
                           const Buffer<Vec3>& moment, int threads, std::vector<SurfacePoint>& points,
                           const std::vector<uint8_t>* mask = nullptr);

@@ -34,6 +34,7 @@
 
 #include "base/error.h"
 #include "base/trace.h"
+#include "base/union_find.h"
 
 namespace capscatter {
 
@@ -54,23 +55,15 @@ namespace {
 // Connected components of the coupling graph (edges with c_ij > 0); returns the count.
 int32_t coupling_components(const RpdResult& rpd, std::vector<int32_t>& comp) {
   const int32_t n = rpd.n;
-  std::vector<int32_t> parent(n);
-  std::iota(parent.begin(), parent.end(), 0);
-  auto find = [&](int32_t a) {
-    while (parent[a] != a) a = parent[a] = parent[parent[a]];
-    return a;
-  };
+  UnionFind sets(n);
   for (int32_t i = 0; i < n; ++i)
     for (int32_t s = rpd.adj_offset[i]; s < rpd.adj_offset[i + 1]; ++s)
-      if (rpd.coupling[s] > 0) {
-        const int32_t a = find(i), b = find(rpd.adj_index[s]);
-        if (a != b) parent[std::max(a, b)] = std::min(a, b);
-      }
+      if (rpd.coupling[s] > 0) sets.unite(i, rpd.adj_index[s]);
   comp.assign(n, -1);
   int32_t count = 0;
   std::vector<int32_t> label(n, -1);
   for (int32_t i = 0; i < n; ++i) {
-    const int32_t r = find(i);
+    const int32_t r = sets.find(i);
     if (label[r] < 0) label[r] = count++;
     comp[i] = label[r];
   }
@@ -158,13 +151,23 @@ CouplingLaplacian::CouplingLaplacian(const RpdResult& rpd) : impl_(new Impl) {
 
 CouplingLaplacian::~CouplingLaplacian() = default;
 
+const std::vector<int32_t>& CouplingLaplacian::components() const { return impl_->comp; }
+
+int32_t CouplingLaplacian::component_count() const { return static_cast<int32_t>(impl_->count.size()); }
+
+std::vector<double> CouplingLaplacian::project(const std::vector<double>& rhs) const {
+  const int32_t n = static_cast<int32_t>(impl_->comp.size());
+  std::vector<double> mean(impl_->count.size(), 0.0), b(n);
+  for (int32_t i = 0; i < n; ++i) mean[impl_->comp[i]] += rhs[i];
+  for (int32_t i = 0; i < n; ++i) b[i] = rhs[i] - mean[impl_->comp[i]] / impl_->count[impl_->comp[i]];
+  return b;
+}
+
 void CouplingLaplacian::solve(const std::vector<double>& rhs, std::vector<double>& x, double tolerance,
                               int max_iterations) const {
-  const int32_t n = static_cast<int32_t>(impl_->comp.size());
-  std::vector<double> mean(impl_->count.size(), 0.0);
-  for (int32_t i = 0; i < n; ++i) mean[impl_->comp[i]] += rhs[i];
-  Eigen::VectorXd b(n), y(n);
-  for (int32_t i = 0; i < n; ++i) b[i] = rhs[i] - mean[impl_->comp[i]] / impl_->count[impl_->comp[i]];
+  const std::vector<double> projected = project(rhs);
+  const int32_t n = static_cast<int32_t>(projected.size());
+  Eigen::VectorXd b = Eigen::Map<const Eigen::VectorXd>(projected.data(), n), y(n);
   cg_solve(impl_->L, b, y, tolerance, max_iterations);
   x.assign(y.data(), y.data() + n);
 }
@@ -177,6 +180,142 @@ void newton_direction(const RpdResult& rpd, const std::vector<double>& targets,
   laplacian.solve(rhs, dw, tolerance, max_iterations);
 }
 
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// The solver's evaluations (the sites stay, the weights change): checkpoint, count, time.
+struct TrialEvaluator {
+  const SurfaceMesh& mesh;
+  const std::vector<Vec3>& sites;
+  RpdOptions options;
+  const Checkpoint& checkpoint;
+  WeightSolverStats& stats;
+
+  void operator()(const std::vector<double>& w, RpdResult& out) {
+    if (checkpoint) checkpoint();
+    const auto t0 = std::chrono::steady_clock::now();
+    evaluate_rpd(mesh, sites, w, options, out);
+    stats.rpd_seconds += seconds_since(t0);
+    ++stats.evaluations;
+  }
+};
+
+// The gradient t - m over the coupling components: its part inside them (what Newton reduces,
+// squared norm within2) and their aggregate imbalances (what only a merge step reduces).
+struct GradientSplit {
+  std::vector<double> gradient;          // [n] t - m
+  std::vector<double> gsum, tsum, msum;  // per component: sums of t - m, t, m
+  double within2 = 0, aggregate2 = 0;
+  double worst_aggregate = 0;            // largest |sum (t - m)| / sum t...
+  int32_t worst = -1;                    // ...and its component
+};
+
+GradientSplit split_gradient(const RpdResult& rpd, const std::vector<double>& targets,
+                             const CouplingLaplacian& laplacian) {
+  const int32_t n = rpd.n, ncomp = laplacian.component_count();
+  const std::vector<int32_t>& comp = laplacian.components();
+  GradientSplit g;
+  g.gradient.resize(n);
+  g.gsum.assign(ncomp, 0.0);
+  g.tsum.assign(ncomp, 0.0);
+  g.msum.assign(ncomp, 0.0);
+  std::vector<int32_t> cnt(ncomp, 0);
+  for (int32_t i = 0; i < n; ++i) {
+    g.gradient[i] = targets[i] - rpd.mass[i];
+    g.gsum[comp[i]] += targets[i] - rpd.mass[i];
+    g.tsum[comp[i]] += targets[i];
+    g.msum[comp[i]] += rpd.mass[i];
+    ++cnt[comp[i]];
+  }
+  for (double r : laplacian.project(g.gradient)) g.within2 += r * r;
+  for (int32_t c = 0; c < ncomp; ++c) {
+    g.aggregate2 += g.gsum[c] * g.gsum[c] / cnt[c];
+    const double rel = std::abs(g.gsum[c]) / g.tsum[c];
+    if (rel > g.worst_aggregate) {
+      g.worst_aggregate = rel;
+      g.worst = c;
+    }
+  }
+  return g;
+}
+
+// Merge step (see the notes): all weights of component g.worst offset by one s, grown
+// geometrically until its cells take mass from elsewhere, then bisected until the mass moved
+// is between 1/4 and 3/2 of its imbalance with no cell below `threshold`. On success
+// (wtrial, trial) is the new state.
+bool merge_step(const std::vector<double>& weights, const std::vector<int32_t>& comp, const GradientSplit& g,
+                double area_per_site, double min_target, double threshold, TrialEvaluator& evaluate,
+                std::vector<double>& wtrial, RpdResult& trial) {
+  const int32_t n = static_cast<int32_t>(weights.size()), worst = g.worst;
+  const double sign = g.gsum[worst] > 0 ? 1.0 : -1.0;
+  double s = area_per_site, lo = 0, hi = -1;
+  for (int k = 0; k < 200; ++k) {
+    if (hi > 0) s = 0.5 * (lo + hi);
+    for (int32_t i = 0; i < n; ++i) wtrial[i] = weights[i] + (comp[i] == worst ? sign * s : 0.0);
+    evaluate(wtrial, trial);
+    double m = 0;
+    for (int32_t i = 0; i < n; ++i) if (comp[i] == worst) m += trial.mass[i];
+    const bool crossed = std::abs(m - g.msum[worst]) > 1e-10 * std::max(g.msum[worst], min_target);
+    // Mass moved into the component (positive in the wanted direction), against its need.
+    const double moved = sign * (m - g.msum[worst]), need = std::abs(g.gsum[worst]);
+    const bool keeps_cells = trial.smallest_mass() >= threshold;
+    if (crossed && keeps_cells && moved >= 0.25 * need && moved <= 1.5 * need) return true;
+    if (crossed && (!keeps_cells || moved > 1.5 * need)) hi = s; else lo = s;
+    if (hi < 0) s *= 4;
+    if (hi > 0 && hi - lo <= 1e-15 * hi) break;
+  }
+  return false;
+}
+
+// Damped Newton step (KMT, see weight_solver.h): L dw = t - m by CG, then halving from twice
+// the last accepted step until the trial keeps every cell above `threshold` and decreases the
+// gradient enough. On success (wtrial, trial) is the new state and last_alpha its step.
+bool newton_step(const RpdResult& rpd, const std::vector<double>& targets, const std::vector<double>& weights,
+                 const CouplingLaplacian& laplacian, const GradientSplit& g, double tolerance, double threshold,
+                 TrialEvaluator& evaluate, double& last_alpha, std::vector<double>& wtrial, RpdResult& trial) {
+  const int32_t n = rpd.n, ncomp = laplacian.component_count();
+  WeightSolverStats& stats = evaluate.stats;
+  const auto t0 = std::chrono::steady_clock::now();
+  // Forcing term: the inexact solve adds about forcing * e to the next error, so
+  // forcing = tolerance / (20 e) (capped at 1e-2) lets any step whose Newton model reaches the
+  // tolerance actually reach it (a looser rule, which assumes the next error is e^2 anyway,
+  // can leave a step just short of it and cost an evaluation).
+  const double e = std::max(stats.max_rel_error, 1e-300);
+  const double forcing = std::min(1e-2, std::max(1e-10, 0.05 * tolerance / e));
+  std::vector<double> dw;
+  laplacian.solve(g.gradient, dw, forcing, -1);
+  stats.solve_seconds += seconds_since(t0);
+  const double pnorm = std::sqrt(g.within2), gnorm = gradient_norm(rpd, targets);
+  // Start from twice the last accepted step: on strongly nonlinear states (thin parts of a
+  // mesh) the full step keeps failing, and each rejected trial costs one evaluation.
+  double alpha = std::min(1.0, 2 * last_alpha);
+  for (int k = 0; k < 40; ++k, alpha *= 0.5) {
+    for (int32_t i = 0; i < n; ++i) wtrial[i] = weights[i] + alpha * dw[i];
+    evaluate(wtrial, trial);
+    if (trace_enabled())
+      std::fprintf(stderr, "[capscatter] newton: error %.3g, step %.3g, smallest cell / threshold %.3g\n",
+                   stats.max_rel_error, alpha, trial.smallest_mass() / threshold);
+    if (trial.smallest_mass() < threshold) continue;
+    // KMT decrease test, on the part of the gradient Newton acts on (equal to the full gradient
+    // when the coupling graph is connected).
+    const double tnorm = ncomp > 1 ? projected_norm(trial, targets, laplacian.components(), ncomp)
+                                   : gradient_norm(trial, targets);
+    if (trace_enabled())
+      std::fprintf(stderr, "[capscatter] newton: gradient ratio %.3g (accepted if <= %.3g)\n",
+                   tnorm / (ncomp > 1 ? pnorm : gnorm), 1 - 0.5 * alpha);
+    if (tnorm <= (1 - 0.5 * alpha) * (ncomp > 1 ? pnorm : gnorm)) {
+      last_alpha = alpha;
+      return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
 WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
                                 const std::vector<double>& targets, const WeightSolverOptions& options,
                                 const Checkpoint& checkpoint, std::vector<double>& weights,
@@ -188,13 +327,7 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
   ropt.want_hessian = true;
   ropt.triangulation_cache = options.triangulation_cache;
   ropt.want_moment_derivative = options.want_moment_derivative;
-  auto evaluate = [&](const std::vector<double>& w, RpdResult& out) {
-    if (checkpoint) checkpoint("weights");
-    const auto t0 = std::chrono::steady_clock::now();
-    evaluate_rpd(mesh, sites, w, ropt, out);
-    stats.rpd_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    ++stats.evaluations;
-  };
+  TrialEvaluator evaluate{mesh, sites, ropt, checkpoint, stats};
   if (weights.size() != (size_t)n) weights.assign(n, 0.0);
   if (rpd.n != n || rpd.mass.size() != (size_t)n) evaluate(weights, rpd);
   if (rpd.smallest_mass() <= 0) {
@@ -205,91 +338,23 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
   const double area_per_site = mesh.total_area / std::max(1, n);
   RpdResult trial;
   double last_alpha = 1;
-  std::vector<int32_t> comp;
   std::vector<double> wtrial(n);
-  Eigen::VectorXd rhs(n), dw(n);
   for (;;) {
     capacity_errors(rpd, targets, &stats.max_rel_error, nullptr);
     if (stats.max_rel_error <= options.tolerance) { stats.converged = true; return stats; }
     if (stats.iterations >= options.max_iterations) return stats;
-    const int32_t ncomp = coupling_components(rpd, comp);
-    std::vector<double> gsum(ncomp, 0.0), tsum(ncomp, 0.0), msum(ncomp, 0.0);
-    std::vector<int32_t> cnt(ncomp, 0);
-    for (int32_t i = 0; i < n; ++i) {
-      gsum[comp[i]] += targets[i] - rpd.mass[i];
-      tsum[comp[i]] += targets[i];
-      msum[comp[i]] += rpd.mass[i];
-      ++cnt[comp[i]];
-    }
-    double within2 = 0, aggregate2 = 0, worst_aggregate = 0;
-    int32_t worst = -1;
-    for (int32_t i = 0; i < n; ++i) {
-      rhs[i] = targets[i] - rpd.mass[i] - gsum[comp[i]] / cnt[comp[i]];
-      within2 += rhs[i] * rhs[i];
-    }
-    for (int32_t c = 0; c < ncomp; ++c) {
-      aggregate2 += gsum[c] * gsum[c] / cnt[c];
-      const double rel = std::abs(gsum[c]) / tsum[c];
-      if (rel > worst_aggregate) { worst_aggregate = rel; worst = c; }
-    }
+    const CouplingLaplacian laplacian(rpd);
+    const GradientSplit g = split_gradient(rpd, targets, laplacian);
     const double threshold = 0.5 * std::min(min_target, rpd.smallest_mass());
-    const double gnorm = gradient_norm(rpd, targets);
-    bool accepted = false;
-    if (ncomp > 1 && within2 < aggregate2 && worst_aggregate > 0.1 * options.tolerance) {
-      // Merge step (see the implementation notes): offset the weights of component `worst`.
-      const double sign = gsum[worst] > 0 ? 1.0 : -1.0;
-      double s = area_per_site, lo = 0, hi = -1;
-      for (int k = 0; k < 200 && !accepted; ++k) {
-        if (hi > 0) s = 0.5 * (lo + hi);
-        for (int32_t i = 0; i < n; ++i) wtrial[i] = weights[i] + (comp[i] == worst ? sign * s : 0.0);
-        evaluate(wtrial, trial);
-        double m = 0;
-        for (int32_t i = 0; i < n; ++i) if (comp[i] == worst) m += trial.mass[i];
-        const bool crossed = std::abs(m - msum[worst]) > 1e-10 * std::max(msum[worst], min_target);
-        // Mass moved into the component (positive in the wanted direction), against its need.
-        const double moved = sign * (m - msum[worst]), need = std::abs(gsum[worst]);
-        const bool keeps_cells = trial.smallest_mass() >= threshold;
-        if (crossed && keeps_cells && moved >= 0.25 * need && moved <= 1.5 * need) {
-          accepted = true;
-          break;
-        }
-        if (crossed && (!keeps_cells || moved > 1.5 * need)) hi = s; else lo = s;
-        if (hi < 0) s *= 4;
-        if (hi > 0 && hi - lo <= 1e-15 * hi) break;
-      }
+    bool accepted;
+    if (laplacian.component_count() > 1 && g.within2 < g.aggregate2 &&
+        g.worst_aggregate > 0.1 * options.tolerance) {
+      accepted = merge_step(weights, laplacian.components(), g, area_per_site, min_target, threshold, evaluate,
+                            wtrial, trial);
       if (accepted) ++stats.component_merges;
     } else {
-      const auto t0 = std::chrono::steady_clock::now();
-      // Forcing term: the inexact solve adds about forcing * e to the next error, so
-      // forcing = tolerance / (20 e) (capped at 1e-2) lets any step whose Newton model reaches
-      // the tolerance actually reach it. (A looser max(e, ...) rule, which assumes the next
-      // error is e^2 anyway, cost the warm start one evaluation: after a 5% density edit the
-      // first step left 1.5%, not 0.2%, and the second stopped at 8e-5 for a 5e-5 target.)
-      // CG time is a few % of an evaluation either way.
-      const double e = std::max(stats.max_rel_error, 1e-300);
-      const double forcing = std::min(1e-2, std::max(1e-10, 0.05 * options.tolerance / e));
-      cg_solve(assemble_laplacian(rpd), rhs, dw, forcing, -1);
-      stats.solve_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      const double pnorm = std::sqrt(within2);
-      // Start from twice the last accepted step: on strongly nonlinear states (thin parts of
-      // a mesh) the full step keeps failing, and each rejected trial costs one evaluation.
-      double alpha = std::min(1.0, 2 * last_alpha);
-      for (int k = 0; k < 40; ++k, alpha *= 0.5) {
-        for (int32_t i = 0; i < n; ++i) wtrial[i] = weights[i] + alpha * dw[i];
-        evaluate(wtrial, trial);
-        if (trace_enabled())
-          std::fprintf(stderr, "[capscatter] newton: error %.3g, step %.3g, smallest cell / threshold %.3g\n",
-                       stats.max_rel_error, alpha, trial.smallest_mass() / threshold);
-        if (trial.smallest_mass() < threshold) continue;
-        // KMT decrease test, on the part of the gradient Newton acts on (equal to the full
-        // gradient when the coupling graph is connected).
-        const double tnorm = ncomp > 1 ? projected_norm(trial, targets, comp, ncomp)
-                                       : gradient_norm(trial, targets);
-        if (trace_enabled())
-          std::fprintf(stderr, "[capscatter] newton: gradient ratio %.3g (accepted if <= %.3g)\n",
-                       tnorm / (ncomp > 1 ? pnorm : gnorm), 1 - 0.5 * alpha);
-        if (tnorm <= (1 - 0.5 * alpha) * (ncomp > 1 ? pnorm : gnorm)) { accepted = true; last_alpha = alpha; break; }
-      }
+      accepted = newton_step(rpd, targets, weights, laplacian, g, options.tolerance, threshold, evaluate,
+                             last_alpha, wtrial, trial);
     }
     if (!accepted) return stats;
     std::swap(rpd, trial);

@@ -19,8 +19,8 @@
 
 namespace capscatter {
 
-// Called before every RPD evaluation with a phase label; it may throw Error(CANCELLED).
-using Checkpoint = std::function<void(const char* phase)>;
+// Called before every RPD evaluation; it may throw Error(CANCELLED).
+using Checkpoint = std::function<void()>;
 
 struct WeightSolverOptions {
   double tolerance = 1e-4;     // stop when max_i |m_i - t_i| / t_i <= tolerance
@@ -52,6 +52,12 @@ class CouplingLaplacian {
   ~CouplingLaplacian();
   CouplingLaplacian(const CouplingLaplacian&) = delete;
   CouplingLaplacian& operator=(const CouplingLaplacian&) = delete;
+  // The connected component [n] of each site in the coupling graph (edges c_ij > 0), numbered
+  // by their smallest site, and the number of components.
+  const std::vector<int32_t>& components() const;
+  int32_t component_count() const;
+  // rhs [n] minus its mean over each component: its part in the range of L.
+  std::vector<double> project(const std::vector<double>& rhs) const;
   // x [n] with L x = rhs [n] (rhs projected per coupling component first), by Jacobi-
   // preconditioned CG to relative residual `tolerance` or `max_iterations` (-1: enough for any
   // tolerance).
