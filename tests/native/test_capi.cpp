@@ -1,5 +1,5 @@
-// test_capi.cpp — the C ABI: status codes and messages for bad input, never a crash (issue 2,
-// acceptance 4), and the Hessian export.
+// test_capi.cpp — the C ABI: status codes and messages for bad input, never a crash, and the
+// Hessian export.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,4 +1,4 @@
-// test_rpd.cpp — the mathematics of the restricted power diagram (issue 2, acceptance 3).
+// test_rpd.cpp — the mathematics of the restricted power diagram.
 #include <gtest/gtest.h>
 
 #include <cmath>

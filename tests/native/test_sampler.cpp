@@ -1,4 +1,4 @@
-// test_sampler.cpp — weight solver, Lloyd/projection, sampler (issue 3, acceptance item 6).
+// test_sampler.cpp — weight solver, Lloyd/projection, sampler.
 #include <gtest/gtest.h>
 
 #include <algorithm>
