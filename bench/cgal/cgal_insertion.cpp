@@ -6,7 +6,7 @@
 //   usage: cgal_insertion POINTS.bin REPEATS   (POINTS.bin: n*3 float64, weights 0)
 // Prints one JSON object: median milliseconds of each variant over REPEATS (after a warm-up).
 #include <tbb/scalable_allocator.h>
-#define CGAL_ALLOCATOR(T) tbb::scalable_allocator<T>  // as the library does (native/src/buffer.h)
+#define CGAL_ALLOCATOR(T) tbb::scalable_allocator<T>  // as the library does (native/src/base/buffer.h)
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Regular_triangulation_3.h>
 #include <CGAL/Triangulation_vertex_base_with_info_3.h>

@@ -1,4 +1,4 @@
-// test_metrics.cpp — quality metrics (native/src/metrics.h) on constructed cases with known
+// test_metrics.cpp — quality metrics (native/src/metrics/metrics.h) on constructed cases with known
 // answers, and the exact nearest-neighbour search against brute force.
 #include <gtest/gtest.h>
 
