@@ -164,25 +164,28 @@ class ScatterJob:
         try:
             target = self.target
             base = target.name if target is not None else "%s_scatter" % src.name
-            mesh = instancing.new_point_mesh(base, r.positions, r.normals, r.groups,
+            surf = self.surface
+            mesh = instancing.new_point_mesh(base, surf.local_points(r.positions),
+                                             surf.local_normals(r.normals), r.groups,
                                              r.capacities, r.masses, r.weights, ids, foot)
             created.append(("meshes", mesh))
             t1 = time.perf_counter()
             ng = instancing.new_node_tree("CapacityScatter %s" % base, self.specs, self.display,
-                                          self.settings.seed)
+                                          self.settings.seed, surf.matrix)
             created.append(("node_groups", ng))
             t2 = time.perf_counter()
             if target is None:
                 obj = bpy.data.objects.new(base, mesh)
                 created.append(("objects", obj))
                 instancing.attach_modifier(obj, ng)
+                instancing.attach_to_source(obj, src)
                 self.collection.objects.link(obj)
             else:
                 obj = target
                 old_mesh = obj.data
                 old_ng = instancing.modifier_tree(obj)
                 obj.data = mesh
-                obj.matrix_world = ((1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, 0), (0, 0, 0, 1))
+                instancing.attach_to_source(obj, src)
                 instancing.attach_modifier(obj, ng)
                 if old_mesh is not None and old_mesh.users == 0:
                     bpy.data.meshes.remove(old_mesh)
@@ -207,8 +210,10 @@ class ScatterJob:
 
 def warm_start_from(result_obj, counts, surface, seed):
     """Initial samples for Re-scatter from a result object, adapted to new group counts."""
-    return adapt_warm_start(instancing.read_points(result_obj), counts, surface.vertices,
-                            surface.triangles, _density.triangle_masses(surface), seed)
+    pts = instancing.read_points(result_obj)
+    pts["positions"] = surface.frame_points(pts["local"])   # the sampler's frame
+    return adapt_warm_start(pts, counts, surface.vertices, surface.triangles,
+                            _density.triangle_masses(surface), seed)
 
 
 def _check_surface_object(obj):
@@ -253,8 +258,7 @@ def prepare(obj, *, depsgraph, counts_total, specs, settings, density, display="
         warm_start = warm_start_from(target, counts, surface, settings.seed)
         timings["warm_start"] = time.perf_counter() - t0
     if collection is None:
-        collection = (obj.users_collection[0] if obj.users_collection
-                      else bpy.context.scene.collection)
+        collection = instancing.visible_collection(obj, depsgraph.view_layer)
     return ScatterJob(source=obj, surface=surface, specs=specs, counts=counts,
                       settings=settings, density=density, display=display, collection=collection, target=target,
                       warm=warm_start, timings=timings)

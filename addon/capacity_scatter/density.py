@@ -1,9 +1,18 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""Reading the evaluated surface (world space) and its painted density into numpy arrays."""
+"""Reading the evaluated surface and its painted density into numpy arrays.
 
+The sampler works in the object's *frame*: world axes and world scale (so areas, capacities
+and spacings are true world quantities), with the origin at the object's origin (so a terrain
+far from the world origin keeps full float precision). The result is stored in the object's
+local space; SurfaceData converts between the three.
+"""
+
+import contextlib
+
+import bpy
 import numpy as np
 
-from .transform import world_positions
+from . import transform
 
 CHANNELS = ("VALUE", "R", "G", "B", "A")
 
@@ -13,9 +22,25 @@ class InputError(Exception):
 
 
 class SurfaceData:
-    """World-space triangle soup of the evaluated mesh plus per-vertex density (or None)."""
+    """Triangle soup of the evaluated mesh in the object's frame, plus per-vertex density (or
+    None). ``matrix`` is the object's 4x4 world matrix (float64); its linear part M maps local
+    to frame coordinates, its translation frame to world coordinates. Triangles are wound so
+    that their normals point to the mesh's outside also under a mirroring (det M < 0) matrix."""
 
-    __slots__ = ("vertices", "triangles", "density", "area", "n_vertices", "n_triangles")
+    __slots__ = ("vertices", "triangles", "density", "area", "n_vertices", "n_triangles",
+                 "matrix")
+
+    def frame_points(self, local):
+        """Frame coordinates of local-space points (n x 3)."""
+        return transform.frame_positions(local, self.matrix)
+
+    def local_points(self, frame):
+        """Local-space coordinates of frame points (n x 3)."""
+        return transform.local_positions(frame, self.matrix)
+
+    def local_normals(self, frame_normals):
+        """Unit local-space normals of frame normals (n x 3)."""
+        return transform.local_normals(frame_normals, self.matrix)
 
 
 def _vertex_group_weights(obj, mesh, name):
@@ -76,23 +101,47 @@ def shape_density(raw, exponent=1.0, invert=False):
     return d
 
 
-def read_surface(obj, depsgraph, source="NONE", name="", channel="VALUE", exponent=1.0,
-                 invert=False):
-    """Evaluated mesh of ``obj`` (modifiers applied) in world space, with density.
-
-    source: 'NONE', 'VERTEX_GROUP' or 'COLOR'. Raises InputError on bad input."""
-    if obj is None:
-        raise InputError("no object given")
-    if obj.type != "MESH":
-        raise InputError("object '%s' is a %s, not a mesh" % (obj.name, obj.type.lower()))
-    if source not in {"NONE", "VERTEX_GROUP", "COLOR"}:
-        raise InputError("unknown density source %r (use None, 'VERTEX_GROUP' or 'COLOR')"
-                         % (source,))
-    if channel not in CHANNELS:
-        raise InputError("unknown color channel %r (use one of %s)" % (channel, ", ".join(CHANNELS)))
-    if not exponent > 0.0:
-        raise InputError("density exponent must be > 0 (got %r)" % (exponent,))
+@contextlib.contextmanager
+def evaluated_object(obj, depsgraph):
+    """``obj`` evaluated with its modifiers, also when ``depsgraph`` skips it (hidden in the
+    viewport, in an excluded or hidden collection: then its evaluated copy would be the bare
+    base mesh). Such an object is pulled into the evaluation for the duration by a temporary
+    object whose Geometry Nodes modifier reads it (Object Info); that helper is removed again
+    on exit, so the file is left as it was."""
     obj_eval = obj.evaluated_get(depsgraph)
+    if obj_eval.is_evaluated:
+        yield obj_eval
+        return
+    ng = bpy.data.node_groups.new(".capacity_scatter_eval", "GeometryNodeTree")
+    mesh = bpy.data.meshes.new(".capacity_scatter_eval")
+    helper = bpy.data.objects.new(".capacity_scatter_eval", mesh)
+    try:
+        info = ng.nodes.new("GeometryNodeObjectInfo")
+        info.inputs["Object"].default_value = obj
+        helper.modifiers.new("eval", "NODES").node_group = ng
+        depsgraph.scene.collection.objects.link(helper)
+        depsgraph.update()
+        obj_eval = obj.evaluated_get(depsgraph)
+        if not obj_eval.is_evaluated:
+            raise InputError("object '%s' could not be evaluated with its modifiers" % obj.name)
+        yield obj_eval
+    finally:
+        bpy.data.objects.remove(helper)
+        bpy.data.meshes.remove(mesh)
+        bpy.data.node_groups.remove(ng)
+        depsgraph.update()
+
+
+def _check_invertible(obj, m):
+    """The result lives in the object's local space: its matrix must be invertible."""
+    sv = np.linalg.svd(m[:3, :3], compute_uv=False)
+    if not sv[-1] > 1e-9 * sv[0]:
+        raise InputError("object '%s' has a degenerate transform (a zero scale)" % obj.name)
+
+
+def _read_evaluated(obj, obj_eval, source, name, channel):
+    """Vertex coordinates (local, float32), loop-triangle indices, raw painted values (or
+    None) and the world matrix of an evaluated object."""
     mesh = obj_eval.to_mesh()
     try:
         if mesh is None or len(mesh.vertices) == 0:
@@ -117,16 +166,41 @@ def read_surface(obj, depsgraph, source="NONE", name="", channel="VALUE", expone
             raw = _color_attribute_values(obj, mesh, name, channel)
     finally:
         obj_eval.to_mesh_clear()
+    return co, tris, raw, obj_eval.matrix_world.copy()
 
-    v = world_positions(co.reshape(nv, 3), obj_eval.matrix_world)
-    if not np.all(np.isfinite(v)):
+
+def read_surface(obj, depsgraph, source="NONE", name="", channel="VALUE", exponent=1.0,
+                 invert=False):
+    """Evaluated mesh of ``obj`` (modifiers applied) in the object's frame, with density.
+
+    source: 'NONE', 'VERTEX_GROUP' or 'COLOR'. Raises InputError on bad input."""
+    if obj is None:
+        raise InputError("no object given")
+    if obj.type != "MESH":
+        raise InputError("object '%s' is a %s, not a mesh" % (obj.name, obj.type.lower()))
+    if source not in {"NONE", "VERTEX_GROUP", "COLOR"}:
+        raise InputError("unknown density source %r (use None, 'VERTEX_GROUP' or 'COLOR')"
+                         % (source,))
+    if channel not in CHANNELS:
+        raise InputError("unknown color channel %r (use one of %s)" % (channel, ", ".join(CHANNELS)))
+    if not exponent > 0.0:
+        raise InputError("density exponent must be > 0 (got %r)" % (exponent,))
+    with evaluated_object(obj, depsgraph) as obj_eval:
+        co, tris, raw, matrix = _read_evaluated(obj, obj_eval, source, name, channel)
+    nv, nt = len(co) // 3, len(tris) // 3
+    m = np.array(matrix, dtype=np.float64)
+    v = transform.frame_positions(co.reshape(nv, 3), m)
+    if not np.all(np.isfinite(v)) or not np.all(np.isfinite(m)):
         raise InputError("object '%s' has non-finite vertex coordinates" % obj.name)
     t = tris.reshape(nt, 3)
+    if np.linalg.det(m[:3, :3]) < 0.0:
+        t = t[:, [0, 2, 1]]   # a mirroring matrix reverses the winding, hence the normals
     a, b, c = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
     tri_area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
     area = float(tri_area.sum())
     if not area > 0.0:
         raise InputError("object '%s' has zero surface area" % obj.name)
+    _check_invertible(obj, m)
     density = None
     if raw is not None:
         density = shape_density(raw, exponent, invert)
@@ -142,6 +216,7 @@ def read_surface(obj, depsgraph, source="NONE", name="", channel="VALUE", expone
     s.area = area
     s.n_vertices = nv
     s.n_triangles = nt
+    s.matrix = m
     return s
 
 

@@ -2,8 +2,14 @@
 """The result: a point-cloud mesh object (one vertex per sample, with attributes) and the
 Geometry Nodes modifier that instances each capacity group's object or collection on it.
 
+The point object is a child of the surface object (identity parent inverse): its vertices are
+in the surface's local space, so the result follows the surface when it moves and keeps full
+float precision far from the world origin. The node tree undoes the parent's scale, shear and
+mirroring on the instances (see frame_compensation), so instances keep their own shape.
+
 Point attributes (POINT domain):
-  sample_normal FLOAT_VECTOR  unit surface normal (3.4 reserves the name "normal")
+  sample_normal FLOAT_VECTOR  unit outward surface normal, local space (a local normal n is
+                              the world normal M^-T n; 3.4 reserves the name "normal")
   group         INT           capacity group index
   capacity      FLOAT         target capacity t_i (density-weighted world area, "mass")
   mass          FLOAT         achieved cell mass m_i
@@ -42,7 +48,7 @@ def _set_attr(mesh, name, data_type, values, prop):
 
 def new_point_mesh(name, positions, normals, groups, capacities, masses, weights, ids,
                    footprint):
-    """A vertex-only mesh holding the samples (world-space positions)."""
+    """A vertex-only mesh holding the samples (positions and normals in local space)."""
     n = len(positions)
     mesh = bpy.data.meshes.new(name)
     try:
@@ -65,13 +71,22 @@ def new_point_mesh(name, positions, normals, groups, capacities, masses, weights
     return mesh
 
 
+def world_matrix(obj):
+    """obj's world matrix from its parent's, current also before the next depsgraph update."""
+    if obj.parent is None:
+        return obj.matrix_world.copy()
+    return world_matrix(obj.parent) @ obj.matrix_parent_inverse @ obj.matrix_basis
+
+
 def read_points(obj):
-    """World-space positions and attributes of a result object (for warm starts and tests)."""
+    """Positions ("local": the stored local-space coordinates; "positions": world space, in
+    float64) and attributes of a result object (for warm starts and tests)."""
     mesh = obj.data
     n = len(mesh.vertices)
     co = np.empty(n * 3, np.float32)
     mesh.vertices.foreach_get("co", co)
-    out = {"positions": world_positions(co.reshape(n, 3), obj.matrix_world)}
+    local = co.reshape(n, 3).astype(np.float64)
+    out = {"local": local, "positions": world_positions(local, world_matrix(obj))}
     for name in ATTRIBUTES:
         attr = mesh.attributes.get(name)
         if attr is None or attr.domain != "POINT":
@@ -143,8 +158,78 @@ class _Builder:
         return _sock(n.outputs, "Value")
 
 
-def _rotation(b, g, k, seed, y):
-    """Output socket of the rotation for group k (aligned to the normal, spun about it)."""
+def frame_compensation(matrix):
+    """How the node tree undoes the point object's own linear transform M (3x3) on instances.
+
+    With M = U diag(sigma) V^T (U, V rotations; sigma carries the sign of det M), an instance
+    whose local transform is V diag(1/sigma) Q s ends up in the world as U Q s: a rotation and
+    the instance's own scale, not stretched, sheared or mirrored by M. Q aligns Z to the
+    direction diag(1/sigma) V^T n of a local normal n, which U maps to the world normal M^-T n.
+    Returns None when M is (close to) the identity, else (V as an XYZ Euler, sigma); a rotation
+    times a uniform scale gives V = I."""
+    m = np.asarray(matrix, np.float64)[:3, :3]
+    scale = abs(np.linalg.det(m)) ** (1.0 / 3.0)
+    if np.allclose(m.T @ m, scale * scale * np.eye(3), rtol=0.0, atol=1e-6 * scale * scale) \
+            and np.linalg.det(m) > 0.0:
+        if abs(scale - 1.0) < 1e-6:
+            return None
+        return (0.0, 0.0, 0.0), np.full(3, scale)
+    u, sigma, vt = np.linalg.svd(m)
+    v = vt.T
+    if np.linalg.det(u) < 0.0:
+        u[:, 2] *= -1.0
+        sigma[2] *= -1.0
+    if np.linalg.det(v) < 0.0:
+        v[:, 2] *= -1.0
+        sigma[2] *= -1.0
+    from mathutils import Matrix
+    euler = Matrix([tuple(r) for r in v]).to_euler("XYZ")
+    return tuple(euler), sigma
+
+
+def _up_vector(b, frame, y):
+    """Output socket of the direction the instances' Z axis is aligned to (see
+    frame_compensation): the stored normal, or diag(1/sigma) V^T times it."""
+    up = b.named("sample_normal", "FLOAT_VECTOR", -1150, y + 120)
+    if frame is None:
+        return up
+    euler, sigma = frame
+    if any(euler):
+        rot = b.node("ShaderNodeVectorRotate", -1000, y + 120, rotation_type="EULER_XYZ",
+                     invert=True)
+        b.link(up, _sock(rot.inputs, "Vector"))
+        _sock(rot.inputs, "Rotation").default_value = euler
+        up = _sock(rot.outputs, "Vector")
+    mul = b.node("ShaderNodeVectorMath", -850, y + 120, operation="MULTIPLY")
+    b.link(up, mul.inputs[0])
+    mul.inputs[1].default_value = tuple(1.0 / sigma)
+    return mul.outputs[0]
+
+
+def _compensate(b, frame, instances, y):
+    """Apply V diag(1/sigma) to each instance about its own position (object space)."""
+    if frame is None:
+        return instances
+    euler, sigma = frame
+    pos = _sock(b.node("GeometryNodeInputPosition", 150, y - 250).outputs, "Position")
+    sc = b.node("GeometryNodeScaleInstances", 250, y)
+    b.link(instances, _sock(sc.inputs, "Instances"))
+    _sock(sc.inputs, "Scale").default_value = tuple(1.0 / sigma)
+    b.link(pos, _sock(sc.inputs, "Center"))
+    _sock(sc.inputs, "Local Space").default_value = False
+    out = _sock(sc.outputs, "Instances")
+    if any(euler):
+        rot = b.node("GeometryNodeRotateInstances", 350, y)
+        b.link(out, _sock(rot.inputs, "Instances"))
+        _sock(rot.inputs, "Rotation").default_value = euler
+        b.link(pos, _sock(rot.inputs, "Pivot Point"))
+        _sock(rot.inputs, "Local Space").default_value = False
+        out = _sock(rot.outputs, "Instances")
+    return out
+
+
+def _rotation(b, g, k, seed, y, up):
+    """Output socket of the rotation for group k (aligned to ``up``, spun about it)."""
     spin = max(0.0, min(1.0, g.random_spin)) * 2.0 * math.pi
     use_rotation_type = versions.has_rotation_sockets()
     rot = None
@@ -152,7 +237,7 @@ def _rotation(b, g, k, seed, y):
         idname = ("FunctionNodeAlignRotationToVector" if use_rotation_type
                   else "FunctionNodeAlignEulerToVector")
         n = b.node(idname, -600, y + 120, axis="Z")
-        b.link(b.named("sample_normal", "FLOAT_VECTOR", -850, y + 120), _sock(n.inputs, "Vector"))
+        b.link(up, _sock(n.inputs, "Vector"))
         rot = _sock(n.outputs, "Rotation")
     if spin > 0.0:
         angle = b.random("FLOAT", 0.0, spin, seed + 7919 * k + 1, -600, y - 60)
@@ -174,8 +259,9 @@ def _rotation(b, g, k, seed, y):
     return rot
 
 
-def build_node_tree(ng, groups, display="FULL", seed=0):
-    """(Re)build the instancing node tree for a list of scatter_spec.GroupSpec."""
+def build_node_tree(ng, groups, display="FULL", seed=0, matrix=None):
+    """(Re)build the instancing node tree for a list of scatter_spec.GroupSpec, for a point
+    object whose world matrix is ``matrix`` (None: the identity)."""
     if display not in DISPLAY_MODES:
         raise ValueError("display must be one of %s" % (DISPLAY_MODES,))
     ng.nodes.clear()
@@ -185,6 +271,7 @@ def build_node_tree(ng, groups, display="FULL", seed=0):
     points = gin.outputs[0]
     viewport_bounds = display == "BOUNDS"
     join = b.node("GeometryNodeJoinGeometry", 450, 0)
+    frame = frame_compensation(matrix) if matrix is not None else None
     n_inst = 0
     for k, g in enumerate(groups):
         if g.instance is None:
@@ -231,7 +318,7 @@ def build_node_tree(ng, groups, display="FULL", seed=0):
             _sock(iop.inputs, "Pick Instance").default_value = True
             b.link(b.random("INT", 0, 1 << 30, seed + 7919 * k + 2, -250, y - 200),
                    _sock(iop.inputs, "Instance Index"))
-        rot = _rotation(b, g, k, seed, y)
+        rot = _rotation(b, g, k, seed, y, _up_vector(b, frame, y) if g.align_to_normal else None)
         if rot is not None:
             b.link(rot, _sock(iop.inputs, "Rotation"))
         lo, hi = min(g.scale_min, g.scale_max), max(g.scale_min, g.scale_max)
@@ -250,7 +337,7 @@ def build_node_tree(ng, groups, display="FULL", seed=0):
             b.link(scale, _sock(iop.inputs, "Scale"))
         else:
             _sock(iop.inputs, "Scale").default_value = (lo, lo, lo)
-        b.link(_sock(iop.outputs, "Instances"), join.inputs[0])
+        b.link(_compensate(b, frame, _sock(iop.outputs, "Instances"), y), join.inputs[0])
     result = join.outputs[0] if n_inst else points
     if display == "POINTS" and n_inst:
         isv = b.node("GeometryNodeIsViewport", 450, 200)
@@ -263,11 +350,11 @@ def build_node_tree(ng, groups, display="FULL", seed=0):
     return ng
 
 
-def new_node_tree(name, groups, display="FULL", seed=0):
+def new_node_tree(name, groups, display="FULL", seed=0, matrix=None):
     ng = bpy.data.node_groups.new(name, "GeometryNodeTree")
     try:
         _new_interface(ng)
-        build_node_tree(ng, groups, display, seed)
+        build_node_tree(ng, groups, display, seed, matrix)
     except Exception:
         bpy.data.node_groups.remove(ng)
         raise
@@ -280,6 +367,32 @@ def attach_modifier(obj, ng):
         mod = obj.modifiers.new(MODIFIER_NAME, "NODES")
     mod.node_group = ng
     return mod
+
+
+def attach_to_source(obj, source):
+    """Make the point object a child of its surface object with no offset, so its local space
+    is the surface's local space."""
+    obj.parent = source
+    obj.matrix_parent_inverse.identity()
+    obj.matrix_basis.identity()
+
+
+def visible_collection(obj, view_layer):
+    """Where a new result of ``obj`` goes: the first of obj's collections that the view layer
+    shows (not excluded, not hidden, nor any parent of it), else the scene's own collection."""
+    for coll in obj.users_collection:
+        if _visible_path(view_layer.layer_collection, coll):
+            return coll
+    return view_layer.layer_collection.collection
+
+
+def _visible_path(layer, collection):
+    """True when ``collection`` is reached from ``layer`` through shown layer collections."""
+    if layer.exclude or layer.hide_viewport or layer.collection.hide_viewport:
+        return False
+    if layer.collection == collection:
+        return True
+    return any(_visible_path(child, collection) for child in layer.children)
 
 
 def modifier_tree(obj):

@@ -45,7 +45,8 @@ def _refresh_instancing(self, context):
         return
     groups = [group_spec(g) for g in settings.groups]
     try:
-        instancing.build_node_tree(ng, groups, settings.display, settings.seed)
+        instancing.build_node_tree(ng, groups, settings.display, settings.seed,
+                                   instancing.world_matrix(result))
     except (KeyError, ValueError, RuntimeError) as ex:
         print("Capacity Scatter: could not rebuild the node tree:", ex)
 

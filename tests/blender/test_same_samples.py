@@ -1,8 +1,9 @@
 """The same mesh, counts and seed give the same samples, byte for byte, in this Blender as in the
 CLI (`capscatter sample`), with the library bundled in the add-on loaded next to this Blender's
 own libraries (bpy ships its own TBB). tests/blender/run.sh runs this in every Blender of the
-matrix, so all of them give the CLI's bytes. The world transform is part of it: the surface
-the add-on hands the sampler is checked against the transform computed here in plain Python."""
+matrix, so all of them give the CLI's bytes. The transform is part of it: the surface the
+add-on hands the sampler (in the object's frame: world axes and scale, origin at the object's
+origin) is checked against the transform computed here in plain Python."""
 
 import os
 import struct
@@ -60,13 +61,13 @@ def _terrain():
     return obj
 
 
-def _world_in_python(obj):
-    """Every coordinate as ((m0 x + m1 y) + m2 z) + m3 with Python floats (IEEE doubles)."""
+def _frame_in_python(obj):
+    """Every coordinate as (m0 x + m1 y) + m2 z with Python floats (IEEE doubles)."""
     m = [[float(e) for e in row] for row in obj.matrix_world]
     out = []
     for v in obj.data.vertices:
         x, y, z = (float(c) for c in v.co)
-        out.append([((m[i][0] * x + m[i][1] * y) + m[i][2] * z) + m[i][3] for i in range(3)])
+        out.append([(m[i][0] * x + m[i][1] * y) + m[i][2] * z for i in range(3)])
     return np.array(out)
 
 
@@ -82,7 +83,7 @@ def test_same_samples_as_the_cli(tmp_path, monkeypatch):
 
     monkeypatch.setattr(cs.native, "sample", spy)
     pts = cs.scatter(obj, count=COUNT, seed=SEED, tolerance=TOL)
-    assert seen["vertices"].tobytes() == _world_in_python(obj).tobytes()
+    assert seen["vertices"].tobytes() == _frame_in_python(obj).tobytes()
 
     mesh_path = tmp_path / "terrain.off"
     with open(mesh_path, "w") as f:
@@ -99,7 +100,8 @@ def test_same_samples_as_the_cli(tmp_path, monkeypatch):
     cli_positions = np.stack([cli["x"], cli["y"], cli["z"]], axis=1)
     assert seen["result"].positions.tobytes() == cli_positions.tobytes()
     assert seen["result"].weights.tobytes() == cli["weight"].tobytes()
-    # The point object holds those positions (as float32).
+    # The point object holds those positions in the object's local space (as float32).
     co = np.empty(COUNT * 3, np.float32)
     pts.data.vertices.foreach_get("co", co)
-    assert co.tobytes() == cli_positions.astype(np.float32).tobytes()
+    local = cs.transform.local_positions(cli_positions, obj.matrix_world)
+    assert co.tobytes() == local.astype(np.float32).tobytes()

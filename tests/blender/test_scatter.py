@@ -89,9 +89,12 @@ def test_samples_on_evaluated_surface_in_world_space():
                                 [tuple(p.vertices) for p in plane.data.polygons])
     flat_dist = np.array([flat.find_nearest(p)[3] for p in d["positions"]])
     assert flat_dist.max() > 0.03 * diag
-    # Normals are unit and agree with the evaluated surface normal (up to orientation).
+    # Normals are unit (local space) and, mapped to world space by M^-T, agree with the
+    # evaluated surface normal (up to orientation).
     n = d["sample_normal"]
     assert np.allclose(np.linalg.norm(n, axis=1), 1.0, atol=1e-3)
+    n = n @ np.linalg.inv(np.array(plane.matrix_world)[:3, :3])
+    n /= np.linalg.norm(n, axis=1)[:, None]
     face_n = np.array([bvh.find_nearest(p)[1] for p in d["positions"]])
     assert np.median(np.abs(np.sum(face_n * n, axis=1))) > 0.98
 
