@@ -15,7 +15,7 @@ import bpy
 import numpy as np
 
 from . import density as _density
-from . import instancing
+from . import instancing, result_info
 from . import native
 from .parameters import SamplerSettings, ScatterCancelled, ScatterError  # noqa: F401
 from .scatter_spec import (GroupSpec, adapt_warm_start, density_spec, footprints,  # noqa: F401
@@ -362,4 +362,5 @@ def scatter(obj, count=None, density=None, groups=None, seed=0, *, density_chann
     job.run(progress)
     result_obj = job.apply()
     store_settings(obj, result_obj, job)
+    result_info.mark_current(obj)
     return result_obj

@@ -6,7 +6,7 @@ import threading
 import bpy
 from bpy.props import BoolProperty, EnumProperty
 
-from . import api, instancing
+from . import api, instancing, result_info
 from .properties import group_spec
 
 
@@ -58,6 +58,7 @@ def finish_job(job):
     st = job.source.capacity_scatter
     st.result = obj
     obj.capacity_scatter.source = job.source
+    result_info.mark_current(job.source)
     return obj
 
 

@@ -1,73 +1,107 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""View3D > Sidebar > Scatter."""
+"""View3D > Sidebar > Scatter: the surface's settings, its capacity groups, quality, and the
+result. Laid out as Blender's own panels (property split, short labels, sub-panels) so that
+nothing is cut at the default sidebar width."""
 
 import bpy
 
-from . import native
+from . import native, result_info
 from .operators import surface_object
 
 
-class CAPSCATTER_PT_scatter(bpy.types.Panel):
+class _ScatterPanel:
+    """What every panel of the tab shares: where it lives, when it shows, its layout."""
+
     bl_space_type = "VIEW_3D"
     bl_region_type = "UI"
     bl_category = "Scatter"
-    bl_label = "Capacity Scatter"
 
     @classmethod
     def poll(cls, context):
         return surface_object(context) is not None
 
-    def draw(self, context):
+    def split_layout(self):
         layout = self.layout
         layout.use_property_split = True
         layout.use_property_decorate = False
+        return layout
+
+
+def _value_row(layout, label, text, icon="NONE"):
+    """A read-only value aligned like a property-split row (label right-aligned on the left)."""
+    split = layout.split(factor=0.4)
+    left = split.row()
+    left.alignment = "RIGHT"
+    left.label(text=label)
+    split.label(text=text, icon=icon)
+
+
+def _units(context, value, category):
+    """A length or area in the scene's units."""
+    us = context.scene.unit_settings
+    return bpy.utils.units.to_string(us.system, category,
+                                     value * us.scale_length ** (2 if category == "AREA" else 1),
+                                     precision=3)
+
+
+class CAPSCATTER_PT_scatter(_ScatterPanel, bpy.types.Panel):
+    bl_label = "Capacity Scatter"
+
+    def draw(self, context):
+        layout = self.split_layout()
         err = native.load_error()
         if err:
             box = layout.box()
             box.alert = True
             box.label(text="Native library unavailable", icon="ERROR")
             col = box.column(align=True)
-            for line in _wrap(err, 48):
+            for line in _wrap(err, 24):
                 col.label(text=line)
         obj = surface_object(context)
         st = obj.capacity_scatter
         if context.object is not obj:
             layout.label(text="Result of %s" % obj.name, icon="INFO")
-
         col = layout.column()
         col.prop(st, "count_mode")
-        sub = col.row()
-        sub.active = st.count_mode == "TOTAL"
-        sub.prop(st, "count")
+        if st.count_mode == "TOTAL":
+            col.prop(st, "count")
+        else:
+            counts = result_info.group_counts(st)
+            _value_row(col, "Count", "%d in all" % sum(counts) if counts else "no groups")
+        col.prop(st, "seed")
 
+
+class CAPSCATTER_PT_density(_ScatterPanel, bpy.types.Panel):
+    bl_label = "Density"
+    bl_parent_id = "CAPSCATTER_PT_scatter"
+
+    def draw(self, context):
+        layout = self.split_layout()
+        obj = surface_object(context)
+        st = obj.capacity_scatter
         col = layout.column()
-        col.prop(st, "density_source")
+        col.prop(st, "density_source", text="Source")
         if st.density_source == "VERTEX_GROUP":
             col.prop_search(st, "density_vertex_group", obj, "vertex_groups", text="Group")
         elif st.density_source == "COLOR":
-            attrs = getattr(obj.data, "color_attributes", None)
-            if attrs is not None:
-                col.prop_search(st, "density_color", obj.data, "color_attributes", text="Color")
+            if getattr(obj.data, "color_attributes", None) is not None:
+                col.prop_search(st, "density_color", obj.data, "color_attributes",
+                                text="Color")
             else:
-                col.prop(st, "density_color")
+                col.prop(st, "density_color", text="Color")
             col.prop(st, "density_channel")
         if st.density_source != "NONE":
             col.prop(st, "density_exponent")
             col.prop(st, "density_invert")
-        col.prop(st, "seed")
 
 
-class CAPSCATTER_PT_groups(bpy.types.Panel):
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Scatter"
-    bl_label = "Capacity Groups"
+class CAPSCATTER_PT_groups(_ScatterPanel, bpy.types.Panel):
+    bl_label = "Groups"
     bl_parent_id = "CAPSCATTER_PT_scatter"
 
     def draw(self, context):
         layout = self.layout
-        obj = surface_object(context)
-        st = obj.capacity_scatter
+        st = surface_object(context).capacity_scatter
         row = layout.row()
         row.template_list("CAPSCATTER_UL_groups", "", st, "groups", st, "active_group_index",
                           rows=3)
@@ -77,52 +111,64 @@ class CAPSCATTER_PT_groups(bpy.types.Panel):
         col.separator()
         col.operator("capacity_scatter.group_move", icon="TRIA_UP", text="").direction = "UP"
         col.operator("capacity_scatter.group_move", icon="TRIA_DOWN", text="").direction = "DOWN"
-        if 0 <= st.active_group_index < len(st.groups):
-            g = st.groups[st.active_group_index]
-            layout.use_property_split = True
-            layout.use_property_decorate = False
-            col = layout.column()
-            col.prop(g, "instance_type")
-            if g.instance_type == "COLLECTION":
-                col.prop(g, "instance_collection")
-            else:
-                col.prop(g, "instance_object")
-            if st.count_mode == "PER_GROUP":
-                col.prop(g, "count")
-            else:
-                col.prop(g, "share")
-            col.prop(g, "capacity")
-            col.prop(g, "align_to_normal")
-            col.prop(g, "random_spin")
-            sub = col.column(align=True)
-            sub.prop(g, "scale_min", text="Scale Min")
-            sub.prop(g, "scale_max", text="Max")
-            col.prop(g, "scale_to_footprint")
+        k = st.active_group_index
+        if not 0 <= k < len(st.groups):
+            return
+        g = st.groups[k]
+        layout = self.split_layout()
+        col = layout.column()
+        col.prop(g, "instance_type")
+        if g.instance_type == "COLLECTION":
+            col.prop(g, "instance_collection", text="Collection")
+        else:
+            col.prop(g, "instance_object", text="Object")
+        col.prop(g, "count" if st.count_mode == "PER_GROUP" else "share")
+        col.prop(g, "capacity")
+        each = result_info.per_instance(st, result_info.total_mass(st.result), k)
+        if each is not None:
+            _value_row(col, "Area", _units(context, each[0], "AREA"))
+            _value_row(col, "Spacing", _units(context, each[1], "LENGTH"))
 
 
-class CAPSCATTER_PT_quality(bpy.types.Panel):
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Scatter"
+class CAPSCATTER_PT_placement(_ScatterPanel, bpy.types.Panel):
+    bl_label = "Placement"
+    bl_parent_id = "CAPSCATTER_PT_groups"
+
+    @classmethod
+    def poll(cls, context):
+        obj = surface_object(context)
+        return obj is not None and 0 <= obj.capacity_scatter.active_group_index < \
+            len(obj.capacity_scatter.groups)
+
+    def draw(self, context):
+        layout = self.split_layout()
+        st = surface_object(context).capacity_scatter
+        g = st.groups[st.active_group_index]
+        col = layout.column(heading="Align")
+        col.prop(g, "align_to_normal", text="Normal")
+        col.prop(g, "random_spin", text="Spin")
+        col = layout.column(align=True)
+        col.prop(g, "scale_min", text="Scale Min")
+        col.prop(g, "scale_max", text="Max")
+        col = layout.column(heading="Scale")
+        col.prop(g, "scale_to_footprint", text="Footprint")
+
+
+class CAPSCATTER_PT_quality(_ScatterPanel, bpy.types.Panel):
     bl_label = "Quality"
     bl_parent_id = "CAPSCATTER_PT_scatter"
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
-        layout = self.layout
-        layout.use_property_split = True
-        layout.use_property_decorate = False
+        layout = self.split_layout()
         st = surface_object(context).capacity_scatter
         col = layout.column()
         col.prop(st, "tolerance")
         col.prop(st, "max_rounds")
-        col.prop(st, "randomness")
+        col.prop(st, "randomness", text="Randomness")
 
 
-class CAPSCATTER_PT_run(bpy.types.Panel):
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Scatter"
+class CAPSCATTER_PT_run(_ScatterPanel, bpy.types.Panel):
     bl_label = "Run"
     bl_parent_id = "CAPSCATTER_PT_scatter"
     bl_options = {"HIDE_HEADER"}
@@ -138,18 +184,25 @@ class CAPSCATTER_PT_run(bpy.types.Panel):
         row.operator("capacity_scatter.scatter", text="Scatter", icon="PARTICLES").warm = False
         sub = row.row(align=True)
         sub.enabled = st.result is not None
-        sub.operator("capacity_scatter.scatter", text="Re-scatter", icon="FILE_REFRESH").warm = True
+        sub.operator("capacity_scatter.scatter", text="Re-scatter",
+                     icon="FILE_REFRESH").warm = True
         row = col.row(align=True)
         row.operator("capacity_scatter.clear", icon="TRASH")
         row.operator("capacity_scatter.make_real", icon="OUTLINER_OB_GROUP_INSTANCE")
-        if st.result is not None:
-            layout.prop(st, "display", expand=True)
-            layout.label(text="%s: %d samples" % (st.result.name, len(st.result.data.vertices)),
-                         icon="POINTCLOUD_DATA")
+        if st.result is None:
+            return
+        if result_info.is_out_of_date(obj):
+            layout.box().label(text="Out of date", icon="ERROR")
+        layout = self.split_layout()
+        layout.prop(st, "display", text="Display")
+        _value_row(layout, "Result", "%d samples" % len(st.result.data.vertices))
 
 
 def _wrap(text, width):
-    words, lines, line = text.split(), [], ""
+    """Lines of at most ``width`` characters (longer words, such as paths, are broken)."""
+    words, lines, line = [], [], ""
+    for w in text.split():
+        words += [w[i:i + width] for i in range(0, len(w), width)]
     for w in words:
         if line and len(line) + 1 + len(w) > width:
             lines.append(line)
@@ -161,6 +214,7 @@ def _wrap(text, width):
     return lines
 
 
-classes = (CAPSCATTER_PT_scatter, CAPSCATTER_PT_groups, CAPSCATTER_PT_quality, CAPSCATTER_PT_run)
+classes = (CAPSCATTER_PT_scatter, CAPSCATTER_PT_density, CAPSCATTER_PT_groups,
+           CAPSCATTER_PT_placement, CAPSCATTER_PT_quality, CAPSCATTER_PT_run)
 
 register, unregister = bpy.utils.register_classes_factory(classes)

@@ -1,29 +1,33 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""UIList of capacity groups."""
+"""UIList of capacity groups: each row names the group and says, as text that fits a narrow
+sidebar, how many samples it gets (its count, or what its share of the total comes to) and
+its relative capacity. The values are edited below the list."""
 
 import bpy
+
+from . import result_info
 
 
 class CAPSCATTER_UL_groups(bpy.types.UIList):
     def draw_item(self, context, layout, data, item, icon, active_data, active_propname,
                   index):
-        settings = data
-        if self.layout_type in {"DEFAULT", "COMPACT"}:
-            row = layout.row(align=True)
-            inst_icon = "OUTLINER_COLLECTION" if item.instance_type == "COLLECTION" else "OBJECT_DATA"
-            missing = (item.instance_collection if item.instance_type == "COLLECTION"
-                       else item.instance_object) is None
-            row.prop(item, "name", text="", emboss=False, icon="ERROR" if missing else inst_icon)
-            sub = row.row(align=True)
-            sub.scale_x = 0.6
-            if settings.count_mode == "PER_GROUP":
-                sub.prop(item, "count", text="")
-            else:
-                sub.prop(item, "share", text="")
-            sub.prop(item, "capacity", text="")
-        else:
+        if self.layout_type not in {"DEFAULT", "COMPACT"}:
             layout.alignment = "CENTER"
             layout.label(text=item.name)
+            return
+        instance = (item.instance_collection if item.instance_type == "COLLECTION"
+                    else item.instance_object)
+        if instance is None:
+            item_icon = "ERROR"
+        else:
+            item_icon = ("OUTLINER_COLLECTION" if item.instance_type == "COLLECTION"
+                         else "OBJECT_DATA")
+        split = layout.split(factor=0.6)
+        split.prop(item, "name", text="", emboss=False, icon=item_icon)
+        counts = result_info.group_counts(data)
+        row = split.row()
+        row.alignment = "RIGHT"
+        row.label(text="%s \u00d7%.3g" % (counts[index] if counts else "?", item.capacity))
 
 
 classes = (CAPSCATTER_UL_groups,)

@@ -1,0 +1,86 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+"""What the panel says about a surface's result: whether it still matches the settings, and
+the area and spacing the settings give each instance.
+
+A scatter records the sampling inputs it used on its result object (an ID property, so it is
+saved with the file). The instancing settings are not part of it: changing them rebuilds the
+node tree at once and never makes the result stale."""
+
+import math
+
+import numpy as np
+
+RECORD_KEY = "capacity_scatter_inputs"
+
+
+def inputs_signature(st):
+    """The settings that decide where the samples go, as one string (counts as resolved, so
+    a total split by shares and the same counts per group are the same input)."""
+    counts = group_counts(st)
+    groups = tuple((n, g.capacity) for n, g in zip(counts or (), st.groups))
+    density = st.density_source
+    if density == "VERTEX_GROUP":
+        density = (density, st.density_vertex_group)
+    elif density == "COLOR":
+        density = (density, st.density_color, st.density_channel)
+    if st.density_source != "NONE":
+        density = (density, st.density_exponent, st.density_invert)
+    return repr((groups, density, st.seed, st.tolerance, st.max_rounds, st.randomness))
+
+
+def mark_current(source):
+    """Record on the source's result that it was made from the current settings."""
+    st = source.capacity_scatter
+    if st.result is not None:
+        st.result[RECORD_KEY] = inputs_signature(st)
+
+
+def is_out_of_date(source):
+    """True when a sampling setting changed since the result was made (False when the result
+    carries no record, as results made before the record existed)."""
+    st = source.capacity_scatter
+    if st.result is None:
+        return False
+    recorded = st.result.get(RECORD_KEY)
+    return recorded is not None and recorded != inputs_signature(st)
+
+
+def group_counts(st):
+    """Samples per group the settings ask for (shares split the total as a scatter would), or
+    None when they do not resolve (no groups, shares all 0)."""
+    from .api import split_by_share
+    if len(st.groups) == 0:
+        return None
+    if st.count_mode == "PER_GROUP":
+        return [g.count for g in st.groups]
+    shares = [g.share for g in st.groups]
+    if not sum(shares) > 0.0:
+        return None
+    return split_by_share(st.count, shares)
+
+
+def total_mass(result):
+    """The density-weighted world area the result's samples share (the sum of their target
+    capacities), or None."""
+    attr = result.data.attributes.get("capacity") if result is not None else None
+    if attr is None or attr.domain != "POINT" or len(attr.data) == 0:
+        return None
+    buf = np.empty(len(attr.data), np.float32)
+    attr.data.foreach_get("value", buf)
+    return float(buf.astype(np.float64).sum())
+
+
+def per_instance(st, mass, k):
+    """(area, spacing) of one instance of group k for the current counts and capacities, on a
+    surface of density-weighted area ``mass``: area = mass * c_k / sum_j n_j c_j, and spacing
+    the distance between neighbours of a hexagonal packing of cells of that area,
+    sqrt(2 area / sqrt 3). Where the density is below 1 cells grow by 1 / density. None when
+    the counts do not resolve."""
+    counts = group_counts(st)
+    if counts is None or mass is None:
+        return None
+    weight = sum(n * g.capacity for n, g in zip(counts, st.groups))
+    if not weight > 0.0:
+        return None
+    area = mass * st.groups[k].capacity / weight
+    return area, math.sqrt(2.0 * area / math.sqrt(3.0))
