@@ -63,7 +63,7 @@ def build_scene():
         rocks.append(rock)
     cs.scatter(terrain, count=600,
                groups=[dict(name="Pebbles", instance=rocks[0], share=3.0, capacity=1.0),
-                       dict(name="Boulders", instance=rocks[1], share=1.0, capacity=4.0)],
+                       dict(name="Rocks", instance=rocks[1], share=1.0, capacity=4.0)],
                seed=1, tolerance=1e-3)
     st = terrain.capacity_scatter
     st.count_mode = "TOTAL"

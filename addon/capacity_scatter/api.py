@@ -229,6 +229,33 @@ def _check_surface_object(obj):
         raise ScatterError("object '%s' is a %s, not a mesh" % (obj.name, obj.type.lower()))
 
 
+def _result_collection(obj, depsgraph, collection):
+    """Where a new result goes: ``collection`` (it must be in the scene, else the result would
+    not show), by default the first of obj's collections the view layer shows."""
+    if collection is None:
+        return instancing.visible_collection(obj, depsgraph.view_layer)
+    if not isinstance(collection, bpy.types.Collection):
+        raise ScatterError("collection must be a bpy.types.Collection, not %s"
+                           % type(collection).__name__)
+    if not instancing.in_scene(collection, depsgraph.scene):
+        raise ScatterError("collection '%s' is not in the scene '%s': the result would not show"
+                           % (collection.name, depsgraph.scene.name))
+    return collection
+
+
+def current_result(obj, scene):
+    """obj's result object, when it still exists in ``scene`` and belongs to obj (else None:
+    a new result is made)."""
+    try:
+        res = obj.capacity_scatter.result
+    except (AttributeError, ReferenceError):
+        return None   # not an object with settings: prepare says what is wrong
+    if res is None or res.name not in scene.objects or scene.objects[res.name] != res:
+        return None
+    src = getattr(res, "capacity_scatter", None)
+    return res if src is not None and src.source == obj else None
+
+
 def prepare(obj, *, depsgraph, counts_total, specs, settings, density, display="FULL",
             target=None, warm=False, collection=None):
     """Validate everything and read the surface into a ScatterJob. ``settings`` is a
@@ -237,9 +264,12 @@ def prepare(obj, *, depsgraph, counts_total, specs, settings, density, display="
     if display not in instancing.DISPLAY_MODES:
         raise ScatterError("display must be one of %s" % ", ".join(instancing.DISPLAY_MODES))
     counts = resolve_counts(counts_total, specs)
-    for s in specs:
-        if s.instance is not None and s.instance == obj:
-            raise ScatterError("group '%s' instances the surface object itself" % s.name)
+    collection = _result_collection(obj, depsgraph, collection)
+    for k, s in enumerate(specs):
+        problem = s.instance is not None and instancing.instance_problem(
+            s.instance, obj, collection, target)
+        if problem:
+            raise ScatterError("group %d ('%s'): %s" % (k, s.name, problem))
     if warm and target is None:
         raise ScatterError("nothing to re-scatter: the object has no scatter result yet")
     if native.load() is None:
@@ -257,8 +287,6 @@ def prepare(obj, *, depsgraph, counts_total, specs, settings, density, display="
         t0 = time.perf_counter()
         warm_start = warm_start_from(target, counts, surface, settings.seed)
         timings["warm_start"] = time.perf_counter() - t0
-    if collection is None:
-        collection = instancing.visible_collection(obj, depsgraph.view_layer)
     return ScatterJob(source=obj, surface=surface, specs=specs, counts=counts,
                       settings=settings, density=density, display=display, collection=collection, target=target,
                       warm=warm_start, timings=timings)
@@ -340,8 +368,8 @@ def scatter(obj, count=None, density=None, groups=None, seed=0, *, density_chann
     seed, tolerance, max_rounds, threads: see parameters.py (None: the default)
     progress  optional callable(phase, fraction) -> True to cancel
     cancel_event  optional threading.Event: set it (from another thread) to cancel
-    Returns the new point object. Raises ScatterError (ScatterCancelled on cancel) with the
-    scene unchanged.
+    Returns the point object: obj's result, replaced (a new one the first time). Raises
+    ScatterError (ScatterCancelled on cancel) with the scene unchanged.
     """
     from . import ensure_registered
     ensure_registered()
@@ -352,7 +380,8 @@ def scatter(obj, count=None, density=None, groups=None, seed=0, *, density_chann
     if depsgraph is None:
         depsgraph = bpy.context.evaluated_depsgraph_get()
     job = prepare(obj, depsgraph=depsgraph, counts_total=count, specs=specs,
-                  settings=settings, density=dens, display=display, collection=collection)
+                  settings=settings, density=dens, display=display, collection=collection,
+                  target=current_result(obj, depsgraph.scene))
     if cancel_event is not None:
         user_progress = progress
 

@@ -156,6 +156,8 @@ def main(argv=None, prog=None):
         sys.stderr.flush()
         sys.exit(2)
 
+    if not args.output.lower().endswith(".blend"):
+        fail("--output must be a .blend file, not '%s'" % args.output)
     if args.blend is not None:
         if not os.path.isfile(args.blend):
             fail("no file %s" % args.blend)

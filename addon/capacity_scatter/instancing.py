@@ -106,6 +106,59 @@ def read_points(obj):
 
 
 # ------------------------------------------------------------------------------------------
+# What can be instanced
+# ------------------------------------------------------------------------------------------
+
+# Object types whose geometry Object Info / Collection Info pass on as an instance.
+_GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "META", "FONT", "CURVES", "POINTCLOUD", "VOLUME"}
+
+
+def _has_geometry(obj):
+    return obj.type in _GEOMETRY_TYPES or (
+        obj.type == "EMPTY" and obj.instance_type == "COLLECTION"
+        and obj.instance_collection is not None)
+
+
+def _kind(obj):
+    return obj.type.lower().replace("_", " ").replace("gpencil", "grease pencil")
+
+
+def instance_problem(instance, surface, destination, result=None):
+    """Why instancing ``instance`` (an object or a collection) on the result of ``surface``
+    would give a wrong result, or None. ``result`` is the result object being replaced, or
+    None when a new one goes to the collection ``destination``. An instance that holds the
+    surface or the result makes a dependency cycle (Blender then shows no instances); one
+    without geometry shows nothing."""
+    if isinstance(instance, bpy.types.Object):
+        if instance == surface:
+            return "'%s' is the surface itself" % instance.name
+        if result is not None and instance == result:
+            return "'%s' is the scatter result itself" % instance.name
+        if not _has_geometry(instance):
+            return "'%s' is a %s, which has no geometry to instance" % (instance.name,
+                                                                       _kind(instance))
+        return None
+    objects = set(instance.all_objects)
+    if surface in objects:
+        return ("collection '%s' holds the surface '%s' (a dependency cycle: instance a "
+                "collection without it)" % (instance.name, surface.name))
+    if result is not None and result in objects or result is None and (
+            destination == instance or destination in instance.children_recursive):
+        return ("collection '%s' would hold the result (a dependency cycle: put the instances "
+                "in a collection of their own)" % instance.name)
+    for obj in sorted(objects, key=lambda o: o.name):
+        if not _has_geometry(obj):
+            return ("collection '%s' holds '%s', a %s, which has no geometry to instance"
+                    % (instance.name, obj.name, _kind(obj)))
+    return None
+
+
+def in_scene(collection, scene):
+    """True when ``collection`` is the scene's collection or one of its descendants."""
+    return collection == scene.collection or collection in scene.collection.children_recursive
+
+
+# ------------------------------------------------------------------------------------------
 # Geometry Nodes tree
 # ------------------------------------------------------------------------------------------
 

@@ -146,8 +146,9 @@ CAPACITY = Parameter(
 RANDOM_SPIN = Parameter(
     "random_spin", float, 0.0, 1.0, default=1.0,
     description="Random rotation about the normal, as a fraction of a full turn")
-SCALE = Parameter("scale", float, 0.0, None, default=1.0,
-                  description="Instance scale (a random value between min and max)")
+SCALE = Parameter("scale", float, 0.0, None, lo_open=True, default=1.0,
+                  description="Instance scale (a random value between min and max; 0 would "
+                              "hide the instance)")
 
 # Density.
 DENSITY_EXPONENT = Parameter("density_exponent", float, 0.0, None, lo_open=True, default=1.0,

@@ -10,6 +10,8 @@ import math
 
 import numpy as np
 
+from .scatter_spec import split_by_share
+
 RECORD_KEY = "capacity_scatter_inputs"
 
 
@@ -48,7 +50,6 @@ def is_out_of_date(source):
 def group_counts(st):
     """Samples per group the settings ask for (shares split the total as a scatter would), or
     None when they do not resolve (no groups, shares all 0)."""
-    from .api import split_by_share
     if len(st.groups) == 0:
         return None
     if st.count_mode == "PER_GROUP":

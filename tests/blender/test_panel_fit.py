@@ -3,17 +3,18 @@ the room Blender gives it (see panel_fit_session.py), and no list row holds a nu
 
 import json
 import os
-import shutil
 import subprocess
 
 import pytest
 
+from test_modal import _xvfb_run
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
-@pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="xvfb-run not installed (xvfb)")
+@pytest.mark.windowed
 def test_panel_texts_fit_the_default_sidebar_width():
-    cmd = ["xvfb-run", "-a", "-s", "-screen 0 1280x800x24",
+    cmd = [_xvfb_run(), "-a", "-s", "-screen 0 1280x800x24",
            os.environ.get("BLENDER", "blender"), "--factory-startup",
            "-P", os.path.join(HERE, "panel_fit_session.py")]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
