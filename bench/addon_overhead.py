@@ -8,6 +8,8 @@ face-corner color attribute, then times the add-on's phases around one real nati
   read        evaluated mesh + density -> numpy (vertex group, and separately color CORNER)
   write       the point-cloud mesh and its 7 attributes (foreach_set)
   node_tree   building the Geometry Nodes instancing tree + modifier
+  check       counting the evaluated instances (apply refuses a result that shows fewer than
+              its samples); includes Blender's first evaluation of the instances
   warm_read   reading a 100K result back for Re-scatter
 The native sampler time and Blender's own depsgraph evaluation of the instances are reported
 too but are not the add-on's overhead. Target: overhead < 1 s for 100K samples."""
@@ -121,7 +123,8 @@ def main():
     warm_read = time.perf_counter() - t
 
     tm = job.timings
-    overhead = read_vgroup + tm["write_points"] + tm["node_tree"] + tm["link"]
+    overhead = (read_vgroup + tm["write_points"] + tm["node_tree"] + tm["link"]
+                + tm["check_instances"])
     out = {
         "blender": bpy.app.version_string,
         "platform": platform.platform(),
@@ -135,11 +138,14 @@ def main():
             "write_points": tm["write_points"],
             "node_tree": tm["node_tree"],
             "link": tm["link"],
+            "check_instances (includes Blender's first evaluation)": tm["check_instances"],
             "warm_start_read": warm_read,
             "native_sampler (not overhead)": tm["native"],
             "blender_instancing_eval (not overhead)": depsgraph_eval,
         },
         "addon_overhead_seconds": overhead,
+        "load_average_1min": os.getloadavg()[0],
+        "cpu_count": os.cpu_count(),
         "target_seconds": 1.0,
         "within_target": overhead < 1.0,
     }

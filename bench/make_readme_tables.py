@@ -241,10 +241,13 @@ def block():
         lines += [f"Add-on overhead (`bench/addon_overhead.py`, Blender {ad['blender']}): the add-on's own Python "
                   f"work around one {ad['samples']:,}-sample scatter on a {ad['surface_vertices']:,}-vertex "
                   f"terrain (reading the mesh and a vertex-group density, writing the point object, building "
-                  f"the node tree) is {fmt_time(ad['addon_overhead_seconds'])} (target "
+                  f"the node tree, counting the evaluated instances) is {fmt_time(ad['addon_overhead_seconds'])} (target "
                   f"{fmt_time(ad['target_seconds'])}); reading a CORNER color attribute instead takes "
                   f"{fmt_time(sec['read_color_corner'])}. Not overhead: the native sampler itself, "
-                  f"{fmt_time(sec['native_sampler (not overhead)'])} for that scene.", ""]
+                  f"{fmt_time(sec['native_sampler (not overhead)'])} for that scene"
+                  + (f" (wall clock at a load average of {ad['load_average_1min']:.1f} on "
+                     f"{ad['cpu_count']} cores)" if "load_average_1min" in ad else "")
+                  + ".", ""]
     p = load("pcf.json")
     if p:
         lines += [f"On the surface ({p['mesh']}, n = {p['n']}, uniform; `bench/pcf.py`): pair correlation "

@@ -153,6 +153,21 @@ class ScatterJob:
                           r.groups, len(self.counts), dmax)
         return sample_ids(self.warm, r.groups), foot
 
+    def _check_instances(self, obj):
+        """The evaluated result shows at least one instance per sample of each group that
+        instances something (more when an instanced collection nests collection instances),
+        else ScatterError: a result is never reported that Blender does not show (a dependency
+        cycle, say, leaves it without instances). The Points display shows none in the
+        viewport and is not checked."""
+        expected = sum(c for c, s in zip(self.counts, self.specs) if s.instance is not None)
+        if self.display == "POINTS" or expected == 0:
+            return
+        shown = instancing.count_instances(obj, bpy.context.evaluated_depsgraph_get())
+        if shown < expected:
+            raise ScatterError(
+                "the result would show %d instances for %d samples (does an instance depend on "
+                "the result, e.g. through a modifier?); nothing was changed" % (shown, expected))
+
     def apply(self):
         """Create (or replace) the point object; returns it."""
         self.raise_if_failed()
@@ -161,6 +176,7 @@ class ScatterJob:
         ids, foot = self._arrays()
         src = self.source
         created = []
+        previous = None
         try:
             target = self.target
             base = target.name if target is not None else "%s_scatter" % src.name
@@ -182,18 +198,20 @@ class ScatterJob:
                 self.collection.objects.link(obj)
             else:
                 obj = target
-                old_mesh = obj.data
-                old_ng = instancing.modifier_tree(obj)
+                previous = instancing.ResultState(obj)
                 obj.data = mesh
                 instancing.attach_to_source(obj, src)
                 instancing.attach_modifier(obj, ng)
-                if old_mesh is not None and old_mesh.users == 0:
-                    bpy.data.meshes.remove(old_mesh)
-                if old_ng is not None and old_ng.users == 0:
-                    bpy.data.node_groups.remove(old_ng)
+            t3 = time.perf_counter()
+            self._check_instances(obj)
+            t4 = time.perf_counter()
+            if previous is not None:
+                previous.free()
                 mesh.name = base
                 ng.name = "CapacityScatter %s" % base
         except Exception as ex:
+            if previous is not None:
+                previous.restore()
             for kind, idb in reversed(created):
                 try:
                     getattr(bpy.data, kind).remove(idb)
@@ -203,8 +221,8 @@ class ScatterJob:
                 raise
             raise ScatterError("could not create the result: %s" % ex) from ex
         self.ids = ids
-        t3 = time.perf_counter()
-        self.timings.update(write_points=t1 - t0, node_tree=t2 - t1, link=t3 - t2)
+        self.timings.update(write_points=t1 - t0, node_tree=t2 - t1, link=t3 - t2,
+                            check_instances=t4 - t3)
         return obj
 
 

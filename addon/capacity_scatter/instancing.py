@@ -456,12 +456,41 @@ def modifier_tree(obj):
 
 
 def count_instances(obj, depsgraph):
-    """Number of instances the evaluated point object generates."""
+    """Number of object instances the evaluated point object generates (an instanced
+    collection that itself instances a collection adds each of its objects)."""
     n = 0
     for inst in depsgraph.object_instances:
         if inst.is_instance and inst.parent is not None and inst.parent.original == obj:
             n += 1
     return n
+
+
+class ResultState:
+    """What replacing a result object's data changes (mesh, node tree, parenting), kept so a
+    failed replacement can be undone; free() drops the old data once the new one stands."""
+
+    def __init__(self, obj):
+        self.obj = obj
+        self.mesh = obj.data
+        self.tree = modifier_tree(obj)
+        self.parent = obj.parent
+        self.parent_inverse = obj.matrix_parent_inverse.copy()
+        self.basis = obj.matrix_basis.copy()
+
+    def restore(self):
+        obj = self.obj
+        obj.data = self.mesh
+        obj.parent = self.parent
+        obj.matrix_parent_inverse = self.parent_inverse
+        obj.matrix_basis = self.basis
+        if self.tree is not None:
+            attach_modifier(obj, self.tree)
+
+    def free(self):
+        if self.mesh is not None and self.mesh.users == 0:
+            bpy.data.meshes.remove(self.mesh)
+        if self.tree is not None and self.tree.users == 0:
+            bpy.data.node_groups.remove(self.tree)
 
 
 def make_real(obj, depsgraph, collection):

@@ -105,3 +105,23 @@ def test_cli_rejects_negative_scale_and_an_output_that_is_not_a_blend(tmp_path):
         assert proc.returncode == 2, (args, proc.stderr[-1000:])
         assert message in proc.stderr, (args, proc.stderr[-1000:])
         assert sorted(p.name for p in tmp_path.iterdir()) == ["scene.blend"]
+
+
+def test_a_result_blender_would_not_show_is_an_error_and_the_old_one_stays(scene,
+                                                                         monkeypatch):
+    """The count of evaluated instances is the last check: here the pre-check that names a
+    collection holding the result is switched off, and the dependency cycle it prevents (no
+    instances at all) is caught after the node tree is built."""
+    plane, rock = scene
+    res = plane.capacity_scatter.result
+    coll = bpy.data.collections.new("Everything")
+    bpy.context.scene.collection.children.link(coll)
+    coll.objects.link(rock)
+    coll.objects.link(res)
+    monkeypatch.setattr(cs.instancing, "instance_problem", lambda *args: None)
+    before = snapshot()
+    with pytest.raises(cs.ScatterError, match="would show 0 instances for 30 samples"):
+        cs.scatter(plane, count=30, groups=[dict(instance=coll)], tolerance=TOL)
+    assert snapshot() == before
+    assert len(res.data.vertices) == 20
+    assert instances_by_object(res) == {"Rock": 20}
