@@ -21,15 +21,21 @@ def _xvfb_run():
     return path
 
 
+def run_windowed(script, marker, *options, timeout=600):
+    """Run a session script of this folder in a windowed Blender under Xvfb; returns the JSON
+    after its last ``marker`` line on stdout, and the finished process."""
+    cmd = [_xvfb_run(), "-a", "-s", "-screen 0 1280x800x24",
+           os.environ.get("BLENDER", "blender"), "--factory-startup"] + list(options) + \
+        ["-P", os.path.join(HERE, script)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    lines = [l for l in proc.stdout.splitlines() if l.startswith(marker + " ")]
+    assert lines, (proc.returncode, proc.stdout[-2000:], proc.stderr[-2000:])
+    return json.loads(lines[-1][len(marker) + 1:]), proc
+
+
 @pytest.mark.windowed
 def test_modal_operator_runs_and_esc_cancels():
-    cmd = [_xvfb_run(), "-a", "-s", "-screen 0 1280x800x24",
-           os.environ.get("BLENDER", "blender"), "--factory-startup", "--enable-event-simulate",
-           "-P", os.path.join(HERE, "modal_session.py")]
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
-    lines = [l for l in proc.stdout.splitlines() if l.startswith("MODAL_RESULT ")]
-    assert lines, (proc.returncode, proc.stdout[-2000:], proc.stderr[-2000:])
-    result = json.loads(lines[-1][len("MODAL_RESULT "):])
+    result, proc = run_windowed("modal_session.py", "MODAL_RESULT", "--enable-event-simulate")
     assert result["ok"], result
     first, second = result["log"][0], result["log"][-1]
     assert not first["cancelled"] and first["error"] is None
@@ -39,13 +45,7 @@ def test_modal_operator_runs_and_esc_cancels():
 
 @pytest.mark.windowed
 def test_panels_draw_without_errors():
-    cmd = [_xvfb_run(), "-a", "-s", "-screen 0 1280x800x24",
-           os.environ.get("BLENDER", "blender"), "--factory-startup",
-           "-P", os.path.join(HERE, "panel_session.py")]
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-    lines = [l for l in proc.stdout.splitlines() if l.startswith("PANEL_RESULT ")]
-    assert lines, (proc.returncode, proc.stdout[-2000:], proc.stderr[-2000:])
-    result = json.loads(lines[-1][len("PANEL_RESULT "):])
+    result, proc = run_windowed("panel_session.py", "PANEL_RESULT", timeout=300)
     assert {"CAPSCATTER_PT_scatter", "CAPSCATTER_PT_groups",
             "CAPSCATTER_PT_run"} <= set(result["drawn"]), result
     assert "not found" in result["load_error"]

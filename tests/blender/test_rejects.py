@@ -5,25 +5,9 @@ import bpy
 import pytest
 
 import capacity_scatter as cs
-from conftest import (TOL, cube_object, grid_object, instances_by_object, run_blender,
-                      snapshot)
+from conftest import TOL, cube_object, grid_object, instances_by_object, run_blender, snapshot
+from test_errors import _expect_error, scene  # noqa: F401 (scene is a fixture)
 from test_large_and_cli import CLI, _scene_file
-
-
-def _expect_error(pattern, obj, **kw):
-    kw.setdefault("tolerance", TOL)
-    before = snapshot()
-    with pytest.raises(cs.ScatterError, match=pattern):
-        cs.scatter(obj, **kw)
-    assert snapshot() == before
-
-
-@pytest.fixture
-def scene():
-    plane = grid_object("Ground", 8, 8, -1, 1, -1, 1)
-    rock = cube_object("Rock")
-    cs.scatter(plane, count=20, groups=[dict(instance=rock)], tolerance=TOL)
-    return plane, rock
 
 
 def test_instances_without_geometry_are_rejected(scene):

@@ -8,11 +8,11 @@ import bmesh
 import bpy
 import numpy as np
 import pytest
-from mathutils.bvhtree import BVHTree
 
 import capacity_scatter as cs
 from conftest import (ADDON_DIR, TOL, cube_object, grid_object, instances_by_object, link,
                       point_data, run_blender, snapshot)
+from test_scatter import _world_bvh
 
 
 def sphere_object(name, radius=1.0):
@@ -43,20 +43,6 @@ def world_normals(obj, local_normals):
     """A local normal n maps to the world normal M^-T n."""
     n = local_normals @ np.linalg.inv(np.array(obj.matrix_world)[:3, :3])
     return n / np.linalg.norm(n, axis=1)[:, None]
-
-
-def evaluated_bvh(obj):
-    """BVH of obj's evaluated mesh in world space (obj must be visible)."""
-    bpy.context.view_layer.update()
-    dg = bpy.context.evaluated_depsgraph_get()
-    ev = obj.evaluated_get(dg)
-    me = ev.to_mesh()
-    m = obj.matrix_world.copy()
-    verts = [m @ v.co for v in me.vertices]
-    me.calc_loop_triangles()
-    tris = [tuple(t.vertices) for t in me.loop_triangles]
-    ev.to_mesh_clear()
-    return BVHTree.FromPolygons(verts, tris)
 
 
 def assert_upright(mats, normals):
@@ -114,28 +100,29 @@ def _hide_in_viewport(obj):
     obj.hide_viewport = True
 
 
-def _exclude_collection(obj):
+def _stash(obj):
+    """Move obj into a new collection "Stash" of the scene."""
     coll = bpy.data.collections.new("Stash")
     bpy.context.scene.collection.children.link(coll)
     for c in list(obj.users_collection):
         c.objects.unlink(obj)
     coll.objects.link(obj)
+    return coll
+
+
+def _exclude_collection(obj):
+    _stash(obj)
     bpy.context.view_layer.layer_collection.children["Stash"].exclude = True
 
 
 def _hide_collection(obj):
-    coll = bpy.data.collections.new("Stash")
-    bpy.context.scene.collection.children.link(coll)
-    for c in list(obj.users_collection):
-        c.objects.unlink(obj)
-    coll.objects.link(obj)
-    coll.hide_viewport = True
+    _stash(obj).hide_viewport = True
 
 
 @pytest.mark.parametrize("hide", [_hide_in_viewport, _exclude_collection, _hide_collection])
 def test_hidden_surface_is_sampled_with_its_modifiers_and_the_result_is_visible(hide):
     ground = _wavy_grid("Ground")
-    bvh = evaluated_bvh(ground)             # while it is still visible
+    bvh = _world_bvh(ground)[0]             # while it is still visible
     rock = cube_object("Rock")
     hide(ground)
     bpy.context.view_layer.update()
