@@ -23,6 +23,7 @@ import math
 
 import bpy
 import numpy as np
+from mathutils import Matrix
 
 from . import versions
 from .transform import world_positions
@@ -235,7 +236,6 @@ def frame_compensation(matrix):
     if np.linalg.det(v) < 0.0:
         v[:, 2] *= -1.0
         sigma[2] *= -1.0
-    from mathutils import Matrix
     euler = Matrix([tuple(r) for r in v]).to_euler("XYZ")
     return tuple(euler), sigma
 
