@@ -3,8 +3,9 @@
 the area and spacing the settings give each instance.
 
 A scatter records the sampling inputs it used on its result object (an ID property, so it is
-saved with the file). The instancing settings are not part of it: changing them rebuilds the
-node tree at once and never makes the result stale."""
+saved with the file), with the scale of the surface's transform. The instancing settings are
+not part of it: changing them rebuilds the node tree at once and never makes the result
+stale."""
 
 import math
 
@@ -27,7 +28,18 @@ def inputs_signature(st):
         density = (density, st.density_color, st.density_channel)
     if st.density_source != "NONE":
         density = (density, st.density_exponent, st.density_invert)
-    return repr((groups, density, st.seed, st.tolerance, st.max_rounds, st.randomness))
+    return repr((groups, density, st.seed, st.tolerance, st.max_rounds, st.randomness,
+                 _stretch(st.id_data)))
+
+
+def _stretch(obj):
+    """How the object's transform stretches its surface (the singular values of its linear
+    part, to 6 digits): capacities are world areas, so scaling the surface makes a result
+    stale, while moving or turning it does not (the result follows)."""
+    if obj is None or not hasattr(obj, "matrix_world"):
+        return None
+    m = np.array(obj.matrix_world, dtype=np.float64)[:3, :3]
+    return tuple(float("%.6g" % x) for x in np.linalg.svd(m, compute_uv=False))
 
 
 def mark_current(source):

@@ -106,3 +106,12 @@ def test_out_of_date_hint(scattered):
     assert not hinted()
     st.density_source = "VERTEX_GROUP"
     assert hinted()
+    st.density_source = "NONE"
+    # Moving or turning the surface: the result follows it. Scaling it changes every area.
+    scattered.location = (3.0, 1.0, 0.0)
+    scattered.rotation_euler = (0.0, 0.0, 1.0)
+    bpy.context.view_layer.update()
+    assert not hinted()
+    scattered.scale = (2.0, 1.0, 1.0)
+    bpy.context.view_layer.update()
+    assert hinted()
