@@ -192,6 +192,21 @@ CAPSCATTER_API int capscatter_result_stats_json(const capscatter_result* result,
                                                 size_t buffer_size, size_t* needed);
 
 /* ---------------------------------------------------------------------------------------------
+ * Adaptive density from the local feature size (the paper's "adaptive" density, 1 / lfs^2).
+ * ------------------------------------------------------------------------------------------- */
+/* Per-vertex local feature size lfs (distance to the medial axis, estimated from the poles of the
+ * Voronoi diagram of a dense sampling of the surface; clamped to [0.005, 1] x the bounding-box
+ * diagonal, then made 1-Lipschitz along the mesh edges: lfs(v) <= lfs(u) + |uv|) and the density
+ *   rho(v) = (lfs_min / lfs(v))^(2 strength),   strength in [0, 2],
+ * lfs_min the smallest lfs of a vertex used by a triangle (so max rho = 1; strength 0 is uniform,
+ * 1 the paper's 1 / lfs^2). The mesh's own density is not used; to combine lfs with a painted
+ * density, multiply the two per vertex and create a mesh with the product.
+ * Outputs (either may be NULL): out_lfs [n_vertices], out_density [n_vertices].
+ * Deterministic: a function of the mesh's vertices and triangles alone. */
+CAPSCATTER_API int capscatter_density_lfs(const capscatter_mesh* mesh, double strength,
+                                          double* out_lfs, double* out_density);
+
+/* ---------------------------------------------------------------------------------------------
  * Quality metrics of any point set on a mesh.
  * ------------------------------------------------------------------------------------------- */
 typedef struct capscatter_metrics {
