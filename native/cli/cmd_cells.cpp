@@ -5,6 +5,7 @@
 
 #include "cli_util.h"
 #include "commands.h"
+#include "density_source.h"
 #include "ply_io.h"
 
 namespace capscatter_cli {
@@ -12,7 +13,8 @@ namespace capscatter_cli {
 namespace {
 
 const char* kHelp =
-    "usage: capscatter cells MESH SITES.ply -o CELLS.ply [--density PROP] [--threads T]\n"
+    "usage: capscatter cells MESH SITES.ply -o CELLS.ply [--density SPEC] [--lfs-strength S]\n"
+    "                       [--threads T]\n"
     "\n"
     "Restricted power diagram of weighted sites on a triangle mesh, by exact clipping.\n"
     "\n"
@@ -23,8 +25,10 @@ const char* kHelp =
     "                  (mass = integral of density over the cell, (cx,cy,cz) = its\n"
     "                  density-weighted barycenter, valence = number of neighbouring cells;\n"
     "                  an empty cell has mass 0 and its site as barycenter)\n"
-    "  --density PROP  per-vertex density from the mesh PLY's vertex property PROP\n"
-    "                  (default: 1 everywhere)\n"
+    "  --density SPEC  per-vertex density (default: 1 everywhere): PROP (the mesh PLY's\n"
+    "                  vertex property), lfs (the adaptive density from the local feature\n"
+    "                  size) or PROP*lfs, as for 'capscatter sample'\n"
+    "  --lfs-strength S  the exponent S of lfs, in [0, 2] (default 1)\n"
     "  --threads T     worker threads, 0 = all cores (results do not depend on it)\n";
 
 }  // namespace
@@ -32,7 +36,8 @@ const char* kHelp =
 int cmd_cells(int argc, char** argv) {
   return run_command("cells", [&]() -> int {
     std::vector<std::string> positional;
-    std::string output, density;
+    std::string output;
+    DensitySource density;
     int threads = 0;
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
@@ -42,7 +47,9 @@ int cmd_cells(int argc, char** argv) {
       } else if (a == "-o" || a == "--output") {
         output = flag_value(argc, argv, i);
       } else if (a == "--density") {
-        density = flag_value(argc, argv, i);
+        parse_density_spec(flag_value(argc, argv, i), density);
+      } else if (a == "--lfs-strength") {
+        parse_lfs_strength(flag_value(argc, argv, i), density);
       } else if (a == "--threads") {
         threads = parse_threads(flag_value(argc, argv, i));
       } else if (!a.empty() && a[0] == '-') {
@@ -54,7 +61,7 @@ int cmd_cells(int argc, char** argv) {
     if (positional.size() != 2) throw UsageError("expected MESH and SITES.ply (try --help)");
     if (output.empty()) throw UsageError("missing -o CELLS.ply");
 
-    const MeshArrays arrays = read_mesh(positional[0], density);
+    const MeshArrays arrays = read_mesh_with_density(positional[0], density);
     const PointTable sites = read_ply_points(positional[1]);
     for (const char* c : {"x", "y", "z"})
       if (!sites.has(c)) throw std::runtime_error("sites '" + positional[1] + "' lack property " + c);

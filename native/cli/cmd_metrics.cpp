@@ -12,6 +12,7 @@
 
 #include "cli_util.h"
 #include "commands.h"
+#include "density_source.h"
 #include "ply_io.h"
 
 namespace capscatter_cli {
@@ -19,8 +20,8 @@ namespace capscatter_cli {
 namespace {
 
 const char* kHelp =
-    "usage: capscatter metrics MESH SAMPLES [--json] [--density PROP] [--threads T]\n"
-    "                          [--cells CELLS.ply]\n"
+    "usage: capscatter metrics MESH SAMPLES [--json] [--density SPEC] [--lfs-strength S]\n"
+    "                          [--threads T] [--cells CELLS.ply]\n"
     "\n"
     "Quality metrics of a point set on a mesh: capacity error of the restricted power cells,\n"
     "empty cells, valence histogram of the restricted regular triangulation, and nearest-\n"
@@ -32,7 +33,10 @@ const char* kHelp =
     "                   or plain text with one 'x y z' per line (any other extension, e.g.\n"
     "                   .xyz): weights 0 (Voronoi cells) and equal targets\n"
     "  --json           print one JSON object instead of a table\n"
-    "  --density PROP   per-vertex density from the mesh PLY's vertex property PROP\n"
+    "  --density SPEC   per-vertex density: PROP (the mesh PLY's vertex property), lfs (the\n"
+    "                   adaptive density from the local feature size) or PROP*lfs, as for\n"
+    "                   'capscatter sample'\n"
+    "  --lfs-strength S the exponent S of lfs, in [0, 2] (default 1)\n"
     "  --threads T      worker threads, 0 = all cores (results do not depend on it)\n"
     "  --cells OUT.ply  also write per sample: x y z weight target mass rel_error valence\n";
 
@@ -108,7 +112,8 @@ std::string num(double v) {
 int cmd_metrics(int argc, char** argv) {
   return run_command("metrics", [&]() -> int {
     std::vector<std::string> positional;
-    std::string density, cells;
+    std::string cells;
+    DensitySource density;
     bool json = false;
     int threads = 0;
     for (int i = 1; i < argc; ++i) {
@@ -119,7 +124,9 @@ int cmd_metrics(int argc, char** argv) {
       } else if (a == "--json") {
         json = true;
       } else if (a == "--density") {
-        density = flag_value(argc, argv, i);
+        parse_density_spec(flag_value(argc, argv, i), density);
+      } else if (a == "--lfs-strength") {
+        parse_lfs_strength(flag_value(argc, argv, i), density);
       } else if (a == "--cells") {
         cells = flag_value(argc, argv, i);
       } else if (a == "--threads") {
@@ -132,7 +139,7 @@ int cmd_metrics(int argc, char** argv) {
     }
     if (positional.size() != 2) throw UsageError("expected MESH and SAMPLES (try --help)");
 
-    const MeshArrays arrays = read_mesh(positional[0], density);
+    const MeshArrays arrays = read_mesh_with_density(positional[0], density);
     const Samples s = read_samples(positional[1]);
     const int64_t n = s.count();
     if (n < 1) throw std::runtime_error("samples '" + positional[1] + "' hold no points");

@@ -8,6 +8,7 @@
 
 #include "cli_util.h"
 #include "commands.h"
+#include "density_source.h"
 #include "ply_io.h"
 
 namespace capscatter_cli {
@@ -15,7 +16,8 @@ namespace capscatter_cli {
 namespace {
 
 const char* kHelp =
-    "usage: capscatter sample MESH -n N [--groups THETA:COUNT,...] [--density PROP] [--seed S]\n"
+    "usage: capscatter sample MESH -n N [--groups THETA:COUNT,...] [--density SPEC]\n"
+    "                         [--lfs-strength S] [--seed S]\n"
     "                         [--threads T] [--tolerance E] [--no-randomness] [--init PREV.ply]\n"
     "                         -o OUT.ply [--stats OUT.json]\n"
     "\n"
@@ -27,8 +29,11 @@ const char* kHelp =
     "  --groups T:C,...  capacity groups: C samples of relative capacity T (> 0) each; the counts\n"
     "                    must sum to N. Targets are t_i = T_k * c with sum_i t_i = total mass.\n"
     "                    Default: one group of capacity 1 (or the groups of --init).\n"
-    "  --density PROP    per-vertex density from the mesh PLY's vertex property PROP (>= 0,\n"
-    "                    linear over triangles; zero-density regions get no samples)\n"
+    "  --density SPEC    per-vertex density (>= 0, linear over triangles; zero-density regions\n"
+    "                    get no samples): PROP, the mesh PLY's vertex property PROP; lfs, the\n"
+    "                    adaptive density (lfs_min / lfs)^(2 S) from the local feature size\n"
+    "                    (the paper's 1 / lfs^2 for S = 1); PROP*lfs, their product\n"
+    "  --lfs-strength S  the exponent S of lfs, in [0, 2] (default 1; 0 = uniform)\n"
     "  --seed S          random seed (default 0); same seed, same output bytes\n"
     "  --threads T       worker threads, 0 = all cores; the output does not depend on it\n"
     "  --tolerance E     max relative capacity error |m_i - t_i| / t_i (default 1e-4)\n"
@@ -84,7 +89,8 @@ std::vector<Group> parse_groups(const std::string& text) {
 int cmd_sample(int argc, char** argv) {
   return run_command("sample", [&]() -> int {
     std::vector<std::string> positional;
-    std::string output, stats_path, density, init_path, groups_text;
+    std::string output, stats_path, init_path, groups_text;
+    DensitySource density;
     int64_t n = -1;
     int64_t seed = 0;
     int threads = 0;
@@ -106,7 +112,9 @@ int cmd_sample(int argc, char** argv) {
       } else if (a == "--groups") {
         groups_text = flag_value(argc, argv, i);
       } else if (a == "--density") {
-        density = flag_value(argc, argv, i);
+        parse_density_spec(flag_value(argc, argv, i), density);
+      } else if (a == "--lfs-strength") {
+        parse_lfs_strength(flag_value(argc, argv, i), density);
       } else if (a == "--seed") {
         seed = parse_int(a, flag_value(argc, argv, i));
         if (seed < 0) throw UsageError("--seed must be >= 0");
@@ -211,7 +219,7 @@ int cmd_sample(int argc, char** argv) {
     if (n < 0) throw UsageError("missing -n N (try --help)");
     if (groups.empty()) groups.push_back({1.0, n});
 
-    const MeshArrays arrays = read_mesh(positional[0], density);
+    const MeshArrays arrays = read_mesh_with_density(positional[0], density);
     MeshHandle mesh(arrays);
 
     std::vector<int32_t> counts;
