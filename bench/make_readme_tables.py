@@ -183,6 +183,29 @@ def sampler_tables(sm):
     return lines
 
 
+def adaptive_table(ad):
+    """Adaptive runs (density from the local feature size) from bench/adaptive_bench.py."""
+    r0 = ad["records"][0]
+    lines = [f"Adaptive sampling, density (lfs_min / lfs)^(2 s) with s = {r0['strength']:g} (the paper's 1 / lfs^2; "
+             f"`bench/adaptive_bench.py`: `capscatter sample --density lfs`, n = {r0['n']}, seed {r0['seed']}). "
+             "delta_min and delta_avg are in units of the local hexagonal spacing of each pair of samples; "
+             "lfs time is `capscatter_density_lfs` alone, run time the whole CLI process (lfs included):", "",
+             "| mesh | triangles | lfs range / diagonal | density max/min | lfs time | run time | RPD evaluations | "
+             "capacity variance | worst cell rel. error | empty | valence 6 | delta_min (local) | "
+             "delta_avg (local) | load before / after |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in ad["records"]:
+        lo, _, hi = r["lfs_over_diagonal"]
+        lines.append(f"| {r['mesh']} | {r['triangles']} | {lo:.3f} - {hi:.3f} | {r['density_range']:.0f} | "
+                     f"{fmt_time(r['lfs_seconds'])} | {fmt_time(r['wall_seconds'])} | {r['rpd_evaluations']} | "
+                     f"{r['capacity_variance']:.1e} | {r['max_rel_capacity_error']:.1e} | {r['empty_cells']} | "
+                     f"{r['valence6_percent']:.1f}% | {r['delta_min_local']:.3f} | {r['delta_avg_local']:.3f} | "
+                     f"{r['load_1min_before']:.1f} / {r['load_1min_after']:.1f} |")
+    lines += ["", "(The machine was shared with other jobs during these runs: the wall-clock times are noisy; "
+              "the 1-minute load averages are given per run.)", ""]
+    return lines
+
+
 def phases_table(ph, ins):
     """Where one evaluation spends its time (bench/rpd_phases.py) and CGAL's insertion alone
     (bench/cgal_insertion.sh)."""
@@ -235,6 +258,9 @@ def block():
     sm = load("sampler.json")
     if sm:
         lines += sampler_tables(sm)
+    adaptive = load("adaptive.json")
+    if adaptive:
+        lines += adaptive_table(adaptive)
     ad = load("addon.json")
     if ad:
         sec = ad["seconds"]

@@ -55,6 +55,7 @@ step $py spectral.py $([ ${#full[@]} -gt 0 ] && echo --seeds 10)
 step $py plot_quality.py
 step $py pcf.py
 step $py sampler_bench.py  # always whole: the README shows its 100K row
+step $py adaptive_bench.py
 if command -v blender >/dev/null; then
   step blender -b --factory-startup --python-exit-code 1 -P "$here/addon_overhead.py"
 fi
