@@ -296,7 +296,8 @@ def prepare(obj, *, depsgraph, counts_total, specs, settings, density, display="
     t0 = time.perf_counter()
     try:
         surface = _density.read_surface(obj, depsgraph, density.source, density.name,
-                                        density.channel, density.exponent, density.invert)
+                                        density.channel, density.exponent, density.invert,
+                                        density.feature_size)
     except _density.InputError as ex:
         raise ScatterError(str(ex)) from None
     timings["read"] = time.perf_counter() - t0
@@ -336,6 +337,7 @@ def _store_settings(st, obj, result_obj, job):
         st.density_color = d.name
     st.density_channel = d.channel
     st.density_exponent = d.exponent
+    st.density_feature_size = d.feature_size
     st.density_invert = d.invert
     o = job.settings
     st.seed = o.seed
@@ -372,7 +374,8 @@ def _store_settings(st, obj, result_obj, job):
 # ------------------------------------------------------------------------------------------
 
 def scatter(obj, count=None, density=None, groups=None, seed=0, *, density_channel="VALUE",
-            density_exponent=1.0, density_invert=False, tolerance=None, max_rounds=None,
+            density_exponent=1.0, density_invert=False, density_feature_size=0.0,
+            tolerance=None, max_rounds=None,
             randomness=None, threads=0, display="FULL", collection=None, progress=None,
             cancel_event=None, depsgraph=None):
     """Scatter capacity-constrained blue-noise samples on ``obj`` and instance the groups.
@@ -380,6 +383,8 @@ def scatter(obj, count=None, density=None, groups=None, seed=0, *, density_chann
     obj       a mesh object; its evaluated mesh (modifiers applied) in world space is used
     count     total number of samples (may be omitted when every group gives a count)
     density   None, ('VERTEX_GROUP', name) or ('COLOR', color attribute name)
+    density_feature_size  strength of the adaptive density from the local feature size that
+              multiplies the density (parameters.DENSITY_FEATURE_SIZE; 0 = off)
     groups    list of dict(instance=object|collection|name, count=int, capacity=float,
               share=float, align_to_normal=bool, random_spin=0..1, scale=(min, max),
               scale_to_footprint=bool, name=str); None: one group, points only
@@ -394,7 +399,8 @@ def scatter(obj, count=None, density=None, groups=None, seed=0, *, density_chann
     specs = group_specs_from_dicts(groups, resolve_instance)
     settings = SamplerSettings(seed=seed, tolerance=tolerance, max_rounds=max_rounds,
                                randomness=randomness, threads=threads)
-    dens = density_spec(density, density_channel, density_exponent, density_invert)
+    dens = density_spec(density, density_channel, density_exponent, density_invert,
+                        density_feature_size)
     if depsgraph is None:
         depsgraph = bpy.context.evaluated_depsgraph_get()
     job = prepare(obj, depsgraph=depsgraph, counts_total=count, specs=specs,

@@ -12,7 +12,7 @@ import contextlib
 import bpy
 import numpy as np
 
-from . import transform
+from . import native, transform
 
 CHANNELS = ("VALUE", "R", "G", "B", "A")
 
@@ -170,10 +170,11 @@ def _read_evaluated(obj, obj_eval, source, name, channel):
 
 
 def read_surface(obj, depsgraph, source="NONE", name="", channel="VALUE", exponent=1.0,
-                 invert=False):
+                 invert=False, feature_size=0.0):
     """Evaluated mesh of ``obj`` (modifiers applied) in the object's frame, with density.
 
-    source: 'NONE', 'VERTEX_GROUP' or 'COLOR'. Raises InputError on bad input."""
+    source: 'NONE', 'VERTEX_GROUP' or 'COLOR'; feature_size > 0 multiplies the density by the
+    library's adaptive density of that strength. Raises InputError on bad input."""
     if obj is None:
         raise InputError("no object given")
     if obj.type != "MESH":
@@ -209,6 +210,8 @@ def read_surface(obj, depsgraph, source="NONE", name="", channel="VALUE", expone
             raise InputError("the density of object '%s' is zero everywhere (%s '%s')"
                              % (obj.name, "vertex group" if source == "VERTEX_GROUP"
                                 else "color attribute", name))
+    if feature_size > 0.0:
+        density = _times_feature_size(v, t, density, feature_size)
     s = SurfaceData()
     s.vertices = v
     s.triangles = t
@@ -218,6 +221,19 @@ def read_surface(obj, depsgraph, source="NONE", name="", channel="VALUE", expone
     s.n_triangles = nt
     s.matrix = m
     return s
+
+
+def _times_feature_size(vertices, triangles, density, strength):
+    """density (None: 1) times the adaptive density from the local feature size."""
+    try:
+        mesh = native.Mesh(vertices, triangles)
+        try:
+            rho = mesh.density_lfs(strength)
+        finally:
+            mesh.close()
+    except native.NativeError as ex:
+        raise InputError("feature size density: %s" % ex) from None
+    return rho if density is None else density * rho
 
 
 def triangle_masses(surface):

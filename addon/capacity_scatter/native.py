@@ -89,6 +89,8 @@ def _declare(lib):
     lib.capscatter_mesh_free.argtypes = [_vp]
     lib.capscatter_mesh_measure.restype = ctypes.c_int
     lib.capscatter_mesh_measure.argtypes = [_vp, _dp, _dp]
+    lib.capscatter_density_lfs.restype = ctypes.c_int
+    lib.capscatter_density_lfs.argtypes = [_vp, ctypes.c_double, _dp, _dp]
     lib.capscatter_rpd_options_defaults.restype = None
     lib.capscatter_rpd_options_defaults.argtypes = [ctypes.POINTER(RpdOptions)]
     lib.capscatter_rpd_evaluate.restype = ctypes.c_int
@@ -204,6 +206,14 @@ class Mesh:
         _check(self._lib, self._lib.capscatter_mesh_measure(self._handle, ctypes.byref(area),
                                                             ctypes.byref(mass)))
         return area.value, mass.value
+
+    def density_lfs(self, strength):
+        """The adaptive density (lfs_min / lfs)^(2 strength) per vertex (capscatter_density_lfs);
+        it depends on the geometry only, not on this mesh's density."""
+        rho = np.empty(len(self.vertices), np.float64)
+        _check(self._lib, self._lib.capscatter_density_lfs(self._handle, float(strength), None,
+                                                           _ptr(rho, ctypes.c_double)))
+        return rho
 
     def rpd(self, sites, weights=None, threads=0):
         """Restricted power diagram: (masses, centroids, valences, energy)."""

@@ -49,7 +49,7 @@ def job_from_settings(context, obj, warm):
                                      max_rounds=st.max_rounds or None,
                                      randomness=st.randomness),
         density=api.density_spec(density, st.density_channel, st.density_exponent,
-                                 st.density_invert),
+                                 st.density_invert, st.density_feature_size),
         display=st.display, target=target, warm=warm)
 
 

@@ -93,6 +93,7 @@ class CAPSCATTER_PT_density(_ScatterPanel, bpy.types.Panel):
         if st.density_source != "NONE":
             col.prop(st, "density_exponent")
             col.prop(st, "density_invert")
+        col.prop(st, "density_feature_size")
 
 
 class CAPSCATTER_PT_groups(_ScatterPanel, bpy.types.Panel):

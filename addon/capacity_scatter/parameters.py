@@ -153,6 +153,13 @@ SCALE = Parameter("scale", float, 0.0, None, lo_open=True, default=1.0,
 # Density.
 DENSITY_EXPONENT = Parameter("density_exponent", float, 0.0, None, lo_open=True, default=1.0,
                              description="Density = value ^ contrast")
+# The library's strength s of the adaptive density (lfs_min / lfs)^(2 s) from the local feature
+# size (capscatter_density_lfs); it multiplies the painted density. 0 leaves the density as it is.
+DENSITY_FEATURE_SIZE = Parameter(
+    "density_feature_size", float, 0.0, 2.0, default=0.0,
+    description="Adaptive density from the local feature size: more samples where the surface is "
+                "thin or curved, density x (smallest feature size / feature size) ^ (2 x this). "
+                "0 = off, 1 = the paper's 1 / lfs^2")
 
 SAMPLER_OPTIONS = (SEED, TOLERANCE, MAX_ROUNDS, THREADS)
 RANDOMNESS_DEFAULT = True   # the randomness improvement (paper 4.4), as the library's default

@@ -6,6 +6,7 @@ from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProp
                        IntProperty, PointerProperty, StringProperty)
 from bpy.types import PropertyGroup
 
+from .parameters import DENSITY_FEATURE_SIZE
 from .scatter_spec import GroupSpec
 
 
@@ -119,6 +120,10 @@ class CAPSCATTER_PG_settings(PropertyGroup):
     density_exponent: FloatProperty(name="Contrast", description="Density = value ^ contrast",
                                     default=1.0, min=0.01, soft_max=8.0)
     density_invert: BoolProperty(name="Invert", description="Use 1 - value", default=False)
+    density_feature_size: FloatProperty(
+        name="Adaptive", description=DENSITY_FEATURE_SIZE.description,
+        default=DENSITY_FEATURE_SIZE.default, min=DENSITY_FEATURE_SIZE.lo,
+        max=DENSITY_FEATURE_SIZE.hi)
     groups: CollectionProperty(type=CAPSCATTER_PG_group)
     active_group_index: IntProperty(default=0)
     seed: IntProperty(name="Seed", default=0, min=0, update=_refresh_instancing)

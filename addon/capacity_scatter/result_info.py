@@ -28,6 +28,7 @@ def inputs_signature(st):
         density = (density, st.density_color, st.density_channel)
     if st.density_source != "NONE":
         density = (density, st.density_exponent, st.density_invert)
+    density = (density, st.density_feature_size)
     return repr((groups, density, st.seed, st.tolerance, st.max_rounds, st.randomness,
                  _stretch(st.id_data)))
 

@@ -9,7 +9,7 @@ is tested by plain pytest (tests/addon/).
 
 import numpy as np
 
-from .parameters import (CAPACITY, COUNT, DENSITY_EXPONENT, GROUP_COUNT, INT32_MAX, RANDOM_SPIN, SCALE, SHARE,
+from .parameters import (CAPACITY, COUNT, DENSITY_EXPONENT, DENSITY_FEATURE_SIZE, GROUP_COUNT, INT32_MAX, RANDOM_SPIN, SCALE, SHARE,
                          ScatterError, _as_int)
 
 
@@ -176,19 +176,22 @@ CHANNELS = ("VALUE", "R", "G", "B", "A")
 class DensitySpec:
     """Where the density comes from: source 'NONE', 'VERTEX_GROUP' or 'COLOR', the vertex group
     or color attribute ``name``, the color ``channel`` ('VALUE' = max(R, G, B)), ``exponent``
-    (density = value ^ exponent) and ``invert`` (value -> 1 - value first)."""
+    (density = value ^ exponent) and ``invert`` (value -> 1 - value first); ``feature_size``
+    (parameters.DENSITY_FEATURE_SIZE, 0 = off) multiplies it by the adaptive density."""
 
-    __slots__ = ("source", "name", "channel", "exponent", "invert")
+    __slots__ = ("source", "name", "channel", "exponent", "invert", "feature_size")
 
-    def __init__(self, source="NONE", name="", channel="VALUE", exponent=1.0, invert=False):
+    def __init__(self, source="NONE", name="", channel="VALUE", exponent=1.0, invert=False,
+                 feature_size=0.0):
         self.source = source
         self.name = name
         self.channel = channel
         self.exponent = exponent
         self.invert = invert
+        self.feature_size = feature_size
 
 
-def density_spec(density, channel="VALUE", exponent=1.0, invert=False):
+def density_spec(density, channel="VALUE", exponent=1.0, invert=False, feature_size=0.0):
     """The API's density arguments as a DensitySpec; ``density`` is None, ('VERTEX_GROUP',
     name) or ('COLOR', name). Raises ScatterError."""
     if density is None:
@@ -206,7 +209,7 @@ def density_spec(density, channel="VALUE", exponent=1.0, invert=False):
         raise ScatterError("density_channel must be one of %s, not %r"
                            % (", ".join(CHANNELS), channel))
     return DensitySpec(kind, name, channel, DENSITY_EXPONENT.check(exponent),
-                       _as_bool(invert, "density_invert"))
+                       _as_bool(invert, "density_invert"), DENSITY_FEATURE_SIZE.check(feature_size))
 
 
 # ------------------------------------------------------------------------------------------

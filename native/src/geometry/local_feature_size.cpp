@@ -43,7 +43,7 @@ std::vector<Vec3> medial_poles(const std::vector<SurfaceSample>& samples) {
   for (size_t i = 0; i < samples.size(); ++i) input[i] = {point(samples[i].position), i};
   Delaunay dt(input.begin(), input.end());  // duplicates keep the first sample's info
   if (dt.dimension() < 3) return {};         // a flat surface: no bounded Voronoi cell, no pole
-  for (auto c = dt.finite_cells_begin(); c != dt.finite_cells_end(); ++c) 
+  for (auto c = dt.finite_cells_begin(); c != dt.finite_cells_end(); ++c)
     c->info() = CGAL::circumcenter(c->vertex(0)->point(), c->vertex(1)->point(), c->vertex(2)->point(),
                                    c->vertex(3)->point());
 

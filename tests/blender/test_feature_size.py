@@ -1,0 +1,64 @@
+"""The Adaptive density factor (local feature size): a scatter with density_feature_size = s
+gives the CLI's bytes for `capscatter sample --density lfs --lfs-strength s` on the same
+surface (so the add-on hands the library's adaptive density to the sampler unchanged), and a
+bad strength is refused with the scene unchanged."""
+
+import subprocess
+
+import bpy
+import numpy as np
+import pytest
+
+import capacity_scatter as cs
+from conftest import grid_object
+from test_same_samples import _cli, read_ply_columns
+
+COUNT, SEED, TOL, STRENGTH = 200, 5, 1e-3, 1.5
+
+
+def _ridge():
+    """A grid with a sharp ridge: the feature size, hence the density, varies across it."""
+    obj = grid_object("Ridge", 16, 12, -1.0, 1.0, -0.8, 0.8)
+    for v in obj.data.vertices:
+        v.co.z = 0.6 * max(0.0, 0.35 - abs(v.co.x))
+    bpy.context.view_layer.update()
+    return obj
+
+
+def test_feature_size_gives_the_cli_samples(tmp_path, monkeypatch):
+    obj = _ridge()
+    seen = {}
+    sample = cs.native.sample
+
+    def spy(mesh, *args, **kwargs):
+        seen["vertices"], seen["triangles"] = mesh.vertices.copy(), mesh.triangles.copy()
+        seen["density"] = mesh.density.copy()
+        seen["result"] = sample(mesh, *args, **kwargs)
+        return seen["result"]
+
+    monkeypatch.setattr(cs.native, "sample", spy)
+    cs.scatter(obj, count=COUNT, seed=SEED, tolerance=TOL, density_feature_size=STRENGTH)
+    assert seen["density"].max() == 1.0 and seen["density"].min() < 0.5  # not uniform
+    assert obj.capacity_scatter.density_feature_size == pytest.approx(STRENGTH)
+
+    mesh_path = tmp_path / "ridge.off"
+    with open(mesh_path, "w") as f:
+        f.write("OFF\n%d %d 0\n" % (len(seen["vertices"]), len(seen["triangles"])))
+        f.writelines("%r %r %r\n" % tuple(v) for v in seen["vertices"].tolist())
+        f.writelines("3 %d %d %d\n" % tuple(t) for t in seen["triangles"].tolist())
+    out = tmp_path / "cli.ply"
+    proc = subprocess.run([_cli(), "sample", str(mesh_path), "-n", str(COUNT), "--seed", str(SEED),
+                           "--tolerance", repr(TOL), "--density", "lfs", "--lfs-strength", repr(STRENGTH),
+                           "-o", str(out)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    cli = read_ply_columns(out)
+    cli_positions = np.stack([cli["x"], cli["y"], cli["z"]], axis=1)
+    assert seen["result"].positions.tobytes() == cli_positions.tobytes()
+
+
+def test_bad_feature_size_is_refused():
+    obj = _ridge()
+    before = set(bpy.data.objects.keys())
+    with pytest.raises(cs.ScatterError, match="density_feature_size must be a number in \\[0, 2\\]"):
+        cs.scatter(obj, count=50, density_feature_size=2.5)
+    assert set(bpy.data.objects.keys()) == before
