@@ -3,15 +3,13 @@ gives the CLI's bytes for `capscatter sample --density lfs --lfs-strength s` on 
 surface (so the add-on hands the library's adaptive density to the sampler unchanged), and a
 bad strength is refused with the scene unchanged."""
 
-import subprocess
-
 import bpy
 import numpy as np
 import pytest
 
 import capacity_scatter as cs
 from conftest import grid_object
-from test_same_samples import _cli, read_ply_columns
+from test_same_samples import cli_samples, spy_on_sampler
 
 COUNT, SEED, TOL, STRENGTH = 200, 5, 1e-3, 1.5
 
@@ -27,31 +25,13 @@ def _ridge():
 
 def test_feature_size_gives_the_cli_samples(tmp_path, monkeypatch):
     obj = _ridge()
-    seen = {}
-    sample = cs.native.sample
-
-    def spy(mesh, *args, **kwargs):
-        seen["vertices"], seen["triangles"] = mesh.vertices.copy(), mesh.triangles.copy()
-        seen["density"] = mesh.density.copy()
-        seen["result"] = sample(mesh, *args, **kwargs)
-        return seen["result"]
-
-    monkeypatch.setattr(cs.native, "sample", spy)
+    seen = spy_on_sampler(monkeypatch)
     cs.scatter(obj, count=COUNT, seed=SEED, tolerance=TOL, density_feature_size=STRENGTH)
     assert seen["density"].max() == 1.0 and seen["density"].min() < 0.5  # not uniform
     assert obj.capacity_scatter.density_feature_size == pytest.approx(STRENGTH)
 
-    mesh_path = tmp_path / "ridge.off"
-    with open(mesh_path, "w") as f:
-        f.write("OFF\n%d %d 0\n" % (len(seen["vertices"]), len(seen["triangles"])))
-        f.writelines("%r %r %r\n" % tuple(v) for v in seen["vertices"].tolist())
-        f.writelines("3 %d %d %d\n" % tuple(t) for t in seen["triangles"].tolist())
-    out = tmp_path / "cli.ply"
-    proc = subprocess.run([_cli(), "sample", str(mesh_path), "-n", str(COUNT), "--seed", str(SEED),
-                           "--tolerance", repr(TOL), "--density", "lfs", "--lfs-strength", repr(STRENGTH),
-                           "-o", str(out)], capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stderr
-    cli = read_ply_columns(out)
+    cli = cli_samples(tmp_path, seen["vertices"], seen["triangles"], "-n", COUNT, "--seed", SEED,
+                      "--tolerance", repr(TOL), "--density", "lfs", "--lfs-strength", repr(STRENGTH))
     cli_positions = np.stack([cli["x"], cli["y"], cli["z"]], axis=1)
     assert seen["result"].positions.tobytes() == cli_positions.tobytes()
 

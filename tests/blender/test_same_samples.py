@@ -71,31 +71,45 @@ def _frame_in_python(obj):
     return np.array(out)
 
 
-def test_same_samples_as_the_cli(tmp_path, monkeypatch):
-    obj = _terrain()
+def spy_on_sampler(monkeypatch):
+    """Make cs.native.sample record what it is handed (vertices, triangles, density) and what it
+    returns (result) in the dict this returns."""
     seen = {}
     sample = cs.native.sample
 
     def spy(mesh, *args, **kwargs):
         seen["vertices"], seen["triangles"] = mesh.vertices.copy(), mesh.triangles.copy()
+        seen["density"] = None if mesh.density is None else mesh.density.copy()
         seen["result"] = sample(mesh, *args, **kwargs)
         return seen["result"]
 
     monkeypatch.setattr(cs.native, "sample", spy)
+    return seen
+
+
+def cli_samples(tmp_path, vertices, triangles, *args):
+    """`capscatter sample` on that surface (an OFF with every digit) with these arguments; the
+    columns of its output."""
+    mesh_path = tmp_path / "surface.off"
+    with open(mesh_path, "w") as f:
+        f.write("OFF\n%d %d 0\n" % (len(vertices), len(triangles)))
+        f.writelines("%r %r %r\n" % tuple(v) for v in vertices.tolist())
+        f.writelines("3 %d %d %d\n" % tuple(t) for t in triangles.tolist())
+    out = tmp_path / "cli.ply"
+    proc = subprocess.run([_cli(), "sample", str(mesh_path), *map(str, args), "-o", str(out)],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    return read_ply_columns(out)
+
+
+def test_same_samples_as_the_cli(tmp_path, monkeypatch):
+    obj = _terrain()
+    seen = spy_on_sampler(monkeypatch)
     pts = cs.scatter(obj, count=COUNT, seed=SEED, tolerance=TOL)
     assert seen["vertices"].tobytes() == _frame_in_python(obj).tobytes()
 
-    mesh_path = tmp_path / "terrain.off"
-    with open(mesh_path, "w") as f:
-        f.write("OFF\n%d %d 0\n" % (len(seen["vertices"]), len(seen["triangles"])))
-        f.writelines("%r %r %r\n" % tuple(v) for v in seen["vertices"].tolist())
-        f.writelines("3 %d %d %d\n" % tuple(t) for t in seen["triangles"].tolist())
-    out = tmp_path / "cli.ply"
-    proc = subprocess.run([_cli(), "sample", str(mesh_path), "-n", str(COUNT), "--seed",
-                           str(SEED), "--tolerance", repr(TOL), "-o", str(out)],
-                          capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stderr
-    cli = read_ply_columns(out)
+    cli = cli_samples(tmp_path, seen["vertices"], seen["triangles"], "-n", COUNT, "--seed", SEED,
+                      "--tolerance", repr(TOL))
     assert len(cli["x"]) == COUNT
     cli_positions = np.stack([cli["x"], cli["y"], cli["z"]], axis=1)
     assert seen["result"].positions.tobytes() == cli_positions.tobytes()
