@@ -68,9 +68,16 @@ int capscatter_rpd_evaluate(const capscatter_mesh* mesh, const double* sites, co
     ro.want_energy = energy != nullptr;
     std::vector<Vec3> x;
     std::vector<double> w;
-    read_sites(sites, weights, n_sites, x, w);
+    read_sites(m, sites, weights, n_sites, x, w);
     RpdResult r;
     evaluate_rpd(m, x, w, ro, r);
+    require_finite_output(r.mass.data(), n_sites, "mass of cell");
+    for (int32_t i = 0; i < n_sites; ++i) {
+      const Vec3 b = r.centroid(i, x[i]);
+      require_finite_output(&b.x, 1, "barycenter x of cell");
+      require_finite_output(&b.y, 1, "barycenter y of cell");
+      require_finite_output(&b.z, 1, "barycenter z of cell");
+    }
     for (int32_t i = 0; i < n_sites; ++i) {
       if (masses) masses[i] = r.mass[i];
       if (centroids) {
@@ -82,6 +89,7 @@ int capscatter_rpd_evaluate(const capscatter_mesh* mesh, const double* sites, co
     if (energy) {
       double e = 0;
       for (double ei : r.energy) e += ei;
+      require_finite_output(&e, 1, "energy");
       *energy = e;
     }
   });
@@ -96,10 +104,11 @@ int capscatter_rpd_hessian(const capscatter_mesh* mesh, const double* sites, con
     RpdOptions ro = read_rpd_options(options);
     std::vector<Vec3> x;
     std::vector<double> w;
-    read_sites(sites, weights, n_sites, x, w);
+    read_sites(m, sites, weights, n_sites, x, w);
     RpdResult r;
     evaluate_rpd(m, x, w, ro, r);
     // The pairs i < j with c_ij > 0, row by row.
+    require_finite_output(r.coupling.data(), static_cast<int64_t>(r.coupling.size()), "Hessian coupling");
     auto for_each_pair = [&r, n_sites](auto&& f) {
       for (int32_t i = 0; i < n_sites; ++i)
         for (int32_t s = r.adj_offset[i]; s < r.adj_offset[i + 1]; ++s)

@@ -1,6 +1,7 @@
 // capi_inputs.cpp — see capi_inputs.h.
 #include "capi/capi_inputs.h"
 
+#include <cmath>
 #include <string>
 
 #include "base/error.h"
@@ -14,13 +15,20 @@ std::vector<Vec3> read_points(const double* xyz, int64_t n) {
   return x;
 }
 
-void read_sites(const double* sites, const double* weights, int32_t n, std::vector<Vec3>& x,
-                std::vector<double>& w) {
+void read_sites(const SurfaceMesh& mesh, const double* sites, const double* weights, int32_t n,
+                std::vector<Vec3>& x, std::vector<double>& w) {
   if (n < 1) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "n_sites must be >= 1 (got " + std::to_string(n) + ")");
   if (!sites) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "sites is NULL");
   x = read_points(sites, n);
   if (weights) w.assign(weights, weights + n);
   else w.clear();
+  check_sites(mesh, x.data(), weights, n, "site");
+}
+
+void require_finite_output(const double* v, int64_t count, const char* what) {
+  for (int64_t i = 0; i < count; ++i)
+    if (!std::isfinite(v[i]))
+      fail(CAPSCATTER_ERROR_INTERNAL, std::string(what) + " " + std::to_string(i) + " is not finite");
 }
 
 RpdOptions read_rpd_options(const capscatter_rpd_options* given) {

@@ -1,5 +1,6 @@
 // capi_metrics.cpp — C ABI of the quality metrics (capscatter_metrics_evaluate).
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -29,9 +30,15 @@ int capscatter_metrics_evaluate(const capscatter_mesh* mesh, const double* sites
     const RpdOptions ro = read_rpd_options(options);
     std::vector<Vec3> x;
     std::vector<double> w, t;
-    read_sites(sites, weights, n_sites, x, w);
+    read_sites(m, sites, weights, n_sites, x, w);
     if (targets) t.assign(targets, targets + n_sites);
     const Metrics r = evaluate_metrics(m, x, w, t, ro.threads);
+    for (const double v : {r.max_rel_capacity_error, r.rms_rel_capacity_error, r.capacity_variance,
+                           r.delta_min, r.delta_avg})
+      if (!std::isfinite(v))
+        fail(CAPSCATTER_ERROR_INVALID_ARGUMENT,
+             "the metrics are not finite for these targets (a target far beyond the total mass "
+             "of the mesh?)");
 
     capscatter_metrics full;
     std::memset(&full, 0, sizeof(full));

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "base/error.h"
@@ -30,7 +31,74 @@ uint64_t spread_bits(uint64_t v) {
   return v;
 }
 
+std::string number(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", x);
+  return buf;
+}
+
+// The library computes areas, masses, moments and energies from the coordinates: up to their
+// fourth power (areas come from |cross|, a square root of a sum of fourth powers), and the
+// solvers square the masses. The mesh's size and mass must keep all of these normal doubles,
+// with room for the sample count and the tolerance. The messages name the quantity that would
+// leave the range and what to scale.
+void check_mesh_scale(const SurfaceMesh& m) {
+  double reach = 0;  // largest coordinate magnitude of a vertex used by a triangle
+  for (int d = 0; d < 3; ++d) reach = std::max({reach, std::fabs(m.bbox_min[d]), std::fabs(m.bbox_max[d])});
+  if (reach > kMaxCoordinate)
+    fail(CAPSCATTER_ERROR_INVALID_MESH,
+         "mesh coordinates reach " + number(reach) + ", beyond " + number(kMaxCoordinate) +
+             " (areas and energies take their 4th power and would overflow): scale the mesh down");
+  const double diagonal = m.bbox_diagonal();
+  if (!(m.total_area > 0) && !(diagonal > 0 && diagonal < kMinDiagonal))
+    fail(CAPSCATTER_ERROR_INVALID_MESH, "mesh has zero total area (all triangles degenerate)");
+  if (!(diagonal >= kMinDiagonal))
+    fail(CAPSCATTER_ERROR_INVALID_MESH,
+         "mesh is too small: bounding-box diagonal " + number(diagonal) + " is below " +
+             number(kMinDiagonal) + " (its areas take the 4th power of the size and would underflow): "
+             "scale the mesh up");
+  // Without a density the mass is the area: then it is the mesh that needs scaling.
+  const std::string what = m.uniform_density ? "total area " : "total mass (density integrated over the area) ";
+  const std::string fix = m.uniform_density ? "the mesh" : "the density (only its ratios matter to the sampler)";
+  if (!(m.total_mass <= kMaxMass))
+    fail(CAPSCATTER_ERROR_INVALID_MESH, what + number(m.total_mass) + " is beyond " + number(kMaxMass) +
+                                            " (sums of squared masses would overflow): scale down " + fix);
+  if (!(m.total_mass > 0))
+    fail(CAPSCATTER_ERROR_ZERO_MASS, "density is zero everywhere on the mesh (zero total mass)");
+  if (!(m.total_mass >= kMinMass))
+    fail(CAPSCATTER_ERROR_INVALID_MESH, what + number(m.total_mass) + " is below " + number(kMinMass) +
+                                            " (cell masses and their tolerance would underflow): scale up " + fix);
+}
+
 }  // namespace
+
+void check_sites(const SurfaceMesh& mesh, const Vec3* sites, const double* weights, int64_t n,
+                 const char* what) {
+  const Vec3 center = 0.5 * (mesh.bbox_min + mesh.bbox_max);
+  const double diagonal = mesh.bbox_diagonal();
+  const double reach = kSiteReach * diagonal, max_weight = reach * reach;
+  for (int64_t i = 0; i < n; ++i) {
+    const Vec3& x = sites[i];
+    const std::string name = std::string(what) + " " + std::to_string(i);
+    if (!(std::isfinite(x.x) && std::isfinite(x.y) && std::isfinite(x.z)))
+      fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, name + " has a non-finite coordinate (NaN or inf)");
+    const Vec3 d = x - center;
+    const double far = std::max({std::fabs(d.x), std::fabs(d.y), std::fabs(d.z)});
+    if (!(far <= reach))
+      fail(CAPSCATTER_ERROR_INVALID_ARGUMENT,
+           name + " lies " + number(far) + " from the mesh's center, more than " + number(kSiteReach) +
+               " times its size (bounding-box diagonal " + number(diagonal) + ")");
+    if (!weights) continue;
+    const double w = weights[i];
+    if (!std::isfinite(w))
+      fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "weight of " + name + " is not finite (NaN or inf)");
+    if (!(std::fabs(w) <= max_weight))
+      fail(CAPSCATTER_ERROR_INVALID_ARGUMENT,
+           "weight of " + name + " is " + number(w) + ", beyond +-" + number(max_weight) + " (" +
+               number(kSiteReach) + " times the mesh's size, squared): its power distances would "
+               "lose every digit");
+  }
+}
 
 uint64_t morton_code(const Vec3& p, const Vec3& lo, double inv_extent) {
   auto q = [&](double c, double l) {
@@ -111,10 +179,7 @@ SurfaceMesh make_surface_mesh(const double* vertices, int32_t nv, const int32_t*
     const double len = norm(n);
     n = len > 0 ? (1.0 / len) * n : Vec3();
   }
-  if (!(m.total_area > 0))
-    fail(CAPSCATTER_ERROR_INVALID_MESH, "mesh has zero total area (all triangles degenerate)");
-  if (!(m.total_mass > 0))
-    fail(CAPSCATTER_ERROR_ZERO_MASS, "density is zero everywhere on the mesh (zero total mass)");
+  check_mesh_scale(m);
 
   // Non-degenerate faces along a Morton curve of their centroids; zero-area faces carry no mass,
   // no boundary and no Hessian term, so the RPD skips them.

@@ -32,10 +32,28 @@ struct SurfaceMesh {
   double bbox_diagonal() const;
 };
 
+// The sizes double precision carries through the pipeline (areas take the 4th power of the
+// coordinates, the solvers square the masses): vertex coordinates within +-kMaxCoordinate, a
+// bounding-box diagonal of at least kMinDiagonal, a total mass in [kMinMass, kMaxMass]. Sites
+// lie within kSiteReach diagonals of the mesh's center on each axis, with weights within
+// +-(kSiteReach diagonal)^2.
+constexpr double kMaxCoordinate = 1e60;
+constexpr double kMinDiagonal = 1e-60;
+constexpr double kMinMass = 1e-100;
+constexpr double kMaxMass = 1e140;
+constexpr double kSiteReach = 1e6;
+
 // Build and validate. vertices [3*nv], triangles [3*nt], density [nv] or nullptr.
-// Throws capscatter::Error (INVALID_MESH / ZERO_MASS) with a message naming the first offender.
+// Throws capscatter::Error (INVALID_MESH / ZERO_MASS) with a message naming the first offender:
+// non-finite or out-of-range values, and a size or total mass outside the ranges above.
 SurfaceMesh make_surface_mesh(const double* vertices, int32_t nv, const int32_t* triangles,
                               int32_t nt, const double* density);
+
+// Sites [n] and weights [n] (or nullptr) for a diagram on `mesh`: finite and within the ranges
+// above. `what` names them in the message ("site", "warm-start position"). Throws
+// Error(INVALID_ARGUMENT).
+void check_sites(const SurfaceMesh& mesh, const Vec3* sites, const double* weights, int64_t n,
+                 const char* what);
 
 // Density at barycentric (u, v) of face f: (1-u-v) rho_a + u rho_b + v rho_c.
 double density_at(const SurfaceMesh& mesh, int32_t f, double u, double v);

@@ -55,7 +55,12 @@ struct PointGrid {
     next.assign(n, -1);
     for (size_t i = 0; i < n; ++i) link(static_cast<int32_t>(i));
   }
-  int64_t coord(double x) const { return static_cast<int64_t>(std::floor(x / cell)); }
+  // Clamped to +-2^52 (a 1-Lipschitz map, so samples closer than a cell stay in neighbouring
+  // cells): the cast and the +-1 neighbour offsets stay defined whatever cell / x is.
+  int64_t coord(double x) const {
+    const double c = std::floor(x / cell), limit = 4503599627370496.0;
+    return static_cast<int64_t>(c > limit ? limit : (c > -limit ? c : -limit));
+  }
   size_t bucket(int64_t a, int64_t b, int64_t c) const {
     uint64_t h = static_cast<uint64_t>(a) * 0x9E3779B97F4A7C15ull;
     h ^= static_cast<uint64_t>(b) * 0xC2B2AE3D27D4EB4Full + (h >> 29);

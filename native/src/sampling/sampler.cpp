@@ -45,6 +45,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numeric>
 #include <thread>
 
@@ -83,6 +84,7 @@ constexpr double kSeparationTarget = 0.75;    // separation: wanted nearest dist
 constexpr int kSeparationPasses = 6;
 constexpr double kLocalProjectionReach = 0.1;  // local closest points within this * spacing (surface_projection.h)
 constexpr double kWarmKeepLayout = 0.1;       // warm start: weights only below this max error
+constexpr double kWarmMaxOffset = 1.0;        // warm start: spacings a sample may lie off the surface
 constexpr double kWarmErrorThreshold = 1e-2;  // warm start: else relax cells off by more than this
 constexpr int kWarmRounds = 3;
 
@@ -123,11 +125,13 @@ MeshComponents mesh_components(const SurfaceMesh& mesh) {
 // Largest-remainder apportionment of `count` items proportionally to `share` (ties: lower index).
 std::vector<int64_t> apportion(int64_t count, const std::vector<double>& share) {
   const double total = std::accumulate(share.begin(), share.end(), 0.0);
+  if (!(std::isfinite(total) && total > 0))
+    fail(CAPSCATTER_ERROR_INTERNAL, "apportionment over a total share of " + json_number(total));
   std::vector<int64_t> out(share.size());
   std::vector<std::pair<double, size_t>> rem;
   int64_t used = 0;
   for (size_t k = 0; k < share.size(); ++k) {
-    const double exact = count * share[k] / total;
+    const double exact = std::min<double>(count, count * share[k] / total);
     out[k] = (int64_t)std::floor(exact);
     used += out[k];
     rem.emplace_back(-(exact - out[k]), k);
@@ -161,8 +165,11 @@ SurfacePoint random_point(const SurfaceMesh& mesh, const SurfaceProjector& proj,
 
 // Warm start: every initial position on the surface, from its (face, u, v) when that
 // reproduces it (no search: a touch-up re-run builds no search tree at all), else projected.
+// A position farther than kWarmMaxOffset spacings from the surface is refused: the layout is
+// another surface's, and the warm start would only relax the few cells it sees as changed.
 void place_warm_samples(const SurfaceMesh& mesh, const SurfaceProjector& projector,
-                        const SamplerInput& input, int threads, std::vector<SurfacePoint>& points) {
+                        const SamplerInput& input, int threads, double spacing,
+                        std::vector<SurfacePoint>& points) {
   const int32_t n = (int32_t)input.init_positions.size();
   points.resize(n);
   const double tolerance = 1e-9 * mesh.bbox_diagonal();
@@ -185,6 +192,14 @@ void place_warm_samples(const SurfaceMesh& mesh, const SurfaceProjector& project
       points[i] = projector.project(q);
     }
   });
+  for (int32_t i = 0; i < n; ++i) {
+    const double offset = norm(points[i].position - input.init_positions[i]) / spacing;
+    if (offset > kWarmMaxOffset)
+      fail(CAPSCATTER_ERROR_INVALID_ARGUMENT,
+           "warm-start sample " + std::to_string(i) + " lies " + json_number(offset) +
+               " spacings from the surface (more than " + json_number(kWarmMaxOffset) +
+               "): a layout of another mesh or shape; start without it");
+  }
 }
 
 double valence6_share(const RpdResult& rpd) {
@@ -261,6 +276,19 @@ void validate_groups(const SurfaceMesh& mesh, const SamplerInput& input, Plan& p
                                                     " is not a positive finite number");
       plan.theta[k] = t;
     }
+    // Relative capacities: only their ratios matter. Scaled by a power of two (exact: the same
+    // targets to the bit) so that the largest is in [0.5, 1) and their sum cannot overflow;
+    // beyond a ratio of 1/epsilon a small group's targets would vanish in the sums.
+    const double top = *std::max_element(plan.theta.begin(), plan.theta.end());
+    const double bottom = *std::min_element(plan.theta.begin(), plan.theta.end());
+    if (bottom < top * std::numeric_limits<double>::epsilon())
+      fail(CAPSCATTER_ERROR_INVALID_ARGUMENT,
+           "group capacities " + json_number(top) + " and " + json_number(bottom) +
+               " differ by more than 1/epsilon = 4.5e15 (only their ratio matters; beyond it the "
+               "smaller targets vanish in the sums)");
+    int exponent = 0;
+    std::frexp(top, &exponent);
+    for (double& t : plan.theta) t = std::ldexp(t, -exponent);
   }
   if (!(mesh.total_mass > 0)) fail(CAPSCATTER_ERROR_ZERO_MASS, "the density is zero everywhere");
   const int64_t limit = max_samples_for(mesh);
@@ -283,7 +311,7 @@ void validate_options(const SamplerOptions& opt, Plan& plan) {
   plan.round_move_stop = opt.randomness ? kRoundMoveStop : kRoundMoveStopRegular;
 }
 
-void validate_warm_start(const SamplerInput& input, Plan& plan) {
+void validate_warm_start(const SurfaceMesh& mesh, const SamplerInput& input, Plan& plan) {
   const int32_t n = plan.n, K = plan.groups;
   plan.warm = !input.init_positions.empty();
   if (!plan.warm && (!input.init_weights.empty() || !input.init_groups.empty()))
@@ -292,15 +320,10 @@ void validate_warm_start(const SamplerInput& input, Plan& plan) {
   if ((int32_t)input.init_positions.size() != n)
     fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "warm start has " + std::to_string(input.init_positions.size()) +
                                                 " positions but the groups ask for " + std::to_string(n));
-  for (const Vec3& p : input.init_positions)
-    if (!(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)))
-      fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "warm-start position is not finite");
-  if (!input.init_weights.empty()) {
-    if ((int32_t)input.init_weights.size() != n)
-      fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "init_weights size differs from the sample count");
-    for (double w : input.init_weights)
-      if (!std::isfinite(w)) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "warm-start weight is not finite");
-  }
+  if (!input.init_weights.empty() && (int32_t)input.init_weights.size() != n)
+    fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "init_weights size differs from the sample count");
+  check_sites(mesh, input.init_positions.data(), input.init_weights.empty() ? nullptr : input.init_weights.data(),
+              n, "warm-start sample");
   if ((!input.init_faces.empty() && (int32_t)input.init_faces.size() != n) ||
       (!input.init_uv.empty() && (int32_t)input.init_uv.size() != 2 * n))
     fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "init_faces/init_barycentric size differs from the sample count");
@@ -326,7 +349,7 @@ Plan validate(const SurfaceMesh& mesh, const SamplerInput& input, const SamplerO
   Plan plan;
   validate_groups(mesh, input, plan);
   validate_options(opt, plan);
-  validate_warm_start(input, plan);
+  validate_warm_start(mesh, input, plan);
   return plan;
 }
 
@@ -424,7 +447,7 @@ class SamplerRun {
   // The previous layout: positions (placed on the surface), groups (default: in order of the
   // group counts) and weights when given.
   void initialise_warm() {
-    place_warm_samples(mesh_, projector_, input_, opt_.threads, points_);
+    place_warm_samples(mesh_, projector_, input_, opt_.threads, spacing_, points_);
     if (!input_.init_groups.empty()) groups_ = input_.init_groups;
     else
       for (int32_t k = 0, i = 0; k < plan_.groups; ++k)
