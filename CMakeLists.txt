@@ -28,4 +28,11 @@ if(CAPSCATTER_BUILD_TESTS)
   add_subdirectory(tests/native)
 endif()
 
-add_subdirectory(addon)
+# The sanitizer build of scripts/test_hostile.sh (clang, ASan + UBSan) adds the fuzz targets
+# and leaves the add-on's bundled library alone.
+option(CAPSCATTER_SANITIZE_BUILD "Sanitizer build: fuzz targets, no add-on" OFF)
+if(CAPSCATTER_SANITIZE_BUILD)
+  add_subdirectory(tests/fuzz)
+else()
+  add_subdirectory(addon)
+endif()

@@ -19,6 +19,8 @@ echo "=== native tests (ctest)"
 echo "=== CLI and reference tests (pytest)"
 /usr/bin/python3 -m pytest -q "$root/tests/python" || status=1
 
+"$root/scripts/test_hostile.sh" || status=1  # sanitizer build and native tests, fuzz targets
+
 echo "=== add-on logic without Blender (pytest)"
 /usr/bin/python3 -m pytest -q "$root/tests/addon" || status=1
 

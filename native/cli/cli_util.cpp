@@ -29,19 +29,34 @@ int parse_threads(const std::string& text) {
   return static_cast<int>(t);
 }
 
-std::string flag_value(int argc, char** argv, int& i) {
-  if (i + 1 >= argc) throw UsageError(std::string(argv[i]) + " needs a value");
-  return argv[++i];
+std::string printable(const std::string& text) {
+  std::string out;
+  for (const char c : text) {
+    const unsigned char u = static_cast<unsigned char>(c);
+    if (u < 0x20 || u == 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", u);
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out;
 }
 
 void check_status(int status) {
   if (status != CAPSCATTER_OK) throw std::runtime_error(capscatter_last_error());
 }
 
-MeshHandle::MeshHandle(const MeshArrays& a) {
+void check_status(int status, const std::string& label) {
+  if (status != CAPSCATTER_OK) throw std::runtime_error(label + ": " + capscatter_last_error());
+}
+
+MeshHandle::MeshHandle(const MeshArrays& a, const std::string& path) {
   check_status(capscatter_mesh_create(a.vertices.data(), static_cast<int32_t>(a.vertices.size() / 3),
                                       a.triangles.data(), static_cast<int32_t>(a.triangles.size() / 3),
-                                      a.density.empty() ? nullptr : a.density.data(), &mesh));
+                                      a.density.empty() ? nullptr : a.density.data(), &mesh),
+               "mesh '" + path + "'");
 }
 
 }  // namespace capscatter_cli

@@ -3,16 +3,18 @@
 #include <string>
 #include <vector>
 
+#include "cli_flags.h"
 #include "cli_util.h"
 #include "commands.h"
 #include "density_source.h"
+#include "output_paths.h"
 #include "ply_io.h"
 
 namespace capscatter_cli {
 
 namespace {
 
-const char* kHelp =
+const char* kUsage =
     "usage: capscatter cells MESH SITES.ply -o CELLS.ply [--density SPEC] [--lfs-strength S]\n"
     "                       [--threads T]\n"
     "\n"
@@ -21,53 +23,40 @@ const char* kHelp =
     "  MESH            .off .obj .ply .stl (polygons are fan-triangulated)\n"
     "  SITES.ply       vertex element with x y z and optional weight (power distance\n"
     "                  |p - x|^2 - weight); sites need not lie on the surface\n"
-    "  -o CELLS.ply    output: vertex element x y z weight mass cx cy cz valence\n"
-    "                  (mass = integral of density over the cell, (cx,cy,cz) = its\n"
-    "                  density-weighted barycenter, valence = number of neighbouring cells;\n"
-    "                  an empty cell has mass 0 and its site as barycenter)\n"
-    "  --density SPEC  per-vertex density (default: 1 everywhere): PROP (the mesh PLY's\n"
-    "                  vertex property), lfs (the adaptive density from the local feature\n"
-    "                  size) or PROP*lfs, as for 'capscatter sample'\n"
-    "  --lfs-strength S  the exponent S of lfs, in [0, 2] (default 1)\n"
-    "  --threads T     worker threads, 0 = all cores (results do not depend on it)\n";
+    "\n";
 
 }  // namespace
 
 int cmd_cells(int argc, char** argv) {
   return run_command("cells", [&]() -> int {
-    std::vector<std::string> positional;
     std::string output;
     DensitySource density;
     int threads = 0;
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      if (a == "-h" || a == "--help") {
-        std::fputs(kHelp, stdout);
-        return 0;
-      } else if (a == "-o" || a == "--output") {
-        output = flag_value(argc, argv, i);
-      } else if (a == "--density") {
-        parse_density_spec(flag_value(argc, argv, i), density);
-      } else if (a == "--lfs-strength") {
-        parse_lfs_strength(flag_value(argc, argv, i), density);
-      } else if (a == "--threads") {
-        threads = parse_threads(flag_value(argc, argv, i));
-      } else if (!a.empty() && a[0] == '-') {
-        throw UsageError("unknown option '" + a + "' (try --help)");
-      } else {
-        positional.push_back(a);
-      }
+    const std::vector<Flag> flags = {
+        text_flag({"-o", "--output"}, "CELLS.ply",
+                  "output: vertex element x y z weight mass cx cy cz valence\n"
+                  "(mass = integral of density over the cell, (cx,cy,cz) = its\n"
+                  "density-weighted barycenter, valence = number of neighbouring cells;\n"
+                  "an empty cell has mass 0 and its site as barycenter)",
+                  output),
+        density_flag(density), lfs_strength_flag(density), threads_flag(threads)};
+    std::vector<std::string> positional;
+    if (!parse_command_line(argc, argv, flags, positional)) {
+      std::fputs((kUsage + options_help(flags)).c_str(), stdout);
+      return 0;
     }
     if (positional.size() != 2) throw UsageError("expected MESH and SITES.ply (try --help)");
     if (output.empty()) throw UsageError("missing -o CELLS.ply");
+    refuse_overwriting({{"mesh", positional[0]}, {"sites", positional[1]}}, {{"-o", output}});
 
     const MeshArrays arrays = read_mesh_with_density(positional[0], density);
-    const PointTable sites = read_ply_points(positional[1]);
+    const PointTable sites = read_ply_points(positional[1], "sites");
+    const std::string label = "sites '" + positional[1] + "'";
     for (const char* c : {"x", "y", "z"})
-      if (!sites.has(c)) throw std::runtime_error("sites '" + positional[1] + "' lack property " + c);
+      if (!sites.has(c)) throw std::runtime_error(label + " lack property " + c);
     const int64_t n = sites.count;
-    if (n < 1) throw std::runtime_error("sites '" + positional[1] + "' hold no points");
-    if (n > INT32_MAX) throw std::runtime_error("too many sites");
+    if (n < 1) throw std::runtime_error(label + " hold no points");
+    if (n > INT32_MAX) throw std::runtime_error(label + ": too many sites");
     std::vector<double> xyz(3 * n), weight(n, 0.0);
     for (int64_t i = 0; i < n; ++i) {
       xyz[3 * i] = sites.at("x")[i];
@@ -76,14 +65,15 @@ int cmd_cells(int argc, char** argv) {
       if (sites.has("weight")) weight[i] = sites.at("weight")[i];
     }
 
-    MeshHandle mesh(arrays);
+    MeshHandle mesh(arrays, positional[0]);
     capscatter_rpd_options opt;
     capscatter_rpd_options_defaults(&opt);
     opt.threads = threads;
     std::vector<double> mass(n), centroid(3 * n);
     std::vector<int32_t> valence(n);
-    check_status(capscatter_rpd_evaluate(mesh.mesh, xyz.data(), weight.data(), static_cast<int32_t>(n),
-                                         &opt, mass.data(), centroid.data(), valence.data(), nullptr));
+    check_status(capscatter_rpd_evaluate(mesh.mesh, xyz.data(), weight.data(), static_cast<int32_t>(n), &opt,
+                                         mass.data(), centroid.data(), valence.data(), nullptr),
+                 label);
 
     std::vector<PlyColumn> cols = {{"x", "double", {}},      {"y", "double", {}},
                                    {"z", "double", {}},      {"weight", "double", weight},

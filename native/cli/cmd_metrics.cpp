@@ -5,21 +5,22 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
+#include "cli_flags.h"
 #include "cli_util.h"
 #include "commands.h"
 #include "density_source.h"
+#include "output_paths.h"
 #include "ply_io.h"
+#include "xyz_io.h"
 
 namespace capscatter_cli {
 
 namespace {
 
-const char* kHelp =
+const char* kUsage =
     "usage: capscatter metrics MESH SAMPLES [--json] [--density SPEC] [--lfs-strength S]\n"
     "                          [--threads T] [--cells CELLS.ply]\n"
     "\n"
@@ -32,13 +33,7 @@ const char* kHelp =
     "                   (target mass of the cell), e.g. the output of 'capscatter sample';\n"
     "                   or plain text with one 'x y z' per line (any other extension, e.g.\n"
     "                   .xyz): weights 0 (Voronoi cells) and equal targets\n"
-    "  --json           print one JSON object instead of a table\n"
-    "  --density SPEC   per-vertex density: PROP (the mesh PLY's vertex property), lfs (the\n"
-    "                   adaptive density from the local feature size) or PROP*lfs, as for\n"
-    "                   'capscatter sample'\n"
-    "  --lfs-strength S the exponent S of lfs, in [0, 2] (default 1)\n"
-    "  --threads T      worker threads, 0 = all cores (results do not depend on it)\n"
-    "  --cells OUT.ply  also write per sample: x y z weight target mass rel_error valence\n";
+    "\n";
 
 bool ends_with(const std::string& s, const std::string& suffix) {
   if (s.size() < suffix.size()) return false;
@@ -52,41 +47,13 @@ struct Samples {
   int64_t count() const { return static_cast<int64_t>(xyz.size() / 3); }
 };
 
-Samples read_text_points(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot open samples '" + path + "'");
-  Samples s;
-  std::string line;
-  int64_t lineno = 0;
-  while (std::getline(in, line)) {
-    ++lineno;
-    const size_t hash = line.find('#');
-    if (hash != std::string::npos) line.resize(hash);
-    for (char& c : line)
-      if (c == ',' || c == ';' || c == '\t' || c == '\r') c = ' ';
-    std::istringstream ls(line);
-    std::string tok;
-    std::vector<std::string> toks;
-    while (ls >> tok) toks.push_back(tok);
-    if (toks.empty()) continue;
-    if (toks.size() < 3)
-      throw std::runtime_error("samples '" + path + "' line " + std::to_string(lineno) +
-                               ": expected 'x y z'");
-    for (int k = 0; k < 3; ++k) {
-      char* end = nullptr;
-      const double v = std::strtod(toks[k].c_str(), &end);
-      if (*end != '\0' || !std::isfinite(v))
-        throw std::runtime_error("samples '" + path + "' line " + std::to_string(lineno) +
-                                 ": '" + toks[k] + "' is not a finite number");
-      s.xyz.push_back(v);
-    }
-  }
-  return s;
-}
-
 Samples read_samples(const std::string& path) {
-  if (!ends_with(path, ".ply")) return read_text_points(path);
-  const PointTable t = read_ply_points(path);
+  if (!ends_with(path, ".ply")) {
+    Samples s;
+    s.xyz = read_xyz_points(path, "samples");
+    return s;
+  }
+  const PointTable t = read_ply_points(path, "samples");
   for (const char* c : {"x", "y", "z"})
     if (!t.has(c)) throw std::runtime_error("samples '" + path + "' lack property " + c);
   Samples s;
@@ -101,7 +68,10 @@ Samples read_samples(const std::string& path) {
   return s;
 }
 
-std::string num(double v) {
+// A JSON number; a non-finite value has no JSON spelling and is an error (the library's ranges
+// make it unreachable; this keeps --json valid whatever happens).
+std::string num(const char* what, double v) {
+  if (!std::isfinite(v)) throw std::runtime_error(std::string("metric ") + what + " is not finite");
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.17g", v);
   return buf;
@@ -111,33 +81,21 @@ std::string num(double v) {
 
 int cmd_metrics(int argc, char** argv) {
   return run_command("metrics", [&]() -> int {
-    std::vector<std::string> positional;
     std::string cells;
     DensitySource density;
     bool json = false;
     int threads = 0;
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      if (a == "-h" || a == "--help") {
-        std::fputs(kHelp, stdout);
-        return 0;
-      } else if (a == "--json") {
-        json = true;
-      } else if (a == "--density") {
-        parse_density_spec(flag_value(argc, argv, i), density);
-      } else if (a == "--lfs-strength") {
-        parse_lfs_strength(flag_value(argc, argv, i), density);
-      } else if (a == "--cells") {
-        cells = flag_value(argc, argv, i);
-      } else if (a == "--threads") {
-        threads = parse_threads(flag_value(argc, argv, i));
-      } else if (a.size() > 1 && a[0] == '-') {
-        throw UsageError("unknown option '" + a + "' (try --help)");
-      } else {
-        positional.push_back(a);
-      }
+    const std::vector<Flag> flags = {
+        switch_flag({"--json"}, "print one JSON object instead of a table", json, true), density_flag(density),
+        lfs_strength_flag(density), threads_flag(threads),
+        text_flag({"--cells"}, "OUT.ply", "also write per sample: x y z weight target mass rel_error valence", cells)};
+    std::vector<std::string> positional;
+    if (!parse_command_line(argc, argv, flags, positional)) {
+      std::fputs((kUsage + options_help(flags)).c_str(), stdout);
+      return 0;
     }
     if (positional.size() != 2) throw UsageError("expected MESH and SAMPLES (try --help)");
+    refuse_overwriting({{"mesh", positional[0]}, {"samples", positional[1]}}, {{"--cells", cells}});
 
     const MeshArrays arrays = read_mesh_with_density(positional[0], density);
     const Samples s = read_samples(positional[1]);
@@ -145,7 +103,7 @@ int cmd_metrics(int argc, char** argv) {
     if (n < 1) throw std::runtime_error("samples '" + positional[1] + "' hold no points");
     if (n > INT32_MAX) throw std::runtime_error("too many samples");
 
-    MeshHandle mesh(arrays);
+    MeshHandle mesh(arrays, positional[0]);
     capscatter_rpd_options opt;
     capscatter_rpd_options_defaults(&opt);
     opt.threads = threads;
@@ -154,7 +112,8 @@ int cmd_metrics(int argc, char** argv) {
     const double* w = s.weight.empty() ? nullptr : s.weight.data();
     const double* t = s.target.empty() ? nullptr : s.target.data();
     check_status(capscatter_metrics_evaluate(mesh.mesh, s.xyz.data(), w, t, static_cast<int32_t>(n),
-                                             &opt, &m));
+                                             &opt, &m),
+                 "samples '" + positional[1] + "'");
     double area = 0, total_mass = 0;
     check_status(capscatter_mesh_measure(mesh.mesh, &area, &total_mass));
     int64_t nonempty = 0;
@@ -184,14 +143,14 @@ int cmd_metrics(int argc, char** argv) {
       std::string o = "{";
       o += "\"n\": " + std::to_string(m.n);
       o += ", \"empty_cells\": " + std::to_string(m.empty_cells);
-      o += ", \"max_rel_capacity_error\": " + num(m.max_rel_capacity_error);
-      o += ", \"rms_rel_capacity_error\": " + num(m.rms_rel_capacity_error);
-      o += ", \"capacity_variance\": " + num(m.capacity_variance);
-      o += ", \"delta_min\": " + num(m.delta_min);
-      o += ", \"delta_avg\": " + num(m.delta_avg);
-      o += ", \"hex_spacing\": " + num(std::sqrt(2.0 * area / (std::sqrt(3.0) * static_cast<double>(n))));
-      o += ", \"total_area\": " + num(area);
-      o += ", \"total_mass\": " + num(total_mass);
+      o += ", \"max_rel_capacity_error\": " + num("max_rel_capacity_error", m.max_rel_capacity_error);
+      o += ", \"rms_rel_capacity_error\": " + num("rms_rel_capacity_error", m.rms_rel_capacity_error);
+      o += ", \"capacity_variance\": " + num("capacity_variance", m.capacity_variance);
+      o += ", \"delta_min\": " + num("delta_min", m.delta_min);
+      o += ", \"delta_avg\": " + num("delta_avg", m.delta_avg);
+      o += ", \"hex_spacing\": " + num("hex_spacing", std::sqrt(2.0 * area / (std::sqrt(3.0) * static_cast<double>(n))));
+      o += ", \"total_area\": " + num("total_area", area);
+      o += ", \"total_mass\": " + num("total_mass", total_mass);
       o += ", \"weighted\": " + std::string(w ? "true" : "false");
       o += ", \"targets_given\": " + std::string(t ? "true" : "false");
       std::string pct, cnt;
@@ -199,7 +158,7 @@ int cmd_metrics(int argc, char** argv) {
         if (!m.valence_histogram[k]) continue;
         const std::string key = "\"" + std::to_string(k) + "\": ";
         if (!pct.empty()) pct += ", ", cnt += ", ";
-        pct += key + num(100.0 * m.valence_histogram[k] / static_cast<double>(nonempty));
+        pct += key + num("valence_percent", 100.0 * m.valence_histogram[k] / static_cast<double>(nonempty));
         cnt += key + std::to_string(m.valence_histogram[k]);
       }
       o += ", \"valence_percent\": {" + pct + "}";

@@ -6,16 +6,18 @@
 #include <string>
 #include <vector>
 
+#include "cli_flags.h"
 #include "cli_util.h"
 #include "commands.h"
 #include "density_source.h"
+#include "output_paths.h"
 #include "ply_io.h"
 
 namespace capscatter_cli {
 
 namespace {
 
-const char* kHelp =
+const char* kUsage =
     "usage: capscatter sample MESH -n N [--groups THETA:COUNT,...] [--density SPEC]\n"
     "                         [--lfs-strength S] [--seed S]\n"
     "                         [--threads T] [--tolerance E] [--no-randomness] [--init PREV.ply]\n"
@@ -25,36 +27,9 @@ const char* kHelp =
     "restricted power cells all hold their target capacity (density-weighted area).\n"
     "\n"
     "  MESH              .off .obj .ply .stl (polygons are fan-triangulated)\n"
-    "  -n N              number of samples (>= 1); optional when --groups or --init gives it\n"
-    "  --groups T:C,...  capacity groups: C samples of relative capacity T (> 0) each; the counts\n"
-    "                    must sum to N. Targets are t_i = T_k * c with sum_i t_i = total mass.\n"
-    "                    Default: one group of capacity 1 (or the groups of --init).\n"
-    "  --density SPEC    per-vertex density (>= 0, linear over triangles; zero-density regions\n"
-    "                    get no samples): PROP, the mesh PLY's vertex property PROP; lfs, the\n"
-    "                    adaptive density (lfs_min / lfs)^(2 S) from the local feature size\n"
-    "                    (the paper's 1 / lfs^2 for S = 1); PROP*lfs, their product\n"
-    "  --lfs-strength S  the exponent S of lfs, in [0, 2] (default 1; 0 = uniform)\n"
-    "  --seed S          random seed (default 0); same seed, same output bytes\n"
-    "  --threads T       worker threads, 0 = all cores; the output does not depend on it\n"
-    "  --tolerance E     max relative capacity error |m_i - t_i| / t_i (default 1e-4)\n"
-    "  --no-randomness   skip the randomness improvement (paper section 4.4): the rounds\n"
-    "                    then relax to the regular CCVT (mostly hexagonal; about 4x slower)\n"
-    "  --max-rounds R    cap on the interleaved (weights, positions) rounds (default: 12;\n"
-    "                    60 with --no-randomness, which relaxes to the regular CCVT)\n"
-    "  --reset-weights   the paper's schedule: weights reset to 0 and solved in every round\n"
-    "                    (slower; default keeps them between rounds)\n"
-    "  --init PREV.ply   warm start from a previous OUT.ply (x y z, optional weight, group,\n"
-    "                    capacity, face u v): only samples whose cells changed are relaxed. Without\n"
-    "                    --groups, the groups and their relative capacities come from PREV.ply.\n"
-    "  -o OUT.ply        output: vertex element with x y z nx ny nz weight capacity group face u v\n"
-    "                    (double; group and face int). face is the index of the containing\n"
-    "                    triangle in the mesh's triangle list in file order, where a polygon\n"
-    "                    with k vertices (v0 .. vk-1) becomes the k-2 fan triangles (v0, vj, vj+1)\n"
-    "                    in place; when every face is a triangle this is the file's face index.\n"
-    "                    The position is (1-u-v) a + u b + v c for that triangle (a, b, c).\n"
-    "                    nx ny nz is the interpolated vertex normal, weight the power weight,\n"
-    "                    capacity the target t_i.\n"
-    "  --stats OUT.json  run statistics: time per phase, iterations, capacity errors, valences\n"
+    "\n";
+
+const char* kFooter =
     "\n"
     "At most max(65536, 16 x triangles with positive density) samples are accepted.\n";
 
@@ -77,7 +52,8 @@ std::vector<Group> parse_groups(const std::string& text) {
     if (!(std::isfinite(theta) && theta > 0))
       throw UsageError("--groups capacity must be a positive finite number, got '" + item.substr(0, colon) + "'");
     const int64_t count = parse_int("--groups count", item.substr(colon + 1));
-    if (count < 1) throw UsageError("--groups count must be >= 1, got '" + item.substr(colon + 1) + "'");
+    if (count < 1 || count > INT32_MAX)
+      throw UsageError("--groups count must be in [1, 2147483647], got '" + item.substr(colon + 1) + "'");
     out.push_back({theta, count});
     start = comma + 1;
   }
@@ -88,61 +64,63 @@ std::vector<Group> parse_groups(const std::string& text) {
 
 int cmd_sample(int argc, char** argv) {
   return run_command("sample", [&]() -> int {
-    std::vector<std::string> positional;
     std::string output, stats_path, init_path, groups_text;
     DensitySource density;
-    int64_t n = -1;
-    int64_t seed = 0;
+    int64_t n = -1, seed = 0, max_rounds = -1;
     int threads = 0;
     double tolerance = -1;
-    bool randomness = true;
-    int64_t max_rounds = -1;
-    bool reset_weights = false;
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      if (a == "-h" || a == "--help") {
-        std::fputs(kHelp, stdout);
-        return 0;
-      } else if (a == "-o" || a == "--output") {
-        output = flag_value(argc, argv, i);
-      } else if (a == "-n") {
-        n = parse_int(a, flag_value(argc, argv, i));
-        if (n < 1) throw UsageError("-n must be >= 1 (got " + std::to_string(n) + ")");
-        if (n > INT32_MAX) throw UsageError("-n is too large");
-      } else if (a == "--groups") {
-        groups_text = flag_value(argc, argv, i);
-      } else if (a == "--density") {
-        parse_density_spec(flag_value(argc, argv, i), density);
-      } else if (a == "--lfs-strength") {
-        parse_lfs_strength(flag_value(argc, argv, i), density);
-      } else if (a == "--seed") {
-        seed = parse_int(a, flag_value(argc, argv, i));
-        if (seed < 0) throw UsageError("--seed must be >= 0");
-      } else if (a == "--threads") {
-        threads = parse_threads(flag_value(argc, argv, i));
-      } else if (a == "--tolerance") {
-        tolerance = parse_double(a, flag_value(argc, argv, i));
-        if (!(std::isfinite(tolerance) && tolerance > 0 && tolerance < 1))
-          throw UsageError("--tolerance must be in (0, 1)");
-      } else if (a == "--no-randomness") {
-        randomness = false;
-      } else if (a == "--max-rounds") {
-        max_rounds = parse_int(a, flag_value(argc, argv, i));
-        if (max_rounds < 0 || max_rounds > 10000) throw UsageError("--max-rounds must be in [0, 10000]");
-      } else if (a == "--reset-weights") {
-        reset_weights = true;
-      } else if (a == "--init") {
-        init_path = flag_value(argc, argv, i);
-      } else if (a == "--stats") {
-        stats_path = flag_value(argc, argv, i);
-      } else if (!a.empty() && a[0] == '-') {
-        throw UsageError("unknown option '" + a + "' (try --help)");
-      } else {
-        positional.push_back(a);
-      }
+    bool randomness = true, reset_weights = false;
+    const std::vector<Flag> flags = {
+        int_flag({"-n"}, "N", "number of samples; optional when --groups or --init gives it", 1, INT32_MAX, n),
+        text_flag({"--groups"}, "T:C,...",
+                  "capacity groups: C samples of relative capacity T (> 0) each; the counts\n"
+                  "must sum to N. Targets are t_i = T_k * c with sum_i t_i = total mass.\n"
+                  "Default: one group of capacity 1 (or the groups of --init).",
+                  groups_text),
+        density_flag(density), lfs_strength_flag(density),
+        int_flag({"--seed"}, "S", "random seed (default 0); same seed, same output bytes", 0, INT64_MAX, seed),
+        threads_flag(threads),
+        real_flag({"--tolerance"}, "E", "max relative capacity error |m_i - t_i| / t_i (default 1e-4)", 0, 1, true,
+                  tolerance),
+        switch_flag({"--no-randomness"},
+                    "skip the randomness improvement (paper section 4.4): the rounds\n"
+                    "then relax to the regular CCVT (mostly hexagonal; about 4x slower)",
+                    randomness, false),
+        int_flag({"--max-rounds"}, "R",
+                 "cap on the interleaved (weights, positions) rounds (default: 12;\n"
+                 "60 with --no-randomness, which relaxes to the regular CCVT)",
+                 0, 10000, max_rounds),
+        switch_flag({"--reset-weights"},
+                    "the paper's schedule: weights reset to 0 and solved in every round\n"
+                    "(slower; default keeps them between rounds)",
+                    reset_weights, true),
+        text_flag({"--init"}, "PREV.ply",
+                  "warm start from a previous OUT.ply of this mesh (x y z, optional weight,\n"
+                  "group, capacity, face u v): only samples whose cells changed are relaxed.\n"
+                  "Without --groups, the groups and their relative capacities come from\n"
+                  "PREV.ply. A layout of another mesh (faces beyond this one's, samples\n"
+                  "far from its surface) is refused.",
+                  init_path),
+        text_flag({"-o", "--output"}, "OUT.ply",
+                  "output: vertex element with x y z nx ny nz weight capacity group face u v\n"
+                  "(double; group and face int). face is the index of the containing\n"
+                  "triangle in the mesh's triangle list in file order, where a polygon\n"
+                  "with k vertices (v0 .. vk-1) becomes the k-2 fan triangles (v0, vj, vj+1)\n"
+                  "in place; when every face is a triangle this is the file's face index.\n"
+                  "The position is (1-u-v) a + u b + v c for that triangle (a, b, c).\n"
+                  "nx ny nz is the interpolated vertex normal, weight the power weight,\n"
+                  "capacity the target t_i.",
+                  output),
+        text_flag({"--stats"}, "OUT.json", "run statistics: time per phase, iterations, capacity errors, valences",
+                  stats_path)};
+    std::vector<std::string> positional;
+    if (!parse_command_line(argc, argv, flags, positional)) {
+      std::fputs((kUsage + options_help(flags) + kFooter).c_str(), stdout);
+      return 0;
     }
     if (positional.size() != 1) throw UsageError("expected exactly one MESH (try --help)");
     if (output.empty()) throw UsageError("missing -o OUT.ply");
+    refuse_overwriting({{"mesh", positional[0]}, {"--init", init_path}}, {{"-o", output}, {"--stats", stats_path}});
 
     // Groups: from --groups, else from --init, else one group of N.
     std::vector<Group> groups;
@@ -156,12 +134,15 @@ int cmd_sample(int argc, char** argv) {
       n = sum;
     }
 
+    const MeshArrays arrays = read_mesh_with_density(positional[0], density);
+    const int64_t n_triangles = static_cast<int64_t>(arrays.triangles.size() / 3);
+
     // Warm start.
     std::vector<double> init_xyz, init_w;
     std::vector<int32_t> init_g, init_face;
     std::vector<double> init_uv;
     if (!init_path.empty()) {
-      const PointTable prev = read_ply_points(init_path);
+      const PointTable prev = read_ply_points(init_path, "--init");
       for (const char* c : {"x", "y", "z"})
         if (!prev.has(c)) throw std::runtime_error("--init '" + init_path + "' lacks property " + c);
       if (prev.count < 1) throw std::runtime_error("--init '" + init_path + "' holds no points");
@@ -178,12 +159,21 @@ int cmd_sample(int argc, char** argv) {
       if (prev.has("weight")) init_w = prev.at("weight");
       if (prev.has("face") && prev.has("u") && prev.has("v")) {
         // Where each sample lies (a previous OUT.ply): no closest-point search for the samples
-        // that these reproduce; any other (an edited mesh) is projected.
+        // that these reproduce; any other (an edited density or shape) is projected. A face
+        // beyond this mesh's triangles means the layout is another mesh's.
         init_face.resize(n);
         init_uv.resize(2 * n);
         for (int64_t i = 0; i < n; ++i) {
           const double f = prev.at("face")[i];
-          init_face[i] = f >= 0 && f < 2147483647.0 && f == std::floor(f) ? static_cast<int32_t>(f) : -1;
+          if (!(f >= 0 && f == std::floor(f)))
+            throw std::runtime_error("--init '" + init_path + "': sample " + std::to_string(i) +
+                                     " has an invalid face index");
+          if (f >= static_cast<double>(n_triangles))
+            throw std::runtime_error("--init '" + init_path + "': sample " + std::to_string(i) + " lies on face " +
+                                     std::to_string(static_cast<int64_t>(f)) + " but mesh '" + positional[0] +
+                                     "' has " + std::to_string(n_triangles) +
+                                     " triangles: a layout of another mesh (start without --init)");
+          init_face[i] = static_cast<int32_t>(f);
           init_uv[2 * i] = prev.at("u")[i];
           init_uv[2 * i + 1] = prev.at("v")[i];
         }
@@ -211,7 +201,7 @@ int cmd_sample(int argc, char** argv) {
               throw std::runtime_error("--init '" + init_path + "' has no sample in group " + std::to_string(k));
             groups[k].theta /= groups[k].count;
             if (!(std::isfinite(groups[k].theta) && groups[k].theta > 0))
-              throw std::runtime_error("--init '" + init_path + "' has a non-positive capacity");
+              throw std::runtime_error("--init '" + init_path + "' has a capacity that is not a positive finite number");
           }
         }
       }
@@ -219,8 +209,7 @@ int cmd_sample(int argc, char** argv) {
     if (n < 0) throw UsageError("missing -n N (try --help)");
     if (groups.empty()) groups.push_back({1.0, n});
 
-    const MeshArrays arrays = read_mesh_with_density(positional[0], density);
-    MeshHandle mesh(arrays);
+    MeshHandle mesh(arrays, positional[0]);
 
     std::vector<int32_t> counts;
     std::vector<double> theta;
@@ -237,11 +226,16 @@ int cmd_sample(int argc, char** argv) {
     if (max_rounds >= 0) opt.max_rounds = static_cast<int32_t>(max_rounds);
     if (reset_weights) opt.warm_start_weights = 0;
     capscatter_result* result = nullptr;
-    check_status(capscatter_sample_located(
+    const int status = capscatter_sample_located(
         mesh.mesh, static_cast<int32_t>(counts.size()), counts.data(), theta.data(),
         init_xyz.empty() ? nullptr : init_xyz.data(), init_w.empty() ? nullptr : init_w.data(),
         init_g.empty() ? nullptr : init_g.data(), init_face.empty() ? nullptr : init_face.data(),
-        init_uv.empty() ? nullptr : init_uv.data(), &opt, &result));
+        init_uv.empty() ? nullptr : init_uv.data(), &opt, &result);
+    if (status != CAPSCATTER_OK) {
+      const std::string message = capscatter_last_error();
+      if (message.compare(0, 10, "warm-start") == 0) throw std::runtime_error("--init '" + init_path + "': " + message);
+      throw std::runtime_error(message);
+    }
     struct Free {
       capscatter_result* r;
       ~Free() { capscatter_result_free(r); }

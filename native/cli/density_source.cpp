@@ -43,7 +43,7 @@ MeshArrays read_mesh_with_density(const std::string& path, const DensitySource& 
   if (!source.lfs) return arrays;
   std::vector<double> rho(arrays.vertices.size() / 3);
   {
-    MeshHandle mesh(arrays);  // lfs depends on the geometry alone, not on the property
+    MeshHandle mesh(arrays, path);  // lfs depends on the geometry alone, not on the property
     check_status(capscatter_density_lfs(mesh.mesh, source.lfs_strength, nullptr, rho.data()));
   }
   if (arrays.density.empty()) {

@@ -1,4 +1,4 @@
-// mesh_io.h — reading surface meshes for the CLI with OpenMesh (.off .obj .ply .stl).
+// mesh_io.h — reading surface meshes for the CLI (.off .obj .ply .stl) into plain arrays.
 #pragma once
 
 #include <cstdint>
@@ -15,7 +15,8 @@ struct MeshArrays {
 };
 
 // density_property: name of a per-vertex float property of a PLY ("" = none). If the name is
-// given and the file has no such property, this fails. Throws std::runtime_error.
+// given and the file has no such property, this fails. Every face needs at least 3 vertices
+// with integer indices in range. Throws std::runtime_error naming "mesh '<path>'".
 MeshArrays read_mesh(const std::string& path, const std::string& density_property);
 
 }  // namespace capscatter_cli

@@ -1,12 +1,16 @@
-// ply_io.cpp — PLY point tables (see ply_io.h).
-#include "ply_io.h"
-
+// ply_io.cpp — PLY point tables: parsed from a file's bytes, written atomically (see ply_io.h).
+#include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <new>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+
+#include "input_file.h"
+#include "ply_io.h"
 
 namespace capscatter_cli {
 
@@ -17,11 +21,9 @@ enum class Type : uint8_t { none, i8, u8, i16, u16, i32, u32, f32, f64 };
 
 struct Property {
   std::string name;
-  std::string type;        // scalar type, or the item type of a list
-  std::string count_type;  // non-empty for list properties
-  Type code = Type::none, count_code = Type::none;
-  std::vector<double>* column = nullptr;  // where a vertex scalar goes
-  bool face_indices = false;              // the face list we keep
+  Type code = Type::none, count_code = Type::none;  // count_code != none: a list
+  std::vector<double>* column = nullptr;            // where a vertex scalar goes
+  bool face_indices = false;                        // the face list we keep
 };
 struct Element {
   std::string name;
@@ -41,7 +43,7 @@ Type type_code(const std::string& t) {
   return Type::none;
 }
 
-int type_size(Type t) {
+size_t type_size(Type t) {
   switch (t) {
     case Type::i8: case Type::u8: return 1;
     case Type::i16: case Type::u16: return 2;
@@ -50,12 +52,11 @@ int type_size(Type t) {
     default: return 0;
   }
 }
-int type_size(const std::string& t) { return type_size(type_code(t)); }
 
 double decode(const unsigned char* b, Type t, bool swap) {
   unsigned char tmp[8];
-  const int n = type_size(t);
-  for (int i = 0; i < n; ++i) tmp[i] = swap ? b[n - 1 - i] : b[i];
+  const size_t n = type_size(t);
+  for (size_t i = 0; i < n; ++i) tmp[i] = swap ? b[n - 1 - i] : b[i];
   switch (t) {
     case Type::i8: { int8_t v; std::memcpy(&v, tmp, 1); return v; }
     case Type::u8: { uint8_t v; std::memcpy(&v, tmp, 1); return v; }
@@ -75,106 +76,159 @@ bool host_is_little_endian() {
   return b == 1;
 }
 
-}  // namespace
-
-namespace {
-
-// Parse a PLY: the vertex element's scalar columns, and (if faces != nullptr) the polygons of the
-// face element's `vertex_indices` (or `vertex_index`) list.
-PointTable read_ply(const std::string& path, std::vector<std::vector<int64_t>>* faces) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot open '" + path + "'");
-  std::string line;
-  if (!std::getline(in, line) || line.substr(0, 3) != "ply")
-    throw std::runtime_error("'" + path + "' is not a PLY file");
+struct Header {
   std::string format;
   std::vector<Element> elements;
-  while (std::getline(in, line)) {
+  size_t data_offset = 0;  // first byte after "end_header\n"
+};
+
+Header parse_header(const std::string& bytes, const std::string& label) {
+  if (bytes.compare(0, 4, "ply\n") != 0 && bytes.compare(0, 5, "ply\r\n") != 0)
+    throw std::runtime_error(label + " is not a PLY file");
+  Header h;
+  size_t pos = 0;
+  for (;;) {
+    const size_t eol = bytes.find('\n', pos);
+    if (eol == std::string::npos) throw std::runtime_error(label + ": no end_header");
+    std::string line = bytes.substr(pos, eol - pos);
+    pos = eol + 1;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     std::istringstream ls(line);
     std::string word;
     ls >> word;
     if (word == "format") {
-      ls >> format;
+      ls >> h.format;
     } else if (word == "element") {
       Element e;
       ls >> e.name >> e.count;
-      if (!ls || e.count < 0) throw std::runtime_error("'" + path + "': bad element line: " + line);
-      elements.push_back(e);
+      if (!ls || e.count < 0) throw std::runtime_error(label + ": bad element line: " + line);
+      h.elements.push_back(e);
     } else if (word == "property") {
-      if (elements.empty()) throw std::runtime_error("'" + path + "': property before element");
+      if (h.elements.empty()) throw std::runtime_error(label + ": property before element");
       Property p;
-      std::string t;
+      std::string t, item;
       ls >> t;
       if (t == "list") {
-        ls >> p.count_type >> p.type >> p.name;
-        if (!type_size(p.count_type)) throw std::runtime_error("'" + path + "': bad list type");
+        std::string count_type;
+        ls >> count_type >> item >> p.name;
+        p.count_code = type_code(count_type);
+        if (p.count_code == Type::none || p.count_code == Type::f32 || p.count_code == Type::f64)
+          throw std::runtime_error(label + ": bad list count type '" + count_type + "'");
       } else {
-        p.type = t;
+        item = t;
         ls >> p.name;
       }
-      if (!type_size(p.type)) throw std::runtime_error("'" + path + "': unknown property type '" + p.type + "'");
-      elements.back().props.push_back(p);
+      p.code = type_code(item);
+      if (p.code == Type::none) throw std::runtime_error(label + ": unknown property type '" + item + "'");
+      h.elements.back().props.push_back(p);
     } else if (word == "end_header") {
       break;
     }
   }
-  if (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian")
-    throw std::runtime_error("'" + path + "': unsupported PLY format '" + format + "'");
-  const Element* vertex = nullptr;
-  for (const auto& e : elements)
-    if (e.name == "vertex") vertex = &e;
-  if (!vertex) throw std::runtime_error("'" + path + "' has no vertex element");
+  h.data_offset = pos;
+  if (h.format != "ascii" && h.format != "binary_little_endian" && h.format != "binary_big_endian")
+    throw std::runtime_error(label + ": unsupported PLY format '" + h.format + "'");
+  return h;
+}
+
+// Bytes one record of e takes at least (binary: exactly, when it has no list).
+size_t min_record_bytes(const Element& e, bool ascii, bool* fixed) {
+  size_t n = 0;
+  *fixed = true;
+  for (const auto& p : e.props) {
+    if (ascii) n += 2;
+    else n += type_size(p.count_code != Type::none ? p.count_code : p.code);
+    if (p.count_code != Type::none) *fixed = false;
+  }
+  return n;
+}
+
+class Reader {
+ public:
+  Reader(const std::string& bytes, size_t offset, bool ascii, bool swap, const std::string& label)
+      : p_(bytes.data() + offset), end_(bytes.data() + bytes.size()), ascii_(ascii), swap_(swap), label_(label) {}
+  size_t remaining() const { return static_cast<size_t>(end_ - p_); }
+  double value(Type type) {
+    if (!ascii_) {
+      const size_t n = type_size(type);
+      if (remaining() < n) throw truncated();
+      const double v = decode(reinterpret_cast<const unsigned char*>(p_), type, swap_);
+      p_ += n;
+      return v;
+    }
+    while (p_ < end_ && std::isspace(static_cast<unsigned char>(*p_))) ++p_;
+    const char* b = p_;
+    while (p_ < end_ && !std::isspace(static_cast<unsigned char>(*p_))) ++p_;
+    double v = 0;  // strtod, unlike operator>>, reads "nan" and "inf"
+    if (b == p_ || !parse_real(std::string(b, p_), v)) throw truncated();
+    return v;
+  }
+  std::runtime_error truncated() const { return std::runtime_error(label_ + " is truncated or malformed"); }
+
+ private:
+  const char* p_;
+  const char* end_;
+  bool ascii_, swap_;
+  const std::string& label_;
+};
+
+PointTable read_ply(const std::string& bytes, const std::string& label, const FaceCallback* on_face) {
+  Header h = parse_header(bytes, label);
+  Element* vertex = nullptr;
+  for (auto& e : h.elements)
+    if (e.name == "vertex" && !vertex) vertex = &e;
+  if (!vertex) throw std::runtime_error(label + " has no vertex element");
+  const bool ascii = h.format == "ascii";
+  const size_t data = bytes.size() - h.data_offset;
+  for (const auto& e : h.elements) {
+    bool fixed = false;
+    const size_t rec = min_record_bytes(e, ascii, &fixed);
+    // (+1: the last ASCII value may end the file without a newline)
+    if (rec > 0 && static_cast<uint64_t>(e.count) > (data + (ascii ? 1 : 0)) / rec)
+      throw std::runtime_error(label + ": element '" + e.name + "' declares " + std::to_string(e.count) +
+                               " records of at least " + std::to_string(rec) + " bytes, but only " +
+                               std::to_string(data) + " bytes follow the header (truncated?)");
+  }
 
   PointTable table;
   table.count = vertex->count;
-  for (const auto& p : vertex->props)
-    if (p.count_type.empty()) {
+  for (auto& p : vertex->props)
+    if (p.count_code == Type::none) {
+      if (table.columns.count(p.name)) throw std::runtime_error(label + ": vertex property '" + p.name + "' twice");
       table.names.push_back(p.name);
-      table.columns[p.name].resize(vertex->count);
+      table.columns[p.name].reserve(static_cast<size_t>(vertex->count));
     }
-  for (auto& e : elements)
+  for (auto& e : h.elements)
     for (auto& p : e.props) {
-      p.code = type_code(p.type);
-      p.count_code = type_code(p.count_type);
-      if (&e == vertex && p.count_type.empty()) p.column = &table.columns[p.name];
-      p.face_indices = faces && e.name == "face" && (p.name == "vertex_indices" || p.name == "vertex_index");
+      if (&e == vertex && p.count_code == Type::none) p.column = &table.columns[p.name];
+      p.face_indices = on_face && e.name == "face" && (p.name == "vertex_indices" || p.name == "vertex_index");
     }
 
-  const bool ascii = format == "ascii";
-  const bool swap = (format == "binary_little_endian") != host_is_little_endian();
-  auto truncated = [&] { return std::runtime_error("'" + path + "' is truncated or malformed"); };
-  auto read_binary = [&](Type type) {
-    unsigned char buf[8];
-    if (!in.read(reinterpret_cast<char*>(buf), type_size(type))) throw truncated();
-    return decode(buf, type, swap);
-  };
-  auto read_ascii = [&]() {
-    std::string token;  // strtod, unlike operator>>, reads "nan" and "inf"
-    if (!(in >> token)) throw truncated();
-    char* end = nullptr;
-    const double v = std::strtod(token.c_str(), &end);
-    if (end == token.c_str() || *end != '\0') throw truncated();
-    return v;
-  };
-  bool vertex_done = false, faces_done = faces == nullptr;
-  for (const auto& e : elements) {
-    const bool is_face = faces && e.name == "face";
-    for (int64_t r = 0; r < e.count; ++r) {
+  Reader in(bytes, h.data_offset, ascii, (h.format == "binary_little_endian") != host_is_little_endian(), label);
+  std::vector<int64_t> corners;
+  bool vertex_done = false, faces_done = on_face == nullptr;
+  for (const auto& e : h.elements) {
+    const bool is_face = on_face && e.name == "face";
+    for (int64_t r = 0; r < e.count && !e.props.empty(); ++r) {
       for (const auto& p : e.props) {
-        if (p.count_code != Type::none) {
-          const double cnt = ascii ? read_ascii() : read_binary(p.count_code);
-          if (!(cnt >= 0 && cnt <= 1e7)) throw truncated();
-          const bool keep = p.face_indices;
-          if (keep) faces->emplace_back();
-          for (int64_t k = 0; k < static_cast<int64_t>(cnt); ++k) {
-            const double v = ascii ? read_ascii() : read_binary(p.code);
-            if (keep) faces->back().push_back(static_cast<int64_t>(v));
-          }
+        if (p.count_code == Type::none) {
+          const double v = in.value(p.code);
+          if (p.column) p.column->push_back(v);
           continue;
         }
-        const double v = ascii ? read_ascii() : read_binary(p.code);
-        if (p.column) (*p.column)[r] = v;
+        const double cnt = in.value(p.count_code);
+        if (!(cnt >= 0 && cnt <= static_cast<double>(in.remaining()))) throw in.truncated();
+        const int64_t k = static_cast<int64_t>(cnt);
+        corners.clear();
+        for (int64_t j = 0; j < k; ++j) {
+          const double v = in.value(p.code);
+          if (!p.face_indices) continue;
+          if (!(v == std::floor(v) && std::fabs(v) < 9.2e18))
+            throw std::runtime_error(label + ": face " + std::to_string(r) + " has vertex index " +
+                                     std::to_string(v) + ", not an integer");
+          corners.push_back(static_cast<int64_t>(v));
+        }
+        if (p.face_indices) (*on_face)(corners.data(), corners.size(), r);
       }
     }
     vertex_done |= &e == vertex;
@@ -186,11 +240,17 @@ PointTable read_ply(const std::string& path, std::vector<std::vector<int64_t>>* 
 
 }  // namespace
 
-PointTable read_ply_points(const std::string& path) { return read_ply(path, nullptr); }
+PointTable read_ply_points(const std::string& path, const std::string& role) {
+  const std::string label = file_label(role, path);
+  try {
+    return read_ply(read_input_file(path, role), label, nullptr);
+  } catch (const std::bad_alloc&) {
+    throw std::runtime_error(label + ": out of memory while reading it");
+  }
+}
 
-PointTable read_ply_mesh(const std::string& path, std::vector<std::vector<int64_t>>& faces) {
-  faces.clear();
-  return read_ply(path, &faces);
+PointTable read_ply_mesh(const std::string& path, const std::string& bytes, const FaceCallback& on_face) {
+  return read_ply(bytes, file_label("mesh", path), &on_face);
 }
 
 namespace {

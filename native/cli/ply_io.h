@@ -1,12 +1,15 @@
 // ply_io.h — minimal PLY reading/writing of point sets (vertex element only) for the CLI.
 //
 // Reads ASCII and binary (little/big endian) PLY; every scalar vertex property is returned as a
-// double column by name; list properties and other elements are skipped. Writes binary little
-// endian with typed columns. Files are written to a temporary name and renamed, so a failed run
-// never leaves a half-written output.
+// double column by name; list properties and other elements are skipped. Declared element
+// counts are checked against the bytes that follow the header (a binary element of fixed-size
+// records must fit exactly; ASCII values take at least 2 bytes), so a lying header costs no
+// memory. Writes binary little endian with typed columns. Files are written to a temporary
+// name and renamed, so a failed run never leaves a half-written output.
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -21,11 +24,15 @@ struct PointTable {
   const std::vector<double>& at(const std::string& name) const { return columns.at(name); }
 };
 
-// Throws std::runtime_error with a one-line message on unreadable/malformed files.
-PointTable read_ply_points(const std::string& path);
+// Throws std::runtime_error with a one-line message naming "<role> '<path>'" on unreadable or
+// malformed files (role: "sites", "--init", "samples", ...).
+PointTable read_ply_points(const std::string& path, const std::string& role);
 
-// Vertex columns plus the polygons of the face element (vertex_indices), for meshes.
-PointTable read_ply_mesh(const std::string& path, std::vector<std::vector<int64_t>>& faces);
+// Vertex columns of a mesh PLY; each polygon of the face element's vertex_indices (or
+// vertex_index) list goes to on_face(corners, count, face number) as it is read. Indices must be
+// integers (a float-typed list holding 0.5 is an error).
+using FaceCallback = std::function<void(const int64_t* corners, size_t count, int64_t face)>;
+PointTable read_ply_mesh(const std::string& path, const std::string& bytes, const FaceCallback& on_face);
 
 // A column to write: name, PLY type ("double", "float", "int", "uchar"), values [count].
 struct PlyColumn {

@@ -8,6 +8,8 @@ import os
 import subprocess
 import tarfile
 
+import numpy as np
+
 import rpd_reference as ref
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -68,3 +70,12 @@ def surface_points(V, F, n, rng, rho=None, offset=0.0):
     u[flip] = 1 - u[flip]
     P = V[F[t, 0]] * (1 - u.sum(axis=1))[:, None] + V[F[t, 1]] * u[:, :1] + V[F[t, 2]] * u[:, 1:]
     return P + offset * rng.standard_normal((n, 3)) if offset else P
+
+
+def grid_mesh(n, size=1.0):
+    """Flat n x n grid of side `size` in the z = 0 plane, two triangles per square."""
+    xs, ys = np.meshgrid(np.linspace(0, size, n), np.linspace(0, size, n))
+    V = np.stack([xs.ravel(), ys.ravel(), np.zeros(n * n)], 1)
+    F = [(j * n + i, j * n + i + 1, (j + 1) * n + i + 1) for j in range(n - 1) for i in range(n - 1)]
+    F += [(j * n + i, (j + 1) * n + i + 1, (j + 1) * n + i) for j in range(n - 1) for i in range(n - 1)]
+    return V, np.array(F)

@@ -10,21 +10,13 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import rpd_reference as ref  # noqa: E402
-from cli_common import run, write_off  # noqa: E402
-
-
-def grid(n, size=1.0):
-    xs, ys = np.meshgrid(np.linspace(0, size, n), np.linspace(0, size, n))
-    V = np.stack([xs.ravel(), ys.ravel(), np.zeros(n * n)], 1)
-    F = [(j * n + i, j * n + i + 1, (j + 1) * n + i + 1) for j in range(n - 1) for i in range(n - 1)]
-    F += [(j * n + i, (j + 1) * n + i + 1, (j + 1) * n + i) for j in range(n - 1) for i in range(n - 1)]
-    return V, np.array(F)
+from cli_common import grid_mesh, run, write_off  # noqa: E402
 
 
 def test_init_far_from_the_surface_is_refused(tmp_path):
     """Faces within range, but the samples lie off this surface: projected, they would pile up."""
     a, b, prev, out = tmp_path / "a.off", tmp_path / "b.off", tmp_path / "prev.ply", tmp_path / "o.ply"
-    V, F = grid(8)
+    V, F = grid_mesh(8)
     write_off(a, V, F)
     write_off(b, V * np.array([0.3, 0.3, 1.0]), F)  # same faces, a third of the size
     run("sample", a, "-n", 40, "-o", prev, check=True)
@@ -36,7 +28,7 @@ def test_init_far_from_the_surface_is_refused(tmp_path):
 
 def test_init_of_the_same_mesh_still_works(tmp_path):
     a, prev, out = tmp_path / "a.off", tmp_path / "prev.ply", tmp_path / "o.ply"
-    write_off(a, *grid(8))
+    write_off(a, *grid_mesh(8))
     run("sample", a, "-n", 40, "-o", prev, check=True)
     run("sample", a, "--init", prev, "-o", out, check=True)
     p0, p1 = ref.read_ply_points(str(prev)), ref.read_ply_points(str(out))

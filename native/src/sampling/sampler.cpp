@@ -492,7 +492,10 @@ class SamplerRun {
       } else {
         for (int32_t i = 0; i < n_; ++i)
           if (!(rpd_.mass[i] > 0)) {
-            const Vec3 d(fix_rng_.normal(), fix_rng_.normal(), fix_rng_.normal());
+            // Three draws in a fixed order (z, y, x): the arguments of a call have none, and
+            // compilers differ (GCC evaluates them right to left, clang left to right).
+            const double dz = fix_rng_.normal(), dy = fix_rng_.normal(), dx = fix_rng_.normal();
+            const Vec3 d(dx, dy, dz);
             points_[i] = projector_.project(points_[i].position + (0.3 * spacing_) * d);
           }
       }
