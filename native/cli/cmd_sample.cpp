@@ -60,6 +60,104 @@ std::vector<Group> parse_groups(const std::string& text) {
   return out;
 }
 
+// A previous OUT.ply as a warm start for this mesh: positions, and where present weights,
+// (face, u, v) and groups. n: the requested count (-1: the file's); groups: those of --groups,
+// or (when empty) rebuilt from the file's group and capacity columns.
+struct WarmStart {
+  std::vector<double> xyz, weight, uv;
+  std::vector<int32_t> group, face;
+};
+
+WarmStart read_warm_start(const std::string& init_path, const std::string& mesh_path, int64_t n_triangles,
+                          int64_t& n, std::vector<Group>& groups) {
+  WarmStart w;
+  const PointTable prev = read_ply_points(init_path, "--init");
+  const std::string label = "--init '" + init_path + "'";
+  for (const char* c : {"x", "y", "z"})
+    if (!prev.has(c)) throw std::runtime_error(label + " lacks property " + c);
+  if (prev.count < 1) throw std::runtime_error(label + " holds no points");
+  if (n >= 0 && prev.count != n)
+    throw UsageError("--init holds " + std::to_string(prev.count) + " samples but " + std::to_string(n) +
+                     " are requested");
+  n = prev.count;
+  w.xyz.resize(3 * n);
+  for (int64_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) w.xyz[3 * i + k] = prev.at(std::string(1, "xyz"[k]))[i];
+  if (prev.has("weight")) w.weight = prev.at("weight");
+  if (prev.has("face") && prev.has("u") && prev.has("v")) {
+    // Where each sample lies: no closest-point search for the samples that these reproduce;
+    // any other (an edited density or shape) is projected. A face beyond this mesh's triangles
+    // means the layout is another mesh's.
+    w.face.resize(n);
+    w.uv.resize(2 * n);
+    for (int64_t i = 0; i < n; ++i) {
+      const double f = prev.at("face")[i];
+      if (!(f >= 0 && f == std::floor(f)))
+        throw std::runtime_error(label + ": sample " + std::to_string(i) + " has an invalid face index");
+      if (f >= static_cast<double>(n_triangles))
+        throw std::runtime_error(label + ": sample " + std::to_string(i) + " lies on face " +
+                                 std::to_string(static_cast<int64_t>(f)) + " but mesh '" + mesh_path + "' has " +
+                                 std::to_string(n_triangles) + " triangles: a layout of another mesh (start without --init)");
+      w.face[i] = static_cast<int32_t>(f);
+      w.uv[2 * i] = prev.at("u")[i];
+      w.uv[2 * i + 1] = prev.at("v")[i];
+    }
+  }
+  if (!prev.has("group")) return w;
+  w.group.resize(n);
+  int32_t kmax = -1;
+  for (int64_t i = 0; i < n; ++i) {
+    const double g = prev.at("group")[i];
+    if (!(g >= 0 && g < 1e6 && g == std::floor(g))) throw std::runtime_error(label + " has an invalid group index");
+    w.group[i] = static_cast<int32_t>(g);
+    kmax = std::max(kmax, w.group[i]);
+  }
+  if (!groups.empty()) return w;
+  // Reconstruct the groups: counts from the file, relative capacities from `capacity`.
+  groups.assign(kmax + 1, Group{0.0, 0});
+  for (int64_t i = 0; i < n; ++i) {
+    Group& g = groups[w.group[i]];
+    ++g.count;
+    g.theta += prev.has("capacity") ? prev.at("capacity")[i] : 1.0;
+  }
+  for (size_t k = 0; k < groups.size(); ++k) {
+    if (groups[k].count == 0) throw std::runtime_error(label + " has no sample in group " + std::to_string(k));
+    groups[k].theta /= groups[k].count;
+    if (!(std::isfinite(groups[k].theta) && groups[k].theta > 0))
+      throw std::runtime_error(label + " has a capacity that is not a positive finite number");
+  }
+  return w;
+}
+
+// The columns of OUT.ply (see the -o help) from a sampler result.
+std::vector<PlyColumn> sample_columns(const capscatter_result* result) {
+  const int32_t count = capscatter_result_count(result);
+  std::vector<double> pos(3 * count), nrm(3 * count), w(count), cap(count), bary(2 * count);
+  std::vector<int32_t> grp(count), face(count);
+  check_status(capscatter_result_samples(result, pos.data(), nrm.data(), w.data(), cap.data(), nullptr,
+                                         grp.data(), face.data(), bary.data()));
+  std::vector<PlyColumn> cols;
+  const char* names[] = {"x", "y", "z", "nx", "ny", "nz"};
+  for (int k = 0; k < 6; ++k) {
+    PlyColumn c{names[k], "double", std::vector<double>(count)};
+    const std::vector<double>& src = k < 3 ? pos : nrm;
+    for (int32_t i = 0; i < count; ++i) c.values[i] = src[3 * i + k % 3];
+    cols.push_back(std::move(c));
+  }
+  cols.push_back({"weight", "double", w});
+  cols.push_back({"capacity", "double", cap});
+  cols.push_back({"group", "int", std::vector<double>(grp.begin(), grp.end())});
+  cols.push_back({"face", "int", std::vector<double>(face.begin(), face.end())});
+  PlyColumn u{"u", "double", std::vector<double>(count)}, v{"v", "double", std::vector<double>(count)};
+  for (int32_t i = 0; i < count; ++i) {
+    u.values[i] = bary[2 * i];
+    v.values[i] = bary[2 * i + 1];
+  }
+  cols.push_back(std::move(u));
+  cols.push_back(std::move(v));
+  return cols;
+}
+
 }  // namespace
 
 int cmd_sample(int argc, char** argv) {
@@ -137,75 +235,8 @@ int cmd_sample(int argc, char** argv) {
     const MeshArrays arrays = read_mesh_with_density(positional[0], density);
     const int64_t n_triangles = static_cast<int64_t>(arrays.triangles.size() / 3);
 
-    // Warm start.
-    std::vector<double> init_xyz, init_w;
-    std::vector<int32_t> init_g, init_face;
-    std::vector<double> init_uv;
-    if (!init_path.empty()) {
-      const PointTable prev = read_ply_points(init_path, "--init");
-      for (const char* c : {"x", "y", "z"})
-        if (!prev.has(c)) throw std::runtime_error("--init '" + init_path + "' lacks property " + c);
-      if (prev.count < 1) throw std::runtime_error("--init '" + init_path + "' holds no points");
-      if (n >= 0 && prev.count != n)
-        throw UsageError("--init holds " + std::to_string(prev.count) + " samples but " + std::to_string(n) +
-                         " are requested");
-      n = prev.count;
-      init_xyz.resize(3 * n);
-      for (int64_t i = 0; i < n; ++i) {
-        init_xyz[3 * i] = prev.at("x")[i];
-        init_xyz[3 * i + 1] = prev.at("y")[i];
-        init_xyz[3 * i + 2] = prev.at("z")[i];
-      }
-      if (prev.has("weight")) init_w = prev.at("weight");
-      if (prev.has("face") && prev.has("u") && prev.has("v")) {
-        // Where each sample lies (a previous OUT.ply): no closest-point search for the samples
-        // that these reproduce; any other (an edited density or shape) is projected. A face
-        // beyond this mesh's triangles means the layout is another mesh's.
-        init_face.resize(n);
-        init_uv.resize(2 * n);
-        for (int64_t i = 0; i < n; ++i) {
-          const double f = prev.at("face")[i];
-          if (!(f >= 0 && f == std::floor(f)))
-            throw std::runtime_error("--init '" + init_path + "': sample " + std::to_string(i) +
-                                     " has an invalid face index");
-          if (f >= static_cast<double>(n_triangles))
-            throw std::runtime_error("--init '" + init_path + "': sample " + std::to_string(i) + " lies on face " +
-                                     std::to_string(static_cast<int64_t>(f)) + " but mesh '" + positional[0] +
-                                     "' has " + std::to_string(n_triangles) +
-                                     " triangles: a layout of another mesh (start without --init)");
-          init_face[i] = static_cast<int32_t>(f);
-          init_uv[2 * i] = prev.at("u")[i];
-          init_uv[2 * i + 1] = prev.at("v")[i];
-        }
-      }
-      if (prev.has("group")) {
-        init_g.resize(n);
-        int32_t kmax = -1;
-        for (int64_t i = 0; i < n; ++i) {
-          const double g = prev.at("group")[i];
-          if (!(g >= 0 && g < 1e6 && g == std::floor(g)))
-            throw std::runtime_error("--init '" + init_path + "' has an invalid group index");
-          init_g[i] = static_cast<int32_t>(g);
-          kmax = std::max(kmax, init_g[i]);
-        }
-        if (groups.empty()) {
-          // Reconstruct the groups: counts from the file, relative capacities from `capacity`.
-          groups.assign(kmax + 1, Group{0.0, 0});
-          for (int64_t i = 0; i < n; ++i) {
-            Group& g = groups[init_g[i]];
-            ++g.count;
-            g.theta += prev.has("capacity") ? prev.at("capacity")[i] : 1.0;
-          }
-          for (size_t k = 0; k < groups.size(); ++k) {
-            if (groups[k].count == 0)
-              throw std::runtime_error("--init '" + init_path + "' has no sample in group " + std::to_string(k));
-            groups[k].theta /= groups[k].count;
-            if (!(std::isfinite(groups[k].theta) && groups[k].theta > 0))
-              throw std::runtime_error("--init '" + init_path + "' has a capacity that is not a positive finite number");
-          }
-        }
-      }
-    }
+    WarmStart warm;
+    if (!init_path.empty()) warm = read_warm_start(init_path, positional[0], n_triangles, n, groups);
     if (n < 0) throw UsageError("missing -n N (try --help)");
     if (groups.empty()) groups.push_back({1.0, n});
 
@@ -228,9 +259,9 @@ int cmd_sample(int argc, char** argv) {
     capscatter_result* result = nullptr;
     const int status = capscatter_sample_located(
         mesh.mesh, static_cast<int32_t>(counts.size()), counts.data(), theta.data(),
-        init_xyz.empty() ? nullptr : init_xyz.data(), init_w.empty() ? nullptr : init_w.data(),
-        init_g.empty() ? nullptr : init_g.data(), init_face.empty() ? nullptr : init_face.data(),
-        init_uv.empty() ? nullptr : init_uv.data(), &opt, &result);
+        warm.xyz.empty() ? nullptr : warm.xyz.data(), warm.weight.empty() ? nullptr : warm.weight.data(),
+        warm.group.empty() ? nullptr : warm.group.data(), warm.face.empty() ? nullptr : warm.face.data(),
+        warm.uv.empty() ? nullptr : warm.uv.data(), &opt, &result);
     if (status != CAPSCATTER_OK) {
       const std::string message = capscatter_last_error();
       if (message.compare(0, 10, "warm-start") == 0) throw std::runtime_error("--init '" + init_path + "': " + message);
@@ -241,11 +272,7 @@ int cmd_sample(int argc, char** argv) {
       ~Free() { capscatter_result_free(r); }
     } guard{result};
 
-    const int32_t count = capscatter_result_count(result);
-    std::vector<double> pos(3 * count), nrm(3 * count), w(count), cap(count), bary(2 * count);
-    std::vector<int32_t> grp(count), face(count);
-    check_status(capscatter_result_samples(result, pos.data(), nrm.data(), w.data(), cap.data(), nullptr,
-                                           grp.data(), face.data(), bary.data()));
+    const std::vector<PlyColumn> cols = sample_columns(result);
     std::string stats;
     if (!stats_path.empty()) {
       size_t needed = 0;
@@ -254,26 +281,6 @@ int cmd_sample(int argc, char** argv) {
       check_status(capscatter_result_stats_json(result, buf.data(), buf.size(), nullptr));
       stats = std::string(buf.data()) + "\n";
     }
-
-    std::vector<PlyColumn> cols;
-    const char* names[] = {"x", "y", "z", "nx", "ny", "nz"};
-    for (int k = 0; k < 6; ++k) {
-      PlyColumn c{names[k], "double", std::vector<double>(count)};
-      const std::vector<double>& src = k < 3 ? pos : nrm;
-      for (int32_t i = 0; i < count; ++i) c.values[i] = src[3 * i + k % 3];
-      cols.push_back(std::move(c));
-    }
-    cols.push_back({"weight", "double", w});
-    cols.push_back({"capacity", "double", cap});
-    cols.push_back({"group", "int", std::vector<double>(grp.begin(), grp.end())});
-    cols.push_back({"face", "int", std::vector<double>(face.begin(), face.end())});
-    PlyColumn u{"u", "double", std::vector<double>(count)}, v{"v", "double", std::vector<double>(count)};
-    for (int32_t i = 0; i < count; ++i) {
-      u.values[i] = bary[2 * i];
-      v.values[i] = bary[2 * i + 1];
-    }
-    cols.push_back(std::move(u));
-    cols.push_back(std::move(v));
     write_ply_points(output, cols);
     if (!stats_path.empty()) {
       try {
