@@ -18,11 +18,11 @@ bl_info = {
 
 if "bpy" in locals():
     import importlib
-    for _m in (versions, native, parameters, scatter_spec, density, instancing, properties,
-               api, operators, ui_lists, panels, cli):
+    for _m in (versions, native, parameters, scatter_spec, density, instancing, ownership,
+               properties, api, operators, ui_lists, panels, cli):
         importlib.reload(_m)
 else:
-    from . import (versions, native, parameters, scatter_spec, density, instancing,
+    from . import (versions, native, parameters, scatter_spec, density, instancing, ownership,
                    properties, api, operators, ui_lists, panels, cli)
 
 import bpy  # noqa: E402

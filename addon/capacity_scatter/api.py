@@ -15,8 +15,7 @@ import bpy
 import numpy as np
 
 from . import density as _density
-from . import instancing, result_info
-from . import native
+from . import instancing, native, ownership, result_info
 from .parameters import SamplerSettings, ScatterCancelled, ScatterError  # noqa: F401
 from .scatter_spec import (GroupSpec, adapt_warm_start, density_spec, footprints,  # noqa: F401
                            group_specs_from_dicts, resolve_counts, sample_ids)
@@ -59,6 +58,10 @@ def _resolve_instance(value, label):
 # The job
 # ------------------------------------------------------------------------------------------
 
+# Sources with a run under way (their as_pointer()): one job per source at a time.
+_busy_sources = set()
+
+
 class ScatterJob:
     """One scatter run, made by ``prepare``. ``run`` is thread-safe (no bpy); ``apply`` must run
     on the main thread.
@@ -69,11 +72,14 @@ class ScatterJob:
     (where a new result is linked), target (the result object to replace, or None), warm
     (dict(positions, weights, groups, ids) to start from, or None).
     State: phase/fraction (progress), cancel_requested (set by any thread), done, then result
-    or error/cancelled; timings (seconds per phase, for the benchmark)."""
+    or error/cancelled; timings (seconds per phase, for the benchmark).
+    A caller that runs the job holds the source with ``claim`` until ``release``, so a second
+    job on the same source is refused while the first runs."""
 
     def __init__(self, *, source, surface, specs, counts, settings, density, display,
                  collection, target=None, warm=None, timings=None):
         self.source = source
+        self.source_name = source.name
         self.surface = surface
         self.specs = specs
         self.counts = counts
@@ -92,6 +98,20 @@ class ScatterJob:
         self.phase = ""
         self.fraction = 0.0
         self.done = False
+        self._claim = None
+
+    def claim(self):
+        """Hold the source for this job; raises ScatterError when another job holds it."""
+        key = self.source.as_pointer()
+        if key in _busy_sources:
+            raise ScatterError(_busy_message(self.source_name))
+        _busy_sources.add(key)
+        self._claim = key
+
+    def release(self):
+        if self._claim is not None:
+            _busy_sources.discard(self._claim)
+            self._claim = None
 
     # --- worker thread ---------------------------------------------------------------------
     def run(self, progress=None):
@@ -168,9 +188,36 @@ class ScatterJob:
                 "the result would show %d instances for %d samples (does an instance depend on "
                 "the result, e.g. through a modifier?); nothing was changed" % (shown, expected))
 
+    def check_source(self):
+        """Raises ScatterError when the source was deleted after ``prepare``."""
+        try:
+            self.source.name
+        except ReferenceError:
+            raise ScatterError("'%s' was deleted while it was being scattered; nothing was "
+                               "changed" % self.source_name) from None
+
+    def _check_still_there(self):
+        """Objects may be deleted while the sampler runs (the modal Scatter keeps the UI live):
+        a deleted source or instance is an error; a deleted result is made again."""
+        self.check_source()
+        for k, s in enumerate(self.specs):
+            if s.instance is not None:
+                resolve_instance(s.instance, "group %d ('%s')" % (k, s.name))
+        try:
+            if self.target is not None:
+                self.target.name
+        except ReferenceError:
+            self.target = None
+        try:
+            self.collection.name
+        except ReferenceError:
+            self.collection = instancing.visible_collection(self.source,
+                                                            bpy.context.view_layer)
+
     def apply(self):
         """Create (or replace) the point object; returns it."""
         self.raise_if_failed()
+        self._check_still_there()
         r = self.result
         t0 = time.perf_counter()
         ids, foot = self._arrays()
@@ -234,6 +281,11 @@ def warm_start_from(result_obj, counts, surface, seed):
                             _density.triangle_masses(surface), seed)
 
 
+def _busy_message(name):
+    return ("'%s' is being scattered already: wait for that run to finish, or cancel it (Esc)"
+            % name)
+
+
 def _check_surface_object(obj):
     if obj is None:
         raise ScatterError("no object given")
@@ -245,6 +297,8 @@ def _check_surface_object(obj):
         raise ScatterError("the object was removed") from None
     if obj.type != "MESH":
         raise ScatterError("object '%s' is a %s, not a mesh" % (obj.name, obj.type.lower()))
+    if obj.as_pointer() in _busy_sources:
+        raise ScatterError(_busy_message(obj.name))
 
 
 def _result_collection(obj, depsgraph, collection):
@@ -262,16 +316,15 @@ def _result_collection(obj, depsgraph, collection):
 
 
 def current_result(obj, scene):
-    """obj's result object, when it still exists in ``scene`` and belongs to obj (else None:
-    a new result is made)."""
+    """obj's own result object (ownership.owned_result) when it is in ``scene``; else None (a
+    new result is made)."""
     try:
-        res = obj.capacity_scatter.result
-    except (AttributeError, ReferenceError):
-        return None   # not an object with settings: prepare says what is wrong
-    if res is None or res.name not in scene.objects or scene.objects[res.name] != res:
+        res = ownership.owned_result(obj)
+    except ReferenceError:
+        return None   # a removed object: prepare says what is wrong
+    if res is None or scene.objects.get(res.name) != res:
         return None
-    src = getattr(res, "capacity_scatter", None)
-    return res if src is not None and src.source == obj else None
+    return res
 
 
 def prepare(obj, *, depsgraph, counts_total, specs, settings, density, display="FULL",
@@ -327,7 +380,9 @@ def store_settings(obj, result_obj, job):
 
 
 def _store_settings(st, obj, result_obj, job):
-    st.count_mode = "PER_GROUP"
+    # groups=None (points only) is stored as no group at all, which the panel reads the same way.
+    points_only = len(job.specs) == 1 and job.specs[0].instance is None
+    st.count_mode = "TOTAL" if points_only else "PER_GROUP"
     st.count = int(sum(job.counts))
     d = job.density
     st.density_source = d.source
@@ -342,11 +397,13 @@ def _store_settings(st, obj, result_obj, job):
     o = job.settings
     st.seed = o.seed
     st.tolerance = o.tolerance
-    st.max_rounds = o.max_rounds or 0
+    st.max_rounds_auto = o.max_rounds is None
+    if o.max_rounds is not None:
+        st.max_rounds = o.max_rounds
     st.randomness = o.randomness
     st.display = job.display
     st.groups.clear()
-    for s, c in zip(job.specs, job.counts):
+    for s, c in ([] if points_only else zip(job.specs, job.counts)):
         g = st.groups.add()
         g.name = s.name
         if isinstance(s.instance, bpy.types.Collection):
@@ -363,10 +420,7 @@ def _store_settings(st, obj, result_obj, job):
         g.scale_min = s.scale_min
         g.scale_max = s.scale_max
         g.scale_to_footprint = s.scale_to_footprint
-    st.result = result_obj
-    rs = getattr(result_obj, "capacity_scatter", None)
-    if rs is not None:
-        rs.source = obj
+    ownership.link(obj, result_obj)
 
 
 # ------------------------------------------------------------------------------------------
@@ -412,8 +466,12 @@ def scatter(obj, count=None, density=None, groups=None, seed=0, *, density_chann
         def progress(phase, fraction):
             stop = bool(user_progress(phase, fraction)) if user_progress is not None else False
             return stop or cancel_event.is_set()
-    job.run(progress)
-    result_obj = job.apply()
-    store_settings(obj, result_obj, job)
-    result_info.mark_current(obj)
+    job.claim()
+    try:
+        job.run(progress)
+        result_obj = job.apply()
+        store_settings(obj, result_obj, job)
+        result_info.mark_current(obj)
+    finally:
+        job.release()
     return result_obj

@@ -208,7 +208,8 @@ class _Builder:
         n = self.node("FunctionNodeRandomValue", x, y, data_type=data_type)
         _sock(n.inputs, "Min").default_value = lo
         _sock(n.inputs, "Max").default_value = hi
-        _sock(n.inputs, "Seed").default_value = seed
+        # The socket holds a 32-bit int: fold the derived seed (>= 0) into it.
+        _sock(n.inputs, "Seed").default_value = seed % 2 ** 31
         return _sock(n.outputs, "Value")
 
 

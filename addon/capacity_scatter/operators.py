@@ -6,27 +6,16 @@ import threading
 import bpy
 from bpy.props import BoolProperty, EnumProperty
 
-from . import api, instancing, result_info
+from . import api, instancing, ownership, result_info
+from .ownership import owned_result, surface_object
 from .properties import group_spec
+from .scatter_spec import GroupSpec
 
 
-def surface_object(context):
-    """The mesh object whose settings are edited: the active object, or the source of the
-    active result object."""
-    obj = context.object
-    if obj is None:
-        return None
-    st = getattr(obj, "capacity_scatter", None)
-    if st is not None and st.source is not None:
-        return st.source
-    return obj if obj.type == "MESH" else None
-
-
-def job_from_settings(context, obj, warm):
-    """Validate the object's settings and read its surface (raises api.ScatterError)."""
-    st = obj.capacity_scatter
+def _specs_from_settings(st):
+    """The panel's groups as GroupSpecs; no group: points only (as the API's groups=None)."""
     if len(st.groups) == 0:
-        raise api.ScatterError("add at least one capacity group")
+        return [GroupSpec(name="points")]
     specs = []
     for k, g in enumerate(st.groups):
         spec = group_spec(g)
@@ -34,30 +23,33 @@ def job_from_settings(context, obj, warm):
         if st.count_mode != "PER_GROUP":
             spec.count = None
         specs.append(spec)
+    return specs
+
+
+def job_from_settings(context, obj, warm):
+    """Validate the object's settings and read its surface (raises api.ScatterError)."""
+    st = obj.capacity_scatter
+    specs = _specs_from_settings(st)
+    per_group = st.count_mode == "PER_GROUP" and len(st.groups) > 0
     density = None
     if st.density_source == "VERTEX_GROUP":
         density = ("VERTEX_GROUP", st.density_vertex_group)
     elif st.density_source == "COLOR":
         density = ("COLOR", st.density_color)
-    target = st.result
-    if target is not None and target.name not in context.scene.objects:
-        target = None  # the result was deleted or lives in another scene: make a new one
     return api.prepare(
         obj, depsgraph=context.evaluated_depsgraph_get(),
-        counts_total=None if st.count_mode == "PER_GROUP" else st.count, specs=specs,
+        counts_total=None if per_group else st.count, specs=specs,
         settings=api.SamplerSettings(seed=st.seed, tolerance=st.tolerance,
-                                     max_rounds=st.max_rounds or None,
+                                     max_rounds=None if st.max_rounds_auto else st.max_rounds,
                                      randomness=st.randomness),
         density=api.density_spec(density, st.density_channel, st.density_exponent,
                                  st.density_invert, st.density_feature_size),
-        display=st.display, target=target, warm=warm)
+        display=st.display, target=api.current_result(obj, context.scene), warm=warm)
 
 
 def finish_job(job):
     obj = job.apply()
-    st = job.source.capacity_scatter
-    st.result = obj
-    obj.capacity_scatter.source = job.source
+    ownership.link(job.source, obj)
     result_info.mark_current(job.source)
     return obj
 
@@ -71,7 +63,9 @@ class CAPSCATTER_OT_scatter(bpy.types.Operator):
     """Place capacity-constrained blue-noise samples on the mesh and instance the groups"""
     bl_idname = "capacity_scatter.scatter"
     bl_label = "Scatter"
-    bl_options = {"REGISTER", "UNDO"}
+    # No REGISTER: the redo panel would re-run the sampler synchronously on every tweak,
+    # freezing the UI for seconds; the panel's Scatter / Re-scatter run it in the worker.
+    bl_options = {"UNDO"}
 
     warm: BoolProperty(name="Re-scatter", description="Warm start from the current result",
                        default=False, options={"SKIP_SAVE"})
@@ -94,8 +88,12 @@ class CAPSCATTER_OT_scatter(bpy.types.Operator):
         obj = surface_object(context)
         try:
             job = job_from_settings(context, obj, self.warm)
-            job.run()
-            result = finish_job(job)
+            job.claim()
+            try:
+                job.run()
+                result = finish_job(job)
+            finally:
+                job.release()
         except api.ScatterError as ex:
             self.report({"ERROR"}, str(ex))
             return {"CANCELLED"}
@@ -107,6 +105,7 @@ class CAPSCATTER_OT_scatter(bpy.types.Operator):
         obj = surface_object(context)
         try:
             self._job = job_from_settings(context, obj, self.warm)
+            self._job.claim()
         except api.ScatterError as ex:
             self.report({"ERROR"}, str(ex))
             return {"CANCELLED"}
@@ -131,6 +130,8 @@ class CAPSCATTER_OT_scatter(bpy.types.Operator):
         context.window_manager.progress_update(int(100 * job.fraction))
 
     def _cleanup(self, context):
+        if self._job is not None:
+            self._job.release()
         wm = context.window_manager
         if self._timer is not None:
             wm.event_timer_remove(self._timer)
@@ -144,10 +145,19 @@ class CAPSCATTER_OT_scatter(bpy.types.Operator):
         if event.type == "ESC" and event.value == "PRESS":
             job.cancel_requested = True
         if event.type == "TIMER" or job.done:
+            try:
+                job.check_source()
+            except api.ScatterError:
+                job.cancel_requested = True  # its surface is gone: stop sampling it
             if job.done:
                 self._thread.join()
                 self._cleanup(context)
                 if job.cancelled:
+                    try:
+                        job.check_source()
+                    except api.ScatterError as ex:
+                        self.report({"ERROR"}, str(ex))
+                        return {"CANCELLED"}
                     self.report({"WARNING"}, "Scatter cancelled; nothing was changed")
                     return {"CANCELLED"}
                 try:
@@ -156,7 +166,7 @@ class CAPSCATTER_OT_scatter(bpy.types.Operator):
                     self.report({"ERROR"}, str(ex))
                     return {"CANCELLED"}
                 self.report({"INFO"}, "Scattered %d samples on %s"
-                            % (len(result.data.vertices), job.source.name))
+                            % (len(result.data.vertices), job.source_name))
                 return {"FINISHED"}
             self._status(context)
             return {"RUNNING_MODAL"}
@@ -177,8 +187,7 @@ def _result_of(context):
     obj = surface_object(context)
     if obj is None:
         return None, None
-    res = obj.capacity_scatter.result
-    return obj, res
+    return obj, owned_result(obj)
 
 
 def remove_result(res):

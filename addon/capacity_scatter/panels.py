@@ -6,7 +6,7 @@ nothing is cut at the default sidebar width."""
 import bpy
 
 from . import native, result_info
-from .operators import surface_object
+from .ownership import owned_result, surface_object
 
 
 class _ScatterPanel:
@@ -102,7 +102,8 @@ class CAPSCATTER_PT_groups(_ScatterPanel, bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
-        st = surface_object(context).capacity_scatter
+        obj = surface_object(context)
+        st = obj.capacity_scatter
         row = layout.row()
         row.template_list("CAPSCATTER_UL_groups", "", st, "groups", st, "active_group_index",
                           rows=3)
@@ -125,7 +126,7 @@ class CAPSCATTER_PT_groups(_ScatterPanel, bpy.types.Panel):
             col.prop(g, "instance_object", text="Object")
         col.prop(g, "count" if st.count_mode == "PER_GROUP" else "share")
         col.prop(g, "capacity")
-        each = result_info.per_instance(st, result_info.total_mass(st.result), k)
+        each = result_info.per_instance(st, result_info.total_mass(owned_result(obj)), k)
         if each is not None:
             _value_row(col, "Area", _units(context, each[0], "AREA"))
             _value_row(col, "Spacing", _units(context, each[1], "LENGTH"))
@@ -165,7 +166,10 @@ class CAPSCATTER_PT_quality(_ScatterPanel, bpy.types.Panel):
         st = surface_object(context).capacity_scatter
         col = layout.column()
         col.prop(st, "tolerance")
-        col.prop(st, "max_rounds")
+        col.row(heading="Rounds").prop(st, "max_rounds_auto", text="Automatic")
+        sub = col.column()
+        sub.active = not st.max_rounds_auto
+        sub.prop(st, "max_rounds")
         col.prop(st, "randomness", text="Randomness")
 
 
@@ -178,25 +182,26 @@ class CAPSCATTER_PT_run(_ScatterPanel, bpy.types.Panel):
         layout = self.layout
         obj = surface_object(context)
         st = obj.capacity_scatter
+        result = owned_result(obj)
         col = layout.column(align=True)
         col.enabled = not native.load_error()
         row = col.row(align=True)
         row.scale_y = 1.4
         row.operator("capacity_scatter.scatter", text="Scatter", icon="PARTICLES").warm = False
         sub = row.row(align=True)
-        sub.enabled = st.result is not None
+        sub.enabled = result is not None
         sub.operator("capacity_scatter.scatter", text="Re-scatter",
                      icon="FILE_REFRESH").warm = True
         row = col.row(align=True)
         row.operator("capacity_scatter.clear", icon="TRASH")
         row.operator("capacity_scatter.make_real", icon="OUTLINER_OB_GROUP_INSTANCE")
-        if st.result is None:
+        if result is None:
             return
         if result_info.is_out_of_date(obj):
             layout.box().label(text="Out of date", icon="ERROR")
         layout = self.split_layout()
         layout.prop(st, "display", text="Display")
-        _value_row(layout, "Result", "%d samples" % len(st.result.data.vertices))
+        _value_row(layout, "Result", "%d samples" % len(result.data.vertices))
 
 
 def _wrap(text, width):

@@ -122,8 +122,8 @@ TOLERANCE = Parameter(
     "tolerance", float, 0.0, 1.0, lo_open=True, hi_open=True, default=1e-4,
     description="Maximum relative capacity error |mass - capacity| / capacity of any sample")
 MAX_ROUNDS = Parameter(
-    "max_rounds", int, 0, 10000, automatic="automatic: 12 rounds, or 60 without the randomness "
-    "improvement, which then relaxes to the regular CCVT",
+    "max_rounds", int, 0, 10000, automatic="12 rounds, or 60 without the randomness "
+    "improvement (the rounds then relax to the regular CCVT)",
     description="Cap on the outer rounds of (weights, positions) of the optimization; 0 = no "
                 "rounds (the initial layout, solved for exact capacities)")
 THREADS = Parameter(

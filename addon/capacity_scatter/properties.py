@@ -6,7 +6,7 @@ from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProp
                        IntProperty, PointerProperty, StringProperty)
 from bpy.types import PropertyGroup
 
-from .parameters import DENSITY_FEATURE_SIZE
+from . import parameters as P
 from .scatter_spec import GroupSpec
 
 
@@ -37,8 +37,9 @@ def _refresh_instancing(self, context):
     if obj is None:
         return
     from . import instancing
+    from .ownership import owned_result
     settings = obj.capacity_scatter
-    result = settings.result
+    result = owned_result(obj)
     if result is None:
         return
     ng = instancing.modifier_tree(result)
@@ -77,23 +78,25 @@ class CAPSCATTER_PG_group(PropertyGroup):
                                      poll=_poll_instance_object, update=_refresh_instancing)
     instance_collection: PointerProperty(name="Collection", type=bpy.types.Collection,
                                          update=_refresh_instancing)
-    count: IntProperty(name="Count", description="Number of samples of this group",
-                       default=100, min=0, soft_max=1000000)
-    share: FloatProperty(name="Share", description="Share of the total count (relative)",
-                         default=1.0, min=0.0, soft_max=100.0)
-    capacity: FloatProperty(name="Capacity",
-                            description="Relative capacity: the footprint of each sample, as a "
-                                        "multiple of the other groups' (density-weighted area)",
-                            default=1.0, min=1e-6, soft_max=100.0)
+    count: IntProperty(name="Count", description=P.GROUP_COUNT.description,
+                       default=P.GROUP_COUNT.default, soft_max=1000000,
+                       **P.GROUP_COUNT.blender_limits())
+    share: FloatProperty(name="Share", description=P.SHARE.description,
+                         default=P.SHARE.default, soft_max=100.0, **P.SHARE.blender_limits())
+    capacity: FloatProperty(name="Capacity", description=P.CAPACITY.description,
+                            default=P.CAPACITY.default, soft_min=1e-3, soft_max=100.0,
+                            **P.CAPACITY.blender_limits())
     align_to_normal: BoolProperty(name="Align to Normal", default=True,
                                   update=_refresh_instancing)
-    random_spin: FloatProperty(name="Random Spin", description="Random rotation about the "
-                               "normal, as a fraction of a full turn", default=1.0, min=0.0,
-                               max=1.0, subtype="FACTOR", update=_refresh_instancing)
-    scale_min: FloatProperty(name="Scale Min", default=1.0, min=0.0, soft_max=10.0,
-                             update=_refresh_instancing)
-    scale_max: FloatProperty(name="Scale Max", default=1.0, min=0.0, soft_max=10.0,
-                             update=_refresh_instancing)
+    random_spin: FloatProperty(name="Random Spin", description=P.RANDOM_SPIN.description,
+                               default=P.RANDOM_SPIN.default, subtype="FACTOR",
+                               update=_refresh_instancing, **P.RANDOM_SPIN.blender_limits())
+    scale_min: FloatProperty(name="Scale Min", description=P.SCALE.description,
+                             default=P.SCALE.default, soft_max=10.0, update=_refresh_instancing,
+                             **P.SCALE.blender_limits())
+    scale_max: FloatProperty(name="Scale Max", description=P.SCALE.description,
+                             default=P.SCALE.default, soft_max=10.0, update=_refresh_instancing,
+                             **P.SCALE.blender_limits())
     scale_to_footprint: BoolProperty(
         name="Scale to Footprint", description="Scale each instance by the square root of its "
         "cell's area relative to the group mean", default=False, update=_refresh_instancing)
@@ -104,8 +107,8 @@ class CAPSCATTER_PG_settings(PropertyGroup):
         name="Counts", items=[("TOTAL", "Total", "A total count split by the groups' shares"),
                               ("PER_GROUP", "Per Group", "Each group gives its own count")],
         default="TOTAL")
-    count: IntProperty(name="Count", description="Total number of samples", default=1000,
-                       min=1, soft_max=200000)
+    count: IntProperty(name="Count", description=P.COUNT.description, default=P.COUNT.default,
+                       soft_max=200000, **P.COUNT.blender_limits())
     density_source: EnumProperty(
         name="Density", items=[("NONE", "Uniform", "Uniform density"),
                                ("VERTEX_GROUP", "Vertex Group", "Weight-painted vertex group"),
@@ -117,24 +120,27 @@ class CAPSCATTER_PG_settings(PropertyGroup):
         name="Channel", items=[("VALUE", "Value", "max(R, G, B)"), ("R", "Red", ""),
                                ("G", "Green", ""), ("B", "Blue", ""), ("A", "Alpha", "")],
         default="VALUE")
-    density_exponent: FloatProperty(name="Contrast", description="Density = value ^ contrast",
-                                    default=1.0, min=0.01, soft_max=8.0)
+    density_exponent: FloatProperty(name="Contrast", description=P.DENSITY_EXPONENT.description,
+                                    default=P.DENSITY_EXPONENT.default, soft_min=0.01,
+                                    soft_max=8.0, **P.DENSITY_EXPONENT.blender_limits())
     density_invert: BoolProperty(name="Invert", description="Use 1 - value", default=False)
     density_feature_size: FloatProperty(
-        name="Adaptive", description=DENSITY_FEATURE_SIZE.description,
-        default=DENSITY_FEATURE_SIZE.default, min=DENSITY_FEATURE_SIZE.lo,
-        max=DENSITY_FEATURE_SIZE.hi)
+        name="Adaptive", description=P.DENSITY_FEATURE_SIZE.description,
+        default=P.DENSITY_FEATURE_SIZE.default, **P.DENSITY_FEATURE_SIZE.blender_limits())
     groups: CollectionProperty(type=CAPSCATTER_PG_group)
     active_group_index: IntProperty(default=0)
-    seed: IntProperty(name="Seed", default=0, min=0, update=_refresh_instancing)
-    tolerance: FloatProperty(name="Tolerance", description="Maximum relative capacity error",
-                             default=1e-4, min=1e-7, max=0.5, precision=6)
-    max_rounds: IntProperty(name="Max Rounds",
-                            description="Cap on the outer rounds of the optimization; 0 = automatic "
-                                        "(12, or 60 without the randomness improvement, which then "
-                                        "relaxes to the regular CCVT)",
-                            default=0, min=0, soft_max=200)
-    randomness: BoolProperty(name="Randomness Improvement", default=True)
+    seed: IntProperty(name="Seed", description=P.SEED.description, default=P.SEED.default,
+                      update=_refresh_instancing, **P.SEED.blender_limits())
+    tolerance: FloatProperty(name="Tolerance", description=P.TOLERANCE.description,
+                             default=P.TOLERANCE.default, soft_min=1e-8, soft_max=0.5,
+                             precision=6, **P.TOLERANCE.blender_limits())
+    max_rounds_auto: BoolProperty(name="Automatic Rounds",
+                                  description="The sampler chooses the number of rounds: "
+                                              + P.MAX_ROUNDS.automatic,
+                                  default=True)
+    max_rounds: IntProperty(name="Max Rounds", description=P.MAX_ROUNDS.description,
+                            default=12, soft_max=200, **P.MAX_ROUNDS.blender_limits())
+    randomness: BoolProperty(name="Randomness Improvement", default=P.RANDOMNESS_DEFAULT)
     display: EnumProperty(
         name="Viewport Display",
         items=[("FULL", "Full", "Show the instances"),
@@ -145,6 +151,9 @@ class CAPSCATTER_PG_settings(PropertyGroup):
                             description="The point object of the last scatter")
     source: PointerProperty(name="Source", type=bpy.types.Object,
                             description="On a result object: the surface it was scattered on")
+    is_result: BoolProperty(name="Is Result", description="This object is a scatter result "
+                            "(never a surface), even after its source was deleted",
+                            default=False)
 
 
 classes = (CAPSCATTER_PG_group, CAPSCATTER_PG_settings)

@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from .ownership import owned_result
 from .scatter_spec import split_by_share
 
 RECORD_KEY = "capacity_scatter_inputs"
@@ -29,7 +30,8 @@ def inputs_signature(st):
     if st.density_source != "NONE":
         density = (density, st.density_exponent, st.density_invert)
     density = (density, st.density_feature_size)
-    return repr((groups, density, st.seed, st.tolerance, st.max_rounds, st.randomness,
+    rounds = None if st.max_rounds_auto else st.max_rounds
+    return repr((groups, density, st.seed, st.tolerance, rounds, st.randomness,
                  _stretch(st.id_data)))
 
 
@@ -45,19 +47,19 @@ def _stretch(obj):
 
 def mark_current(source):
     """Record on the source's result that it was made from the current settings."""
-    st = source.capacity_scatter
-    if st.result is not None:
-        st.result[RECORD_KEY] = inputs_signature(st)
+    result = owned_result(source)
+    if result is not None:
+        result[RECORD_KEY] = inputs_signature(source.capacity_scatter)
 
 
 def is_out_of_date(source):
     """True when a sampling setting changed since the result was made (False when the result
     carries no record, as results made before the record existed)."""
-    st = source.capacity_scatter
-    if st.result is None:
+    result = owned_result(source)
+    if result is None:
         return False
-    recorded = st.result.get(RECORD_KEY)
-    return recorded is not None and recorded != inputs_signature(st)
+    recorded = result.get(RECORD_KEY)
+    return recorded is not None and recorded != inputs_signature(source.capacity_scatter)
 
 
 def group_counts(st):

@@ -176,7 +176,7 @@ int cmd_sample(int argc, char** argv) {
                   "Default: one group of capacity 1 (or the groups of --init).",
                   groups_text),
         density_flag(density), lfs_strength_flag(density),
-        int_flag({"--seed"}, "S", "random seed (default 0); same seed, same output bytes", 0, INT64_MAX, seed),
+        int_flag({"--seed"}, "S", "random seed (default 0); same seed, same output bytes", 0, INT32_MAX, seed),
         threads_flag(threads),
         real_flag({"--tolerance"}, "E", "max relative capacity error |m_i - t_i| / t_i (default 1e-4)", 0, 1, true,
                   tolerance),

@@ -127,13 +127,16 @@ CAPSCATTER_API int capscatter_rpd_hessian(const capscatter_mesh* mesh, const dou
  * ------------------------------------------------------------------------------------------- */
 typedef struct capscatter_sampler_options {
   uint32_t struct_size;          /* sizeof(capscatter_sampler_options) */
-  int32_t threads;               /* 0 = all cores */
-  uint64_t seed;                 /* RNG seed for initialization and randomness improvement */
-  double tolerance;              /* max relative capacity error |m_i - t_i| / t_i; default 1e-4 */
-  int32_t max_rounds;            /* cap on the outer rounds of (weights, positions); default -1 =
-                                    automatic: 12 with randomness (rounds stop once the layout
-                                    moves by < 2% of the spacing), 60 without (< 0.25%: the
-                                    regular CCVT) */
+  int32_t threads;               /* [0, 1024], 0 = all cores */
+  uint64_t seed;                 /* [0, 2^31 - 1]: RNG seed for initialization and randomness
+                                    improvement */
+  double tolerance;              /* (0, 1): max relative capacity error |m_i - t_i| / t_i;
+                                    default 1e-4 */
+  int32_t max_rounds;            /* [0, 10000] caps the outer rounds of (weights, positions), 0 =
+                                    none (the initial layout, solved for the capacities);
+                                    default -1 = automatic: 12 with randomness (rounds stop once
+                                    the layout moves by < 2% of the spacing), 60 without
+                                    (< 0.25%: the regular CCVT) */
   int32_t max_newton_iterations; /* per weight optimization; default 100 */
   int32_t lloyd_init_steps;      /* Lloyd steps after random initialization; default 3 */
   int32_t randomness;            /* non-zero: randomness improvement (paper 4.4); default 1 */

@@ -50,3 +50,21 @@ def test_panels_draw_without_errors():
             "CAPSCATTER_PT_run"} <= set(result["drawn"]), result
     assert "not found" in result["load_error"]
     assert "Traceback" not in proc.stderr and "Traceback" not in proc.stdout, proc.stderr[-3000:]
+
+
+@pytest.mark.windowed
+def test_modal_jobs_one_per_source_and_deleted_surface():
+    cmd = [_xvfb_run(), "-a", "-s", "-screen 0 1280x800x24",
+           os.environ.get("BLENDER", "blender"), "--factory-startup",
+           "-P", os.path.join(HERE, "job_session.py")]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+    lines = [l for l in proc.stdout.splitlines() if l.startswith("JOB_RESULT ")]
+    assert lines, (proc.returncode, proc.stdout[-2000:], proc.stderr[-2000:])
+    result = json.loads(lines[-1][len("JOB_RESULT "):])
+    assert result["ok"], result
+    out = proc.stdout
+    assert "Error: 'Ground' is being scattered already" in out, out[-2000:]
+    assert out.count("Info: Scattered") == 1, out[-2000:]
+    assert "Traceback" not in proc.stderr + out and "ReferenceError" not in proc.stderr + out, \
+        proc.stderr[-3000:]
+    assert proc.returncode == 0

@@ -1,4 +1,6 @@
 // capi_sampler.cpp — C ABI of the sampler (capscatter_sample, capscatter_result_*).
+#include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -15,6 +17,28 @@ struct capscatter_result {
 };
 
 using namespace capscatter;
+
+namespace {
+
+// The sampler options' domains, as capscatter.h states them. The add-on's parameter table
+// (addon/capacity_scatter/parameters.py) states the same ones; tests/addon/test_native_domains.py
+// checks at every bound that the two agree.
+void check_sampler_options(const capscatter_sampler_options& o) {
+  if (o.threads < 0 || o.threads > 1024)
+    fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "threads must be in [0, 1024] (0 = all cores), not " + std::to_string(o.threads));
+  if (o.seed > (uint64_t)INT32_MAX)
+    fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "seed must be in [0, 2147483647], not " + std::to_string(o.seed));
+  if (!(o.tolerance > 0 && o.tolerance < 1)) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.17g", o.tolerance);
+    fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, std::string("tolerance must be in (0, 1), not ") + text);
+  }
+  if (o.max_rounds < -1 || o.max_rounds > 10000)
+    fail(CAPSCATTER_ERROR_INVALID_ARGUMENT,
+         "max_rounds must be -1 (automatic) or in [0, 10000], not " + std::to_string(o.max_rounds));
+}
+
+}  // namespace
 
 extern "C" {
 
@@ -58,6 +82,7 @@ int capscatter_sample_located(const capscatter_mesh* mesh, int32_t n_groups, con
     *out_result = nullptr;
     const SurfaceMesh& m = mesh_of(mesh);
     const capscatter_sampler_options o = read_options(options, capscatter_sampler_options_defaults);
+    check_sampler_options(o);
     if (n_groups < 1) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "n_groups must be >= 1 (got " + std::to_string(n_groups) + ")");
     if (!group_counts) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "group_counts is NULL");
     SamplerInput in;

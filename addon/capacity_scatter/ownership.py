@@ -1,0 +1,52 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+"""Which result belongs to which source.
+
+A source (the surface object) and its result (the point object) point at each other:
+``source.capacity_scatter.result`` and ``result.capacity_scatter.source``. Duplicating either
+object (Shift+D) copies its pointer, so one pointer alone proves nothing: a result is a source's
+only when both point at each other. A result object is marked (``is_result``) so that, once its
+source is deleted or when it is a copy, it is nobody's result and never taken for a surface."""
+
+from . import instancing
+
+
+def is_result(obj):
+    """True for a scatter result object (also one whose source was deleted, or a copy)."""
+    st = getattr(obj, "capacity_scatter", None)
+    if st is None:
+        return False
+    # Results saved before the mark existed still carry the instancing modifier.
+    return st.is_result or st.source is not None or instancing.modifier_tree(obj) is not None
+
+
+def owned_result(source):
+    """The source's result object, or None when it has none (or holds a copied pointer)."""
+    st = getattr(source, "capacity_scatter", None)
+    res = st.result if st is not None else None
+    if res is None or res.capacity_scatter.source != source:
+        return None
+    return res
+
+
+def surface_object_of(obj):
+    """The mesh object whose settings ``obj`` edits: obj itself when it is a mesh and not a
+    result; for a result, its source when the source owns it; None otherwise."""
+    if obj is None:
+        return None
+    if is_result(obj):
+        src = obj.capacity_scatter.source
+        return src if src is not None and owned_result(src) == obj else None
+    return obj if obj.type == "MESH" else None
+
+
+def surface_object(context):
+    """surface_object_of the active object."""
+    return surface_object_of(context.object)
+
+
+def link(source, result):
+    """Make ``result`` the source's own result."""
+    source.capacity_scatter.result = result
+    rs = result.capacity_scatter
+    rs.source = source
+    rs.is_result = True
