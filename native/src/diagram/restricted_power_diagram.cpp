@@ -474,6 +474,7 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
                                              options.triangulation_cache ? *options.triangulation_cache : local_cache),
                    {}, {}, {}};
   timer.lap("rpd: regular triangulation");
+  if (options.step_done) options.step_done();
   order_neighbours(cells, options.threads);
   const OwnerSearch owners(cells);
   timer.lap("rpd: neighbour order");
@@ -508,6 +509,7 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
                           clip_chunk, reduce_chunk);
   pool.clear();
   timer.lap("rpd: clipping and ordered reduction");
+  if (options.step_done) options.step_done();
 
   symmetrize_and_count_valences(cells.pt, 1e-10 * std::max(mesh.bbox_diagonal(), 1e-300), out);
   timer.lap("rpd: reduction");

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "base/buffer.h"
@@ -29,6 +30,10 @@ struct RpdOptions {
   bool want_hessian = true;  // fill RpdResult::coupling
   bool want_moment_derivative = false;  // fill RpdResult::coupling_moment (needs want_hessian)
   bool want_energy = false;  // fill RpdResult::energy
+  // Optional: called on the calling thread after each step of the evaluation (the regular
+  // triangulation, the clipping), so that one long evaluation still reports progress. It may
+  // throw (a cancel); `out` is then unspecified.
+  std::function<void()> step_done;
 };
 
 struct RpdResult {

@@ -370,6 +370,7 @@ class SamplerRun {
     // regular (power_triangulation.h); it never changes a result.
     ropt_.triangulation_cache = &triangulation_cache_;
     ropt_.want_moment_derivative = true;  // combined rounds predict barycenters
+    ropt_.step_done = [this] { report(); };
   }
 
   SamplerResult run() {
@@ -391,12 +392,17 @@ class SamplerRun {
   }
 
  private:
-  // Before every RPD evaluation (also those of the weight solver): count, trace, report
-  // progress under the current phase; the callback may cancel.
+  // Before every RPD evaluation (also those of the weight solver): count, trace, report.
   void checkpoint() {
     ++stats_.evaluations;
     if (trace_enabled())
       std::fprintf(stderr, "[capscatter] sampler: evaluation %d (%s)\n", stats_.evaluations, phase_);
+    report();
+  }
+  // Progress under the current phase; the callback may cancel. Also called between the steps of
+  // an evaluation and after each move of the samples, so that no stretch of work between two
+  // reports is longer than one step (at 100K samples an evaluation alone takes most of a second).
+  void report() {
     if (opt_.progress &&
         opt_.progress(phase_, std::min(0.99, (double)stats_.evaluations / expected_evaluations_)))
       fail(CAPSCATTER_ERROR_CANCELLED, "cancelled by the progress callback");
@@ -438,6 +444,7 @@ class SamplerRun {
       for (int s = 0; s < opt_.lloyd_init_steps; ++s) {
         evaluate(group, {}, lloyd_options);
         lloyd_step(projector_, rpd_, opt_.threads, group);
+        report();
       }
       std::copy(group.begin(), group.end(), points_.begin() + first);
     }
@@ -477,6 +484,7 @@ class SamplerRun {
     wo.threads = opt_.threads;
     wo.triangulation_cache = &triangulation_cache_;
     wo.want_moment_derivative = for_rounds;
+    wo.step_done = ropt_.step_done;
     const Checkpoint checkpoint = [this] { this->checkpoint(); };
     WeightSolverStats st;
     for (int attempt = 0;; ++attempt) {
@@ -523,6 +531,7 @@ class SamplerRun {
       const LloydStepStats s = lloyd_step(projector_, rpd_, opt_.threads, points_);
       rpd_ = RpdResult();  // sites moved: the diagram must be recomputed
       stats_.t_positions += since(tp);
+      report();
       ++stats_.rounds;
       if (s.rms_move < plan_.round_move_stop * spacing_) break;
     }
@@ -536,6 +545,7 @@ class SamplerRun {
     rpd_ = RpdResult();  // sites moved: the diagram must be recomputed
     stats_.t_positions += since(tp);
     ++stats_.rounds;
+    report();
     return step;
   }
 
@@ -655,6 +665,7 @@ class SamplerRun {
     }
     Rng rng(derive_seed(opt_.seed, 0xa11ce5ull));
     stats_.perturbed = perturb_samples(projector_, regular_flags_, sigma, sep, rng, points_).moved;
+    report();
     Rng separation_rng(derive_seed(opt_.seed, 0x5e9a7a7eull));
     stats_.separated =
         separate_close_samples(projector_, sigma, target, kSeparationPasses, separation_rng, points_).moved;

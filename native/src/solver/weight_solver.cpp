@@ -288,6 +288,7 @@ bool newton_step(const RpdResult& rpd, const std::vector<double>& targets, const
   std::vector<double> dw;
   laplacian.solve(g.gradient, dw, forcing, -1);
   stats.solve_seconds += seconds_since(t0);
+  if (evaluate.options.step_done) evaluate.options.step_done();
   const double pnorm = std::sqrt(g.within2), gnorm = gradient_norm(rpd, targets);
   // Start from twice the last accepted step: on strongly nonlinear states (thin parts of a
   // mesh) the full step keeps failing, and each rejected trial costs one evaluation.
@@ -327,6 +328,7 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
   ropt.want_hessian = true;
   ropt.triangulation_cache = options.triangulation_cache;
   ropt.want_moment_derivative = options.want_moment_derivative;
+  ropt.step_done = options.step_done;
   TrialEvaluator evaluate{mesh, sites, ropt, checkpoint, stats};
   if (weights.size() != (size_t)n) weights.assign(n, 0.0);
   if (rpd.n != n || rpd.mass.size() != (size_t)n) evaluate(weights, rpd);

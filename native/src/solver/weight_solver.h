@@ -28,6 +28,7 @@ struct WeightSolverOptions {
   int threads = 0;
   PowerTriangulationCache* triangulation_cache = nullptr;  // see RpdOptions
   bool want_moment_derivative = false;  // the returned evaluation carries coupling moments
+  std::function<void()> step_done;      // see RpdOptions; also called after each linear solve
 };
 
 struct WeightSolverStats {
