@@ -107,6 +107,19 @@ def cube_object(name, size=0.05):
     return obj
 
 
+def scatter_scene(count):
+    """The windowed sessions' scene: a 10 x 10 ground with one group instancing a small cube,
+    the ground active, ``count`` samples in all. Returns (ground, rock)."""
+    plane = grid_object("Ground", 30, 30, -5, 5, -5, 5)
+    rock = cube_object("Rock")
+    st = plane.capacity_scatter
+    st.count = count
+    g = st.groups.add()
+    g.name = "rock"
+    g.instance_object = rock
+    bpy.context.view_layer.objects.active = plane
+    return plane, rock
+
 def snapshot():
     """Everything a scatter could touch, as plain Python values."""
     bpy.context.view_layer.update()

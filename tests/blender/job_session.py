@@ -14,7 +14,7 @@ import threading
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from conftest import clear_data, cube_object, grid_object  # noqa: E402
+from conftest import clear_data, scatter_scene  # noqa: E402
 
 import bpy  # noqa: E402
 
@@ -22,15 +22,9 @@ import capacity_scatter as cs  # noqa: E402
 
 cs.register()
 clear_data()
-plane = grid_object("Ground", 30, 30, -5, 5, -5, 5)
-rock = cube_object("Rock")
+plane, _ = scatter_scene(3000)
 st = plane.capacity_scatter
-st.count = 3000
 st.tolerance = 1e-3
-g = st.groups.add()
-g.name = "rock"
-g.instance_object = rock
-bpy.context.view_layer.objects.active = plane
 state = {"step": 0, "ticks": 0, "cleanups": 0}
 checks = {}
 

@@ -8,7 +8,7 @@ import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from conftest import ADDON_DIR, clear_data, cube_object, grid_object, snapshot  # noqa: E402
+from conftest import ADDON_DIR, clear_data, scatter_scene, snapshot  # noqa: E402
 
 import bpy  # noqa: E402
 
@@ -16,14 +16,8 @@ import capacity_scatter as cs  # noqa: E402
 
 cs.register()
 clear_data()
-plane = grid_object("Ground", 30, 30, -5, 5, -5, 5)
-rock = cube_object("Rock")
+plane, _ = scatter_scene(500)
 st = plane.capacity_scatter
-st.count = 500
-g = st.groups.add()
-g.name = "rock"
-g.instance_object = rock
-bpy.context.view_layer.objects.active = plane
 log = []
 state = {"step": 0, "ticks": 0, "cleanups": 0}
 
