@@ -210,6 +210,47 @@ CAPSCATTER_API int capscatter_density_lfs(const capscatter_mesh* mesh, double st
                                           double* out_lfs, double* out_density);
 
 /* ---------------------------------------------------------------------------------------------
+ * Zones: distances to geometry, and exclusion (zero density within a distance of a zone).
+ * ------------------------------------------------------------------------------------------- */
+typedef struct capscatter_zone capscatter_zone;
+/* A zone is a set of triangles [3*n_triangles], edges [2*n_edges] (int32 indices into vertices
+ * [3*n_vertices], float64) and isolated points (the vertices no triangle or edge uses);
+ * zero-area triangles count as their edges. Errors (INVALID_ARGUMENT): no vertices, non-finite
+ * coordinates, an index out of range. */
+CAPSCATTER_API int capscatter_zone_create(const double* vertices, int32_t n_vertices,
+                                          const int32_t* triangles, int32_t n_triangles,
+                                          const int32_t* edges, int32_t n_edges,
+                                          capscatter_zone** out_zone);
+CAPSCATTER_API void capscatter_zone_free(capscatter_zone* zone);
+/* Euclidean distance from each of points [3*n_points] to the zone: out_distance [n_points].
+ * threads: 0 = all cores (the result does not depend on it). */
+CAPSCATTER_API int capscatter_zone_distance(const capscatter_zone* zone, const double* points,
+                                            int32_t n_points, int32_t threads,
+                                            double* out_distance);
+
+typedef struct capscatter_refined capscatter_refined;
+/* Exclusion: the mesh's density made zero within `distance` (>= 0) of the zone, exactly: the
+ * triangles meeting the band are refined by midpoint subdivision (conforming) until their
+ * longest edge is at most `tolerance` (> 0), then the density is set to zero at each vertex v
+ * with d(v) < distance + L(v) (L(v): the longest edge at v). Every triangle that keeps density
+ * then lies entirely at distance >= `distance` from the zone, and the density is unchanged
+ * where d >= distance + 2 tolerance (vertices zeroed have d < distance + tolerance). The
+ * refined mesh keeps the input's vertices first, the triangles' winding, and the density's
+ * linear interpolation outside the band. Errors (INVALID_ARGUMENT): a bad distance or
+ * tolerance, a refinement beyond 20M triangles (raise the tolerance). */
+CAPSCATTER_API int capscatter_exclusion_refine(const capscatter_mesh* mesh,
+                                               const capscatter_zone* zone, double distance,
+                                               double tolerance, int32_t threads,
+                                               capscatter_refined** out_refined);
+/* Sizes, then the arrays (vertices [3*n_vertices], triangles [3*n_triangles], density
+ * [n_vertices]; each may be NULL) of a refined mesh. */
+CAPSCATTER_API int capscatter_refined_size(const capscatter_refined* refined,
+                                           int32_t* n_vertices, int32_t* n_triangles);
+CAPSCATTER_API int capscatter_refined_arrays(const capscatter_refined* refined, double* vertices,
+                                             int32_t* triangles, double* density);
+CAPSCATTER_API void capscatter_refined_free(capscatter_refined* refined);
+
+/* ---------------------------------------------------------------------------------------------
  * Quality metrics of any point set on a mesh.
  * ------------------------------------------------------------------------------------------- */
 typedef struct capscatter_metrics {
