@@ -18,18 +18,20 @@ bl_info = {
 
 if "bpy" in locals():
     import importlib
-    for _m in (versions, native, parameters, scatter_spec, density, instancing, ownership,
-               properties, api, operators, ui_lists, panels, cli):
+    for _m in (versions, native, parameters, scatter_spec, masks, density, instancing,
+               ownership, mask_properties, properties, mask_settings, mask_api, api,
+               density_preview, operators, ui_lists, panels, mask_panels, cli):
         importlib.reload(_m)
 else:
-    from . import (versions, native, parameters, scatter_spec, density, instancing, ownership,
-                   properties, api, operators, ui_lists, panels, cli)
+    from . import (versions, native, parameters, scatter_spec, masks, density, instancing,
+                   ownership, mask_properties, properties, mask_settings, mask_api, api,
+                   density_preview, operators, ui_lists, panels, mask_panels, cli)
 
 import bpy  # noqa: E402
 
 from .api import ScatterCancelled, ScatterError, scatter  # noqa: E402,F401
 
-_modules = (properties, operators, ui_lists, panels)
+_modules = (properties, operators, ui_lists, panels, mask_panels)
 _registered = False
 _cli_command = None
 

@@ -15,6 +15,7 @@ import bpy
 import numpy as np
 
 from . import density as _density
+from . import mask_api
 from . import instancing, native, ownership, result_info
 from .parameters import SamplerSettings, ScatterCancelled, ScatterError  # noqa: F401
 from .scatter_spec import (GroupSpec, adapt_warm_start, density_spec, footprints,  # noqa: F401
@@ -350,7 +351,9 @@ def prepare(obj, *, depsgraph, counts_total, specs, settings, density, display="
     try:
         surface = _density.read_surface(obj, depsgraph, density.source, density.name,
                                         density.channel, density.exponent, density.invert,
-                                        density.feature_size)
+                                        density.feature_size, uv_map=density.uv_map,
+                                        mask_specs=density.masks, exclusion=density.exclusion,
+                                        count=sum(counts))
     except _density.InputError as ex:
         raise ScatterError(str(ex)) from None
     timings["read"] = time.perf_counter() - t0
@@ -390,6 +393,12 @@ def _store_settings(st, obj, result_obj, job):
         st.density_vertex_group = d.name
     elif d.source == "COLOR":
         st.density_color = d.name
+    elif d.source == "ATTRIBUTE":
+        st.density_attribute = d.name
+    elif d.source == "IMAGE":
+        st.density_image = bpy.data.images.get(d.name) if isinstance(d.name, str) else d.name
+        st.density_uv_map = d.uv_map
+    mask_api.store_masks(st.masks, d.masks, d.exclusion)
     st.density_channel = d.channel
     st.density_exponent = d.exponent
     st.density_feature_size = d.feature_size
@@ -429,6 +438,7 @@ def _store_settings(st, obj, result_obj, job):
 
 def scatter(obj, count=None, density=None, groups=None, seed=0, *, density_channel="VALUE",
             density_exponent=1.0, density_invert=False, density_feature_size=0.0,
+            masks=None, exclude=None, exclude_distance=None, exclude_tolerance=None,
             tolerance=None, max_rounds=None,
             randomness=None, threads=0, display="FULL", collection=None, progress=None,
             cancel_event=None, depsgraph=None):
@@ -436,9 +446,16 @@ def scatter(obj, count=None, density=None, groups=None, seed=0, *, density_chann
 
     obj       a mesh object; its evaluated mesh (modifiers applied) in world space is used
     count     total number of samples (may be omitted when every group gives a count)
-    density   None, ('VERTEX_GROUP', name) or ('COLOR', color attribute name)
+    density   None, ('VERTEX_GROUP', name), ('COLOR', color attribute name), ('ATTRIBUTE',
+              name of a float or color attribute on points, corners or faces) or ('IMAGE',
+              image or its name[, UV map name])
     density_feature_size  strength of the adaptive density from the local feature size that
               multiplies the density (parameters.DENSITY_FEATURE_SIZE; 0 = off)
+    masks     list of dict(kind='SLOPE'|'ALTITUDE', min=, max=, falloff=) or
+              dict(kind='PROXIMITY', objects=, mode='AVOID'|'ATTRACT', distance=, falloff=)
+              (masks.py); they multiply the density
+    exclude   objects, a collection or names: no sample within ``exclude_distance`` of their
+              evaluated meshes (exact; ``exclude_tolerance``: masks.EXCLUSION_TOLERANCE)
     groups    list of dict(instance=object|collection|name, count=int, capacity=float,
               share=float, align_to_normal=bool, random_spin=0..1, scale=(min, max),
               scale_to_footprint=bool, name=str); None: one group, points only
@@ -453,8 +470,10 @@ def scatter(obj, count=None, density=None, groups=None, seed=0, *, density_chann
     specs = group_specs_from_dicts(groups, resolve_instance)
     settings = SamplerSettings(seed=seed, tolerance=tolerance, max_rounds=max_rounds,
                                randomness=randomness, threads=threads)
+    mask_list, exclusion = mask_api.specs_from_arguments(masks, exclude, exclude_distance,
+                                                        exclude_tolerance)
     dens = density_spec(density, density_channel, density_exponent, density_invert,
-                        density_feature_size)
+                        density_feature_size, mask_list, exclusion)
     if depsgraph is None:
         depsgraph = bpy.context.evaluated_depsgraph_get()
     job = prepare(obj, depsgraph=depsgraph, counts_total=count, specs=specs,

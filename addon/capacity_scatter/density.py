@@ -12,7 +12,7 @@ import contextlib
 import bpy
 import numpy as np
 
-from . import native, transform
+from . import masks, native, transform
 
 CHANNELS = ("VALUE", "R", "G", "B", "A")
 
@@ -60,35 +60,73 @@ def _vertex_group_weights(obj, mesh, name):
     return weights
 
 
-def _color_attribute_values(obj, mesh, name, channel):
-    attrs = getattr(mesh, "color_attributes", None)
-    attr = attrs.get(name) if attrs is not None else None
+def _lookup_attribute(obj, mesh, name, colour_only):
+    attr = None
+    if colour_only:
+        attrs = getattr(mesh, "color_attributes", None)
+        attr = attrs.get(name) if attrs is not None else None
     if attr is None:
-        # Older files: generic attributes of a color type.
-        a = mesh.attributes.get(name)
-        if a is not None and a.data_type in {"FLOAT_COLOR", "BYTE_COLOR"}:
-            attr = a
-    if attr is None:
-        raise InputError("object '%s' has no color attribute '%s'" % (obj.name, name))
-    if attr.domain not in {"POINT", "CORNER"}:
-        raise InputError("color attribute '%s' is on the %s domain; use a vertex (POINT) or "
-                         "face corner (CORNER) color attribute" % (name, attr.domain))
+        # Older files keep colors as generic attributes of a color type.
+        attr = mesh.attributes.get(name)
+    kinds = {"FLOAT_COLOR", "BYTE_COLOR"} | (set() if colour_only else {"FLOAT"})
+    if attr is None or (colour_only and attr.data_type not in kinds):
+        raise InputError("object '%s' has no %s '%s'" % (
+            obj.name, "color attribute" if colour_only else "attribute", name))
+    if attr.data_type not in kinds:
+        raise InputError("attribute '%s' holds %s values; use a float or color attribute"
+                         % (name, attr.data_type.lower().replace("_", " ")))
+    domains = {"POINT", "CORNER"} if colour_only else {"POINT", "CORNER", "FACE"}
+    if attr.domain not in domains:
+        raise InputError("attribute '%s' is on the %s domain; use the %s domain" % (
+            name, attr.domain, " or ".join(sorted(domains))))
+    return attr
+
+
+def _attribute_values(obj, mesh, name, channel, colour_only, tri_loops, tri_faces):
+    """A float or color attribute's values: per vertex (nv,) on the POINT domain, else per
+    triangle corner (nt, 3) (CORNER: the loop's value, FACE: the polygon's)."""
+    attr = _lookup_attribute(obj, mesh, name, colour_only)
     n = len(attr.data)
-    rgba = np.empty(n * 4, np.float32)
-    attr.data.foreach_get("color", rgba)  # linear RGBA, float for both BYTE and FLOAT types
-    rgba = rgba.reshape(n, 4)
-    if channel == "VALUE":
-        values = rgba[:, :3].max(axis=1)
+    if attr.data_type == "FLOAT":
+        values = np.empty(n, np.float32)
+        attr.data.foreach_get("value", values)
     else:
-        values = rgba[:, "RGBA".index(channel)].copy()
+        rgba = np.empty(n * 4, np.float32)
+        attr.data.foreach_get("color", rgba)  # linear RGBA, float for both BYTE and FLOAT
+        rgba = rgba.reshape(n, 4)
+        values = (rgba[:, :3].max(axis=1) if channel == "VALUE"
+                  else rgba[:, "RGBA".index(channel)].copy())
+    values = values.astype(np.float64)
     if attr.domain == "CORNER":
-        loop_vert = np.empty(len(mesh.loops), np.int32)
-        mesh.loops.foreach_get("vertex_index", loop_vert)
-        nv = len(mesh.vertices)
-        sums = np.bincount(loop_vert, weights=values, minlength=nv)
-        cnt = np.bincount(loop_vert, minlength=nv)
-        values = np.where(cnt > 0, sums / np.maximum(cnt, 1), 0.0)
-    return values.astype(np.float64)
+        return values[tri_loops]
+    if attr.domain == "FACE":
+        return np.repeat(values[tri_faces][:, None], 3, axis=1)
+    return values
+
+
+def _image_values(obj, mesh, image, uv_map, channel, tri_loops):
+    """An image's values at the triangles' corners through a UV map (nt, 3)."""
+    img = bpy.data.images.get(image) if isinstance(image, str) else image
+    if img is None:
+        raise InputError("there is no image '%s' in this file" % image)
+    uv_layers = mesh.uv_layers
+    layer = uv_layers.get(uv_map) if uv_map else uv_layers.active
+    if layer is None:
+        raise InputError("object '%s' has no UV map%s for the image density" % (
+            obj.name, " '%s'" % uv_map if uv_map else ""))
+    w, h = img.size
+    channels = img.channels
+    if w == 0 or h == 0 or channels == 0 or len(img.pixels) != w * h * channels:
+        raise InputError("image '%s' has no pixels (is its file missing?)" % img.name)
+    px = np.empty(w * h * channels, np.float32)
+    img.pixels.foreach_get(px)
+    px = px.reshape(h, w, channels)
+    if channels < 4:
+        px = np.concatenate([px] + [px[:, :, -1:]] * (4 - channels), axis=2)
+    uv = np.empty(len(layer.data) * 2, np.float32)
+    layer.data.foreach_get("uv", uv)
+    uv = uv.reshape(-1, 2)[tri_loops.ravel()]
+    return masks.sample_image(px, uv, channel).reshape(-1, 3)
 
 
 def shape_density(raw, exponent=1.0, invert=False):
@@ -139,9 +177,13 @@ def _check_invertible(obj, m):
         raise InputError("object '%s' has a degenerate transform (a zero scale)" % obj.name)
 
 
-def _read_evaluated(obj, obj_eval, source, name, channel):
-    """Vertex coordinates (local, float32), loop-triangle indices, raw painted values (or
-    None) and the world matrix of an evaluated object."""
+SOURCES = ("NONE", "VERTEX_GROUP", "COLOR", "ATTRIBUTE", "IMAGE")
+
+
+def _read_evaluated(obj, obj_eval, source, name, channel, uv_map):
+    """Vertex coordinates (local, float32), loop-triangle indices, raw density values (None,
+    per vertex (nv,) or per triangle corner (nt, 3)) and the world matrix of an evaluated
+    object."""
     mesh = obj_eval.to_mesh()
     try:
         if mesh is None or len(mesh.vertices) == 0:
@@ -155,39 +197,129 @@ def _read_evaluated(obj, obj_eval, source, name, channel):
             raise InputError("object '%s' has no faces to scatter on" % obj.name)
         tris = np.empty(nt * 3, np.int32)
         mesh.loop_triangles.foreach_get("vertices", tris)
+        loops = np.empty(nt * 3, np.int32)
+        mesh.loop_triangles.foreach_get("loops", loops)
+        loops = loops.reshape(nt, 3)
+        faces = np.empty(nt, np.int32)
+        mesh.loop_triangles.foreach_get("polygon_index", faces)
         raw = None
+        if source != "NONE" and not name:
+            raise InputError("no %s chosen for the density" % _SOURCE_WORDS[source])
         if source == "VERTEX_GROUP":
-            if not name:
-                raise InputError("no vertex group chosen for the density")
             raw = _vertex_group_weights(obj, mesh, name)
-        elif source == "COLOR":
-            if not name:
-                raise InputError("no color attribute chosen for the density")
-            raw = _color_attribute_values(obj, mesh, name, channel)
+        elif source in {"COLOR", "ATTRIBUTE"}:
+            raw = _attribute_values(obj, mesh, name, channel, source == "COLOR", loops, faces)
+        elif source == "IMAGE":
+            raw = _image_values(obj, mesh, name, uv_map, channel, loops)
     finally:
         obj_eval.to_mesh_clear()
     return co, tris, raw, obj_eval.matrix_world.copy()
 
 
+_SOURCE_WORDS = {"VERTEX_GROUP": "vertex group", "COLOR": "color attribute",
+                 "ATTRIBUTE": "attribute", "IMAGE": "image"}
+
+
+def read_zone(objects, depsgraph, label, curves=False):
+    """World-space geometry of the evaluated ``objects`` for a zone: (vertices, triangles,
+    edges) arrays. Meshes give their triangles and edges, curves (when ``curves``) their
+    evaluated edges. Raises InputError for another kind of object or one without geometry."""
+    kinds = {"MESH", "CURVE"} if curves else {"MESH"}
+    verts, tris, edges, base = [], [], [], 0
+    for o in objects:
+        if not hasattr(o, "type") or o.type not in kinds:
+            what = getattr(o, "type", type(o).__name__).lower()
+            raise InputError("%s: object '%s' is a %s, not a %s" % (
+                label, getattr(o, "name", o), what, " or ".join(sorted(k.lower() for k in kinds))))
+        with evaluated_object(o, depsgraph) as o_eval:
+            mesh = o_eval.to_mesh()
+            try:
+                nv = len(mesh.vertices) if mesh is not None else 0
+                if nv == 0:
+                    raise InputError("%s: object '%s' has no geometry" % (label, o.name))
+                co = np.empty(nv * 3, np.float32)
+                mesh.vertices.foreach_get("co", co)
+                mesh.calc_loop_triangles()
+                t = np.empty(len(mesh.loop_triangles) * 3, np.int32)
+                mesh.loop_triangles.foreach_get("vertices", t)
+                e = np.empty(len(mesh.edges) * 2, np.int32)
+                mesh.edges.foreach_get("vertices", e)
+                m = np.array(o_eval.matrix_world, dtype=np.float64)
+            finally:
+                o_eval.to_mesh_clear()
+        verts.append(transform.frame_positions(co.reshape(nv, 3), m) + m[:3, 3])
+        tris.append(t.reshape(-1, 3) + base)
+        edges.append(e.reshape(-1, 2) + base)
+        base += nv
+    return np.concatenate(verts), np.concatenate(tris), np.concatenate(edges)
+
+
+def _zone(objects, depsgraph, label, origin, curves):
+    """A native.Zone of the objects' geometry in the surface's frame (origin subtracted)."""
+    v, t, e = read_zone(objects, depsgraph, label, curves)
+    try:
+        return native.Zone(v - origin, t, e)
+    except native.NativeError as ex:
+        raise InputError("%s: %s" % (label, ex)) from None
+
+
+def _check_zone_objects(obj, objects, label):
+    for o in objects:
+        if o == obj:
+            raise InputError("%s: the surface '%s' cannot be one of its own objects"
+                             % (label, obj.name))
+
+
+def _mask_factor(mask, v, t, origin, depsgraph):
+    """One mask's factor: per vertex (nv,) or per corner (nt, 3)."""
+    if mask.kind == "SLOPE":
+        slope = masks.face_slopes(v, t)
+        return np.repeat(masks.band(slope, mask.lo, mask.hi, mask.falloff)[:, None], 3, axis=1)
+    if mask.kind == "ALTITUDE":
+        return masks.band(v[:, 2] + origin[2], mask.lo, mask.hi, mask.falloff)
+    zone = _zone(mask.objects, depsgraph, "proximity mask", origin, curves=True)
+    try:
+        d = zone.distances(v)
+    finally:
+        zone.close()
+    return masks.proximity(d, mask.mode, mask.distance, mask.falloff)
+
+
+def _as_corners(values, t):
+    return values if values.ndim == 2 else values[t]
+
+
 def read_surface(obj, depsgraph, source="NONE", name="", channel="VALUE", exponent=1.0,
-                 invert=False, feature_size=0.0):
+                 invert=False, feature_size=0.0, *, uv_map="", mask_specs=(), exclusion=None,
+                 count=1):
     """Evaluated mesh of ``obj`` (modifiers applied) in the object's frame, with density.
 
-    source: 'NONE', 'VERTEX_GROUP' or 'COLOR'; feature_size > 0 multiplies the density by the
-    library's adaptive density of that strength. Raises InputError on bad input."""
+    source: 'NONE', 'VERTEX_GROUP', 'COLOR' (name: a color attribute), 'ATTRIBUTE' (any float
+    or color attribute on points, corners or faces) or 'IMAGE' (name: an image, sampled at
+    the corners through ``uv_map``, '' = the active UV map); feature_size > 0 multiplies the
+    density by the library's adaptive density of that strength; mask_specs (masks.MaskSpec)
+    multiply it too; exclusion (masks.ExclusionSpec or None) zeroes it near objects (its
+    automatic tolerance from ``count``). The returned mesh is the one to sample: vertices
+    split where corner values differ and triangles refined near an exclusion zone. Raises
+    InputError on bad input."""
     if obj is None:
         raise InputError("no object given")
     if obj.type != "MESH":
         raise InputError("object '%s' is a %s, not a mesh" % (obj.name, obj.type.lower()))
-    if source not in {"NONE", "VERTEX_GROUP", "COLOR"}:
-        raise InputError("unknown density source %r (use None, 'VERTEX_GROUP' or 'COLOR')"
-                         % (source,))
+    if source not in SOURCES:
+        raise InputError("unknown density source %r (use None, %s)"
+                         % (source, ", ".join("'%s'" % k for k in SOURCES[1:])))
     if channel not in CHANNELS:
         raise InputError("unknown color channel %r (use one of %s)" % (channel, ", ".join(CHANNELS)))
     if not exponent > 0.0:
         raise InputError("density exponent must be > 0 (got %r)" % (exponent,))
+    for m in mask_specs:
+        if m.kind == "PROXIMITY":
+            _check_zone_objects(obj, m.objects, "proximity mask")
+    if exclusion is not None:
+        _check_zone_objects(obj, exclusion.objects, "exclusion")
     with evaluated_object(obj, depsgraph) as obj_eval:
-        co, tris, raw, matrix = _read_evaluated(obj, obj_eval, source, name, channel)
+        co, tris, raw, matrix = _read_evaluated(obj, obj_eval, source, name, channel, uv_map)
     nv, nt = len(co) // 3, len(tris) // 3
     m = np.array(matrix, dtype=np.float64)
     v = transform.frame_positions(co.reshape(nv, 3), m)
@@ -196,44 +328,82 @@ def read_surface(obj, depsgraph, source="NONE", name="", channel="VALUE", expone
     t = tris.reshape(nt, 3)
     if np.linalg.det(m[:3, :3]) < 0.0:
         t = t[:, [0, 2, 1]]   # a mirroring matrix reverses the winding, hence the normals
+        if raw is not None and raw.ndim == 2:
+            raw = raw[:, [0, 2, 1]]
     a, b, c = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
     tri_area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
     area = float(tri_area.sum())
     if not area > 0.0:
         raise InputError("object '%s' has zero surface area" % obj.name)
     _check_invertible(obj, m)
-    density = None
+    origin = m[:3, 3]
+    factors = []
     if raw is not None:
-        density = shape_density(raw, exponent, invert)
-        mass = float((tri_area * density[t].mean(axis=1)).sum())
-        if not mass > 0.0:
-            raise InputError("the density of object '%s' is zero everywhere (%s '%s')"
-                             % (obj.name, "vertex group" if source == "VERTEX_GROUP"
-                                else "color attribute", name))
+        factors.append(shape_density(raw, exponent, invert))
+        _check_mass(obj, tri_area, t, factors[0], "%s '%s'" % (_SOURCE_WORDS[source], name))
     if feature_size > 0.0:
-        density = _times_feature_size(v, t, density, feature_size)
+        factors.append(_feature_size(v, t, feature_size))
+    for mask in mask_specs:
+        factors.append(_mask_factor(mask, v, t, origin, depsgraph))
+    density = None
+    if factors:
+        corner = np.ones((nt, 3))
+        for f in factors:
+            corner = corner * _as_corners(f, t)
+        _check_mass(obj, tri_area, t, corner, "with its masks" if mask_specs else "")
+        v, t, density = masks.split_corners(v, t, corner)
+    if exclusion is not None:
+        v, t, density = _exclude(obj, v, t, density, exclusion, origin, depsgraph, area, count)
     s = SurfaceData()
     s.vertices = v
     s.triangles = t
     s.density = density
     s.area = area
-    s.n_vertices = nv
-    s.n_triangles = nt
+    s.n_vertices = len(v)
+    s.n_triangles = len(t)
     s.matrix = m
     return s
 
 
-def _times_feature_size(vertices, triangles, density, strength):
-    """density (None: 1) times the adaptive density from the local feature size."""
+def _check_mass(obj, tri_area, t, values, what):
+    """InputError when ``values`` (per vertex or per corner) give the surface no mass."""
+    mass = float((tri_area * _as_corners(values, t).mean(axis=1)).sum())
+    if not mass > 0.0:
+        raise InputError("the density of object '%s' is zero everywhere%s"
+                         % (obj.name, " (%s)" % what if what else ""))
+
+
+def _exclude(obj, v, t, density, exclusion, origin, depsgraph, area, count):
+    tolerance = exclusion.tolerance
+    if tolerance is None:
+        tolerance = masks.automatic_tolerance(area, count)
+    zone = _zone(exclusion.objects, depsgraph, "exclusion", origin, curves=False)
+    try:
+        mesh = native.Mesh(v, t, density)
+        try:
+            v, t, d = mesh.exclude(zone, exclusion.distance, tolerance)
+        finally:
+            mesh.close()
+    except native.NativeError as ex:
+        raise InputError("exclusion: %s" % ex) from None
+    finally:
+        zone.close()
+    a, b, c = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
+    _check_mass(obj, 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1), t, d,
+                "within the exclusion distance")
+    return v, t, d
+
+
+def _feature_size(vertices, triangles, strength):
+    """The adaptive density from the local feature size, per vertex."""
     try:
         mesh = native.Mesh(vertices, triangles)
         try:
-            rho = mesh.density_lfs(strength)
+            return mesh.density_lfs(strength)
         finally:
             mesh.close()
     except native.NativeError as ex:
         raise InputError("feature size density: %s" % ex) from None
-    return rho if density is None else density * rho
 
 
 def triangle_masses(surface):

@@ -91,6 +91,22 @@ def _declare(lib):
     lib.capscatter_mesh_measure.argtypes = [_vp, _dp, _dp]
     lib.capscatter_density_lfs.restype = ctypes.c_int
     lib.capscatter_density_lfs.argtypes = [_vp, ctypes.c_double, _dp, _dp]
+    lib.capscatter_zone_create.restype = ctypes.c_int
+    lib.capscatter_zone_create.argtypes = [_dp, ctypes.c_int32, _ip, ctypes.c_int32, _ip,
+                                           ctypes.c_int32, ctypes.POINTER(_vp)]
+    lib.capscatter_zone_free.restype = None
+    lib.capscatter_zone_free.argtypes = [_vp]
+    lib.capscatter_zone_distance.restype = ctypes.c_int
+    lib.capscatter_zone_distance.argtypes = [_vp, _dp, ctypes.c_int32, ctypes.c_int32, _dp]
+    lib.capscatter_exclusion_refine.restype = ctypes.c_int
+    lib.capscatter_exclusion_refine.argtypes = [_vp, _vp, ctypes.c_double, ctypes.c_double,
+                                                ctypes.c_int32, ctypes.POINTER(_vp)]
+    lib.capscatter_refined_size.restype = ctypes.c_int
+    lib.capscatter_refined_size.argtypes = [_vp, _ip, _ip]
+    lib.capscatter_refined_arrays.restype = ctypes.c_int
+    lib.capscatter_refined_arrays.argtypes = [_vp, _dp, _ip, _dp]
+    lib.capscatter_refined_free.restype = None
+    lib.capscatter_refined_free.argtypes = [_vp]
     lib.capscatter_rpd_options_defaults.restype = None
     lib.capscatter_rpd_options_defaults.argtypes = [ctypes.POINTER(RpdOptions)]
     lib.capscatter_rpd_evaluate.restype = ctypes.c_int
@@ -175,6 +191,43 @@ def _check(lib, status):
         raise NativeError(status, msg or STATUS_NAMES.get(status, "error %d" % status))
 
 
+class Zone:
+    """Geometry to measure distances to (capscatter_zone_*): vertices (n x 3), triangles
+    (m x 3) and edges (k x 2); vertices that neither uses are points."""
+
+    def __init__(self, vertices, triangles=None, edges=None):
+        lib = _require()
+        self._lib = lib
+        v = np.ascontiguousarray(vertices, dtype=np.float64).reshape(-1, 3)
+        t = np.ascontiguousarray(np.zeros((0, 3)) if triangles is None else triangles,
+                                 dtype=np.int32).reshape(-1, 3)
+        e = np.ascontiguousarray(np.zeros((0, 2)) if edges is None else edges,
+                                 dtype=np.int32).reshape(-1, 2)
+        handle = _vp()
+        _check(lib, lib.capscatter_zone_create(_ptr(v, ctypes.c_double), len(v),
+                                               _ptr(t, ctypes.c_int32), len(t),
+                                               _ptr(e, ctypes.c_int32), len(e),
+                                               ctypes.byref(handle)))
+        self._handle = handle
+
+    def close(self):
+        if getattr(self, "_handle", None):
+            self._lib.capscatter_zone_free(self._handle)
+            self._handle = None
+
+    def __del__(self):
+        self.close()
+
+    def distances(self, points, threads=0):
+        """Distance of each point (n x 3) to the zone."""
+        p = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
+        out = np.empty(len(p), np.float64)
+        _check(self._lib, self._lib.capscatter_zone_distance(
+            self._handle, _ptr(p, ctypes.c_double), len(p), int(threads),
+            _ptr(out, ctypes.c_double)))
+        return out
+
+
 class Mesh:
     """An immutable native surface mesh (world-space vertices, triangles, per-vertex density)."""
 
@@ -214,6 +267,27 @@ class Mesh:
         _check(self._lib, self._lib.capscatter_density_lfs(self._handle, float(strength), None,
                                                            _ptr(rho, ctypes.c_double)))
         return rho
+
+    def exclude(self, zone, distance, tolerance, threads=0):
+        """This mesh refined near ``zone`` with zero density within ``distance`` of it
+        (capscatter_exclusion_refine): (vertices, triangles, density) arrays."""
+        lib = self._lib
+        out = _vp()
+        _check(lib, lib.capscatter_exclusion_refine(self._handle, zone._handle, float(distance),
+                                                    float(tolerance), int(threads),
+                                                    ctypes.byref(out)))
+        try:
+            nv, nt = ctypes.c_int32(), ctypes.c_int32()
+            _check(lib, lib.capscatter_refined_size(out, ctypes.byref(nv), ctypes.byref(nt)))
+            v = np.empty((nv.value, 3), np.float64)
+            t = np.empty((nt.value, 3), np.int32)
+            d = np.empty(nv.value, np.float64)
+            _check(lib, lib.capscatter_refined_arrays(out, _ptr(v, ctypes.c_double),
+                                                      _ptr(t, ctypes.c_int32),
+                                                      _ptr(d, ctypes.c_double)))
+        finally:
+            lib.capscatter_refined_free(out)
+        return v, t, d
 
     def rpd(self, sites, weights=None, threads=0):
         """Restricted power diagram: (masses, centroids, valences, energy)."""

@@ -6,7 +6,7 @@ import threading
 import bpy
 from bpy.props import BoolProperty, EnumProperty
 
-from . import api, instancing, ownership, result_info
+from . import api, instancing, mask_settings, ownership, result_info
 from .ownership import owned_result, surface_object
 from .properties import group_spec
 from .scatter_spec import GroupSpec
@@ -31,19 +31,13 @@ def job_from_settings(context, obj, warm):
     st = obj.capacity_scatter
     specs = _specs_from_settings(st)
     per_group = st.count_mode == "PER_GROUP" and len(st.groups) > 0
-    density = None
-    if st.density_source == "VERTEX_GROUP":
-        density = ("VERTEX_GROUP", st.density_vertex_group)
-    elif st.density_source == "COLOR":
-        density = ("COLOR", st.density_color)
     return api.prepare(
         obj, depsgraph=context.evaluated_depsgraph_get(),
         counts_total=None if per_group else st.count, specs=specs,
         settings=api.SamplerSettings(seed=st.seed, tolerance=st.tolerance,
                                      max_rounds=None if st.max_rounds_auto else st.max_rounds,
                                      randomness=st.randomness),
-        density=api.density_spec(density, st.density_channel, st.density_exponent,
-                                 st.density_invert, st.density_feature_size),
+        density=mask_settings.density_from_settings(st),
         display=st.display, target=api.current_result(obj, context.scene), warm=warm)
 
 

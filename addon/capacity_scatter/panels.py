@@ -90,10 +90,15 @@ class CAPSCATTER_PT_density(_ScatterPanel, bpy.types.Panel):
             else:
                 col.prop(st, "density_color", text="Color")
             col.prop(st, "density_channel")
+        elif st.density_source in {"ATTRIBUTE", "IMAGE"}:
+            from .mask_panels import draw_source
+            draw_source(col, obj, st)
         if st.density_source != "NONE":
             col.prop(st, "density_exponent")
             col.prop(st, "density_invert")
         col.prop(st, "density_feature_size")
+        from .mask_panels import draw_preview
+        draw_preview(col, obj, st)
 
 
 class CAPSCATTER_PT_groups(_ScatterPanel, bpy.types.Panel):

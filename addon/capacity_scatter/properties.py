@@ -7,6 +7,7 @@ from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProp
 from bpy.types import PropertyGroup
 
 from . import parameters as P
+from .mask_properties import CAPSCATTER_PG_masks, _refresh_preview
 from .scatter_spec import GroupSpec
 
 
@@ -112,10 +113,18 @@ class CAPSCATTER_PG_settings(PropertyGroup):
     density_source: EnumProperty(
         name="Density", items=[("NONE", "Uniform", "Uniform density"),
                                ("VERTEX_GROUP", "Vertex Group", "Weight-painted vertex group"),
-                               ("COLOR", "Color Attribute", "Vertex-painted color attribute")],
-        default="NONE")
-    density_vertex_group: StringProperty(name="Vertex Group")
-    density_color: StringProperty(name="Color Attribute")
+                               ("COLOR", "Color Attribute", "Vertex-painted color attribute"),
+                               ("ATTRIBUTE", "Attribute", "Any float or color attribute on "
+                                "points, face corners or faces (also one Geometry Nodes "
+                                "computes)"),
+                               ("IMAGE", "Image", "An image texture through a UV map")],
+        default="NONE", update=_refresh_preview)
+    density_vertex_group: StringProperty(name="Vertex Group", update=_refresh_preview)
+    density_color: StringProperty(name="Color Attribute", update=_refresh_preview)
+    density_attribute: StringProperty(name="Attribute", update=_refresh_preview)
+    density_image: PointerProperty(name="Image", type=bpy.types.Image, update=_refresh_preview)
+    density_uv_map: StringProperty(name="UV Map", description="The UV map the image is read "
+                                   "through (empty: the active one)", update=_refresh_preview)
     density_channel: EnumProperty(
         name="Channel", items=[("VALUE", "Value", "max(R, G, B)"), ("R", "Red", ""),
                                ("G", "Green", ""), ("B", "Blue", ""), ("A", "Alpha", "")],
@@ -127,6 +136,7 @@ class CAPSCATTER_PG_settings(PropertyGroup):
     density_feature_size: FloatProperty(
         name="Adaptive", description=P.DENSITY_FEATURE_SIZE.description,
         default=P.DENSITY_FEATURE_SIZE.default, **P.DENSITY_FEATURE_SIZE.blender_limits())
+    masks: PointerProperty(type=CAPSCATTER_PG_masks)
     groups: CollectionProperty(type=CAPSCATTER_PG_group)
     active_group_index: IntProperty(default=0)
     seed: IntProperty(name="Seed", description=P.SEED.description, default=P.SEED.default,
@@ -156,7 +166,7 @@ class CAPSCATTER_PG_settings(PropertyGroup):
                             default=False)
 
 
-classes = (CAPSCATTER_PG_group, CAPSCATTER_PG_settings)
+classes = (CAPSCATTER_PG_masks, CAPSCATTER_PG_group, CAPSCATTER_PG_settings)
 
 
 def register():

@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from . import mask_settings
 from .ownership import owned_result
 from .scatter_spec import split_by_share
 
@@ -27,9 +28,17 @@ def inputs_signature(st):
         density = (density, st.density_vertex_group)
     elif density == "COLOR":
         density = (density, st.density_color, st.density_channel)
+    elif density == "ATTRIBUTE":
+        density = (density, st.density_attribute, st.density_channel)
+    elif density == "IMAGE":
+        density = (density, st.density_image.name if st.density_image else None,
+                   st.density_uv_map, st.density_channel)
     if st.density_source != "NONE":
         density = (density, st.density_exponent, st.density_invert)
     density = (density, st.density_feature_size)
+    masks = mask_settings.signature(st)
+    if masks:
+        density = (density, masks)
     rounds = None if st.max_rounds_auto else st.max_rounds
     return repr((groups, density, st.seed, st.tolerance, rounds, st.randomness,
                  _stretch(st.id_data)))

@@ -173,43 +173,64 @@ def split_by_share(total, shares):
 CHANNELS = ("VALUE", "R", "G", "B", "A")
 
 
-class DensitySpec:
-    """Where the density comes from: source 'NONE', 'VERTEX_GROUP' or 'COLOR', the vertex group
-    or color attribute ``name``, the color ``channel`` ('VALUE' = max(R, G, B)), ``exponent``
-    (density = value ^ exponent) and ``invert`` (value -> 1 - value first); ``feature_size``
-    (parameters.DENSITY_FEATURE_SIZE, 0 = off) multiplies it by the adaptive density."""
+DENSITY_KINDS = ("VERTEX_GROUP", "COLOR", "ATTRIBUTE", "IMAGE")
 
-    __slots__ = ("source", "name", "channel", "exponent", "invert", "feature_size")
+
+class DensitySpec:
+    """Where the density comes from: source 'NONE', 'VERTEX_GROUP', 'COLOR', 'ATTRIBUTE' (any
+    float or color attribute on points, corners or faces) or 'IMAGE' (an image through the UV
+    map ``uv_map``, '' = the active one), the vertex group, attribute or image ``name``, the
+    color ``channel`` ('VALUE' = max(R, G, B)), ``exponent`` (density = value ^ exponent) and
+    ``invert`` (value -> 1 - value first); ``feature_size`` (parameters.DENSITY_FEATURE_SIZE,
+    0 = off) multiplies it by the adaptive density, ``masks`` (masks.MaskSpec) multiply it,
+    ``exclusion`` (masks.ExclusionSpec or None) zeroes it near objects."""
+
+    __slots__ = ("source", "name", "channel", "exponent", "invert", "feature_size", "uv_map",
+                 "masks", "exclusion")
 
     def __init__(self, source="NONE", name="", channel="VALUE", exponent=1.0, invert=False,
-                 feature_size=0.0):
+                 feature_size=0.0, uv_map="", masks=(), exclusion=None):
         self.source = source
         self.name = name
         self.channel = channel
         self.exponent = exponent
         self.invert = invert
         self.feature_size = feature_size
+        self.uv_map = uv_map
+        self.masks = tuple(masks)
+        self.exclusion = exclusion
 
 
-def density_spec(density, channel="VALUE", exponent=1.0, invert=False, feature_size=0.0):
+def density_spec(density, channel="VALUE", exponent=1.0, invert=False, feature_size=0.0,
+                 masks=(), exclusion=None):
     """The API's density arguments as a DensitySpec; ``density`` is None, ('VERTEX_GROUP',
-    name) or ('COLOR', name). Raises ScatterError."""
+    name), ('COLOR', name), ('ATTRIBUTE', name), ('IMAGE', image) or ('IMAGE', image, uv_map);
+    ``masks`` and ``exclusion`` are checked specs (masks.py). Raises ScatterError."""
+    uv_map = ""
     if density is None:
         kind, name = "NONE", ""
-    elif isinstance(density, (tuple, list)) and len(density) == 2:
-        kind, name = str(density[0]).upper(), str(density[1])
+    elif isinstance(density, (tuple, list)) and len(density) in (2, 3):
+        kind = str(density[0]).upper()
         if kind in {"COLOR_ATTRIBUTE", "VERTEX_COLOR", "COLOR"}:
             kind = "COLOR"
-        if kind not in {"VERTEX_GROUP", "COLOR"}:
-            raise ScatterError("density kind must be 'VERTEX_GROUP' or 'COLOR', not %r"
-                               % (density[0],))
+        if kind not in DENSITY_KINDS:
+            raise ScatterError("density kind must be one of %s, not %r"
+                               % (", ".join("'%s'" % k for k in DENSITY_KINDS), density[0]))
+        if len(density) == 3 and kind != "IMAGE":
+            raise ScatterError("only an ('IMAGE', image, uv_map) density takes a third item")
+        name = density[1] if kind == "IMAGE" and not isinstance(density[1], str) else \
+            str(density[1])
+        if len(density) == 3:
+            uv_map = str(density[2])
     else:
-        raise ScatterError("density must be None, ('VERTEX_GROUP', name) or ('COLOR', name)")
+        raise ScatterError("density must be None, ('VERTEX_GROUP', name), ('COLOR', name), "
+                           "('ATTRIBUTE', name) or ('IMAGE', image[, uv_map])")
     if channel not in CHANNELS:
         raise ScatterError("density_channel must be one of %s, not %r"
                            % (", ".join(CHANNELS), channel))
     return DensitySpec(kind, name, channel, DENSITY_EXPONENT.check(exponent),
-                       _as_bool(invert, "density_invert"), DENSITY_FEATURE_SIZE.check(feature_size))
+                       _as_bool(invert, "density_invert"), DENSITY_FEATURE_SIZE.check(feature_size),
+                       uv_map, masks, exclusion)
 
 
 # ------------------------------------------------------------------------------------------

@@ -191,7 +191,7 @@ def test_invert_and_exponent_shape_density():
     assert np.allclose(cs.density.shape_density(raw, exponent=2.0), [0, 0.0625, 0.25, 1, 1, 0])
 
 
-def test_corner_colors_are_averaged_to_vertices():
+def test_corner_colors_are_exact_per_corner():
     obj = grid_object("G", 3, 3, 0, 1, 0, 1)
     me = obj.data
     attr = me.color_attributes.new("c", "FLOAT_COLOR", "CORNER")
@@ -202,9 +202,13 @@ def test_corner_colors_are_averaged_to_vertices():
     rgba[:, 3] = 1
     attr.data.foreach_set("color", rgba.ravel())
     surf = cs.density.read_surface(obj, bpy.context.evaluated_depsgraph_get(), "COLOR", "c", "R")
-    lv = np.array([l.vertex_index for l in me.loops])
-    expect = np.array([vals[lv == v].mean() for v in range(len(me.vertices))])
-    assert np.allclose(surf.density, expect, atol=1e-6)
+    me.calc_loop_triangles()
+    loops = np.array([list(t.loops) for t in me.loop_triangles])
+    # Each triangle corner carries its loop's value (the vertex is split where they differ).
+    assert np.allclose(surf.density[surf.triangles], vals[loops], atol=1e-7)
+    co = np.array([v.co[:] for v in me.vertices])
+    verts = np.array([list(t.vertices) for t in me.loop_triangles])
+    assert np.allclose(surf.vertices[surf.triangles], co[verts])
 
 
 def test_rescatter_warm_start_keeps_object_and_ids():
