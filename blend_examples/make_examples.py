@@ -1,7 +1,7 @@
 """make_examples.py -- builds the example scenes reproducibly, scatters, saves, renders.
 
     blender -b --factory-startup --python-exit-code 1 -P blend_examples/make_examples.py -- \
-        [--scene terrain|sculpture|all] [--out-dir blend_examples/out] \
+        [--scene terrain|sculpture|masks|all] [--out-dir blend_examples/out] \
         [--preview-dir blend_examples/previews] [--samples 16] [--size 640 360] [--no-render]
 
 Scenes
@@ -11,6 +11,10 @@ Scenes
   sculpture  a subdivided monkey head (the evaluated mesh is scattered: the Subdivision
              modifier is applied) with weight-painted density (vertex group "paint", dense on
              top, sparse below) studded with a collection of two stud shapes.
+  masks      a terrain with a steep escarpment and three huts: a slope mask (0-28 degrees,
+             5 degrees falloff) keeps rocks off the escarpment, an altitude mask thins them
+             out towards the top, exclusion keeps every rock (and its cell) 1.5 m from each
+             hut, and two sizes of rocks (capacities 1 : 9) share what is left.
 
 Each scene is saved as <out-dir>/<scene>.blend and rendered (Cycles, CPU) to
 <preview-dir>/<scene>.png. The paths are printed at the end.
@@ -35,7 +39,7 @@ import capacity_scatter as cs  # noqa: E402
 
 def parse():
     p = argparse.ArgumentParser(prog="make_examples.py")
-    p.add_argument("--scene", default="all", choices=["terrain", "sculpture", "all"])
+    p.add_argument("--scene", default="all", choices=["terrain", "sculpture", "masks", "all"])
     p.add_argument("--out-dir", default=os.path.join(HERE, "out"))
     p.add_argument("--preview-dir", default=os.path.join(HERE, "previews"))
     p.add_argument("--samples", type=int, default=16)
@@ -222,7 +226,59 @@ def build_sculpture():
     return pts
 
 
-SCENES = {"terrain": build_terrain, "sculpture": build_sculpture}
+def _escarpment_height(x, y):
+    """Rolling ground with a steep escarpment rising 3 m across x = 2 .. 4."""
+    t = np.clip((x - 2.0 - 0.25 * np.sin(0.3 * y)) / 2.0, 0.0, 1.0)
+    return 0.6 * noise2(x, y, 7) + 3.0 * t * t * (3 - 2 * t)
+
+
+def build_masks():
+    n, size = 110, 30.0
+    xs = np.linspace(-size / 2, size / 2, n + 1)
+    X, Y = np.meshgrid(xs, xs)
+    Z = _escarpment_height(X, Y)
+    verts = np.stack([X.ravel(), Y.ravel(), Z.ravel()], 1)
+    i, j = np.meshgrid(np.arange(n), np.arange(n))
+    a = (j * (n + 1) + i).ravel()
+    faces = np.stack([a, a + 1, a + n + 2, a + n + 1], 1)
+    me = mesh_from_arrays("Terrain", verts, faces)
+    me.materials.append(material("Ground", (0.09, 0.13, 0.04), 0.95))
+    terrain = bpy.data.objects.new("Terrain", me)
+    bpy.context.scene.collection.objects.link(terrain)
+    for p in me.polygons:
+        p.use_smooth = True
+    huts = bpy.data.collections.new("Huts")
+    bpy.context.scene.collection.children.link(huts)
+    wood = material("Wood", (0.35, 0.2, 0.1), 0.8)
+    for k, (x, y) in enumerate([(-4.0, -1.0), (-1.0, 4.0), (7.0, -3.0)]):
+        bm = bmesh.new()
+        bmesh.ops.create_cube(bm, size=1.0)
+        hut_me = bpy.data.meshes.new("Hut%d" % k)
+        bm.to_mesh(hut_me)
+        bm.free()
+        hut_me.materials.append(wood)
+        hut = bpy.data.objects.new("Hut%d" % k, hut_me)
+        hut.scale = (1.6, 1.2, 1.0)
+        hut.location = (x, y, float(_escarpment_height(np.array(x), np.array(y))) + 0.4)
+        hut.rotation_euler = (0.0, 0.0, 0.4 * k)
+        huts.objects.link(hut)
+    rocks = hidden_collection("Rocks")
+    stone = material("Stone", (0.2, 0.19, 0.17), 0.7)
+    small = rock_object("RockSmall", 0.14, 1, stone, rocks)
+    large = rock_object("RockLarge", 0.45, 3, stone, rocks)
+    pts = cs.scatter(
+        terrain, seed=4,
+        masks=[dict(kind="SLOPE", min=0.0, max=28.0, falloff=5.0),
+               dict(kind="ALTITUDE", min=-10.0, max=1.5, falloff=2.5)],
+        exclude=huts, exclude_distance=1.5,
+        groups=[dict(name="small", instance=small, count=2500, capacity=1.0, scale=(0.7, 1.3)),
+                dict(name="large", instance=large, count=120, capacity=9.0, scale=(0.8, 1.2))])
+    camera_and_light((-2.0, -19.0, 11.0), (1.0, 1.0, 0.5), (math.radians(50), 0.0,
+                                                           math.radians(-30)), strength=2.5)
+    return pts
+
+
+SCENES = {"terrain": build_terrain, "sculpture": build_sculpture, "masks": build_masks}
 
 
 def render(path, samples, size):
