@@ -10,6 +10,7 @@
 #include "cli_util.h"
 #include "commands.h"
 #include "density_source.h"
+#include "mask_source.h"
 #include "output_paths.h"
 #include "ply_io.h"
 
@@ -129,13 +130,14 @@ WarmStart read_warm_start(const std::string& init_path, const std::string& mesh_
   return w;
 }
 
-// The columns of OUT.ply (see the -o help) from a sampler result.
-std::vector<PlyColumn> sample_columns(const capscatter_result* result) {
+// The columns of OUT.ply (see the -o help) from a sampler result on `sampled`.
+std::vector<PlyColumn> sample_columns(const capscatter_result* result, const MaskedMesh& sampled) {
   const int32_t count = capscatter_result_count(result);
   std::vector<double> pos(3 * count), nrm(3 * count), w(count), cap(count), bary(2 * count);
   std::vector<int32_t> grp(count), face(count);
   check_status(capscatter_result_samples(result, pos.data(), nrm.data(), w.data(), cap.data(), nullptr,
                                          grp.data(), face.data(), bary.data()));
+  map_to_input(sampled, face, bary);
   std::vector<PlyColumn> cols;
   const char* names[] = {"x", "y", "z", "nx", "ny", "nz"};
   for (int k = 0; k < 6; ++k) {
@@ -164,11 +166,12 @@ int cmd_sample(int argc, char** argv) {
   return run_command("sample", [&]() -> int {
     std::string output, stats_path, init_path, groups_text;
     DensitySource density;
+    MaskSource masks;
     int64_t n = -1, seed = 0, max_rounds = -1;
     int threads = 0;
     double tolerance = -1;
     bool randomness = true, reset_weights = false;
-    const std::vector<Flag> flags = {
+    std::vector<Flag> flags = {
         int_flag({"-n"}, "N", "number of samples; optional when --groups or --init gives it", 1, INT32_MAX, n),
         text_flag({"--groups"}, "T:C,...",
                   "capacity groups: C samples of relative capacity T (> 0) each; the counts\n"
@@ -211,6 +214,8 @@ int cmd_sample(int argc, char** argv) {
                   output),
         text_flag({"--stats"}, "OUT.json", "run statistics: time per phase, iterations, capacity errors, valences",
                   stats_path)};
+    const std::vector<Flag> mask_table = mask_flags(masks);
+    flags.insert(flags.begin() + 4, mask_table.begin(), mask_table.end());  // after the density
     std::vector<std::string> positional;
     if (!parse_command_line(argc, argv, flags, positional)) {
       std::fputs((kUsage + options_help(flags) + kFooter).c_str(), stdout);
@@ -218,7 +223,9 @@ int cmd_sample(int argc, char** argv) {
     }
     if (positional.size() != 1) throw UsageError("expected exactly one MESH (try --help)");
     if (output.empty()) throw UsageError("missing -o OUT.ply");
-    refuse_overwriting({{"mesh", positional[0]}, {"--init", init_path}}, {{"-o", output}, {"--stats", stats_path}});
+    NamedPaths inputs = {{"mesh", positional[0]}, {"--init", init_path}};
+    for (const std::string& zone : masks.zone_paths()) inputs.push_back({"zone", zone});
+    refuse_overwriting(inputs, {{"-o", output}, {"--stats", stats_path}});
 
     // Groups: from --groups, else from --init, else one group of N.
     std::vector<Group> groups;
@@ -240,7 +247,10 @@ int cmd_sample(int argc, char** argv) {
     if (n < 0) throw UsageError("missing -n N (try --help)");
     if (groups.empty()) groups.push_back({1.0, n});
 
-    MeshHandle mesh(arrays, positional[0]);
+    const MaskedMesh sampled = apply_masks(arrays, positional[0], masks, n, threads);
+    MeshHandle mesh(sampled.arrays, positional[0]);
+    // The warm start's faces are the input's; on a refined mesh its samples are projected.
+    const bool located = sampled.parent.empty();
 
     std::vector<int32_t> counts;
     std::vector<double> theta;
@@ -260,8 +270,9 @@ int cmd_sample(int argc, char** argv) {
     const int status = capscatter_sample_located(
         mesh.mesh, static_cast<int32_t>(counts.size()), counts.data(), theta.data(),
         warm.xyz.empty() ? nullptr : warm.xyz.data(), warm.weight.empty() ? nullptr : warm.weight.data(),
-        warm.group.empty() ? nullptr : warm.group.data(), warm.face.empty() ? nullptr : warm.face.data(),
-        warm.uv.empty() ? nullptr : warm.uv.data(), &opt, &result);
+        warm.group.empty() ? nullptr : warm.group.data(),
+        warm.face.empty() || !located ? nullptr : warm.face.data(),
+        warm.uv.empty() || !located ? nullptr : warm.uv.data(), &opt, &result);
     if (status != CAPSCATTER_OK) {
       const std::string message = capscatter_last_error();
       if (message.compare(0, 10, "warm-start") == 0) throw std::runtime_error("--init '" + init_path + "': " + message);
@@ -272,7 +283,7 @@ int cmd_sample(int argc, char** argv) {
       ~Free() { capscatter_result_free(r); }
     } guard{result};
 
-    const std::vector<PlyColumn> cols = sample_columns(result);
+    const std::vector<PlyColumn> cols = sample_columns(result, sampled);
     std::string stats;
     if (!stats_path.empty()) {
       size_t needed = 0;

@@ -1,11 +1,15 @@
-// test_zone.cpp — distances to a zone and exclusion by refinement (C++ and C ABI).
+// test_zone.cpp — distances to a zone, exclusion by refinement, masks and corner splitting
+// (C++ and C ABI).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
 #include "base/error.h"
 #include "capscatter.h"
+#include "geometry/corner_split.h"
+#include "geometry/density_masks.h"
 #include "geometry/distance_field.h"
 #include "geometry/exclusion_refinement.h"
 #include "geometry/surface_projection.h"
@@ -67,7 +71,7 @@ TEST(Exclusion, NoDensityWithinTheDistanceAndThinBand) {
   const double pv[] = {centre.x, centre.y, centre.z};
   const DistanceField zone(pv, 1, nullptr, 0, nullptr, 0);
   const double r = 0.2, tol = 0.01;
-  const RefinedMesh m = exclude_zone(mesh, zone, r, tol, 2);
+  const DerivedMesh m = exclude_zone(mesh, zone, r, tol, 2);
   ASSERT_GT(m.faces.size(), mesh.faces.size());
   double kept_area = 0;
   for (const auto& f : m.faces) {
@@ -85,7 +89,7 @@ TEST(Exclusion, NoDensityWithinTheDistanceAndThinBand) {
   const double disk = std::sqrt(r * r - centre.z * centre.z);
   EXPECT_LT(kept_area, 1.0 - M_PI * disk * disk);
   EXPECT_GT(kept_area, 1.0 - M_PI * (disk + 2 * tol) * (disk + 2 * tol));
-  const RefinedMesh m1 = exclude_zone(mesh, zone, r, tol, 1);
+  const DerivedMesh m1 = exclude_zone(mesh, zone, r, tol, 1);
   EXPECT_EQ(m1.faces, m.faces);
   EXPECT_EQ(m1.density, m.density);
 }
@@ -109,7 +113,7 @@ TEST(Exclusion, MidpointsKeepTheLinearDensity) {
   const SurfaceMesh mesh = make_surface_mesh(a.V.data(), a.nv(), a.F.data(), a.nt(), rho.data());
   const double pv[] = {5, 5, 0};
   const DistanceField zone(pv, 1, nullptr, 0, nullptr, 0);
-  const RefinedMesh m = exclude_zone(mesh, zone, 6.5, 0.3, 1);  // the band crosses the square
+  const DerivedMesh m = exclude_zone(mesh, zone, 6.5, 0.3, 1);  // the band crosses the square
   for (size_t v = 0; v < m.vertices.size(); ++v)
     if (m.density[v] > 0) EXPECT_DOUBLE_EQ(m.density[v], m.vertices[v].x + m.vertices[v].y);
 }
@@ -145,4 +149,69 @@ TEST(Exclusion, CApiRoundTripAndErrors) {
   capscatter_refined_free(refined);
   capscatter_zone_free(zone);
   capscatter_mesh_free(mesh);
+}
+
+TEST(Exclusion, ParentsMapBackToTheInputTriangles) {
+  const capscatter_test::Arrays a = grid_square(2);
+  const SurfaceMesh mesh = make_surface_mesh(a.V.data(), a.nv(), a.F.data(), a.nt(), nullptr);
+  const double pv[] = {0.3, 0.6, 0};
+  const DistanceField zone(pv, 1, nullptr, 0, nullptr, 0);
+  const DerivedMesh m = exclude_zone(mesh, zone, 0.2, 0.02, 1);
+  ASSERT_EQ(m.parent.size(), m.faces.size());
+  for (size_t f = 0; f < m.faces.size(); ++f) {
+    const auto& t = m.faces[f];
+    const Vec3 p = (1.0 / 3.0) * (m.vertices[t[0]] + m.vertices[t[1]] + m.vertices[t[2]]);
+    const auto uv = parent_barycentric(m, int32_t(f), 1.0 / 3.0, 1.0 / 3.0);
+    const auto& q = mesh.faces[m.parent[f]];
+    const Vec3 back = (1 - uv[0] - uv[1]) * mesh.vertices[q[0]] + uv[0] * mesh.vertices[q[1]] +
+                      uv[1] * mesh.vertices[q[2]];
+    EXPECT_LT(norm(back - p), 1e-14);
+  }
+}
+
+TEST(Masks, SlopeAltitudeAndProximityPerCorner) {
+  // Two triangles: one flat at z = 0, one at 45 degrees (rising along x from x = 1).
+  const double v[] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0, 2, 0, 1};
+  const int32_t t[] = {0, 1, 2, 1, 4, 3};
+  const SurfaceMesh mesh = make_surface_mesh(v, 5, t, 2, nullptr);
+  DensityMask slope{kMaskSlope, 0, 30, 0, 0};
+  auto s = mask_corner_values(mesh, slope, nullptr, 1);
+  EXPECT_EQ(s[0], (std::array<double, 3>{1, 1, 1}));
+  EXPECT_EQ(s[1], (std::array<double, 3>{0, 0, 0}));
+  slope.falloff = 30;
+  EXPECT_DOUBLE_EQ(mask_corner_values(mesh, slope, nullptr, 1)[1][0], 0.5);
+  const DensityMask altitude{kMaskAltitude, 0.5, 10, 0, 0.25};  // z + 0.25 in [0.5, 10]
+  const auto h = mask_corner_values(mesh, altitude, nullptr, 1);
+  EXPECT_EQ(h[1], (std::array<double, 3>{0, 1, 0}));
+  const double pv[] = {0, 0, 0};
+  const DistanceField zone(pv, 1, nullptr, 0, nullptr, 0);
+  const DensityMask avoid{kMaskAvoid, 1.0, 0, 0.5, 0};
+  const auto d = mask_corner_values(mesh, avoid, &zone, 1);
+  EXPECT_EQ(d[0][0], 0.0);                                   // at the point
+  EXPECT_DOUBLE_EQ(d[0][1], 0.0);                            // d = 1: the start of the ramp
+  EXPECT_DOUBLE_EQ(d[1][2], std::clamp((std::sqrt(2.0) - 1) / 0.5, 0.0, 1.0));
+  const DensityMask attract{kMaskAttract, 1.0, 0, 0.5, 0};
+  EXPECT_DOUBLE_EQ(mask_corner_values(mesh, attract, &zone, 1)[1][2], 1 - d[1][2]);
+  EXPECT_THROW(mask_corner_values(mesh, avoid, nullptr, 1), Error);
+  EXPECT_THROW(check_mask(DensityMask{kMaskSlope, 40, 30, 0, 0}), Error);
+  EXPECT_THROW(check_mask(DensityMask{kMaskSlope, 0, 190, 0, 0}), Error);
+  EXPECT_THROW(check_mask(DensityMask{kMaskAvoid, -1, 0, 0, 0}), Error);
+  EXPECT_THROW(check_mask(DensityMask{7, 0, 0, 0, 0}), Error);
+}
+
+TEST(Masks, SplitCornersCarriesCornerValuesExactly) {
+  const std::vector<Vec3> v = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}, {5, 5, 5}};
+  const std::vector<std::array<int32_t, 3>> f = {{0, 1, 2}, {1, 3, 2}};
+  const std::vector<std::array<double, 3>> c = {{1, 1, 1}, {0.5, 0.25, 1}};
+  const DerivedMesh m = split_corners(v, f, c);
+  ASSERT_EQ(m.vertices.size(), 6u);      // vertex 1 gets a copy for its value 0.5
+  for (size_t t = 0; t < f.size(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_EQ(m.density[m.faces[t][k]], c[t][k]);
+      EXPECT_EQ(m.vertices[m.faces[t][k]].x, v[f[t][k]].x);
+    }
+  EXPECT_EQ(m.density[4], 0.0);          // unused
+  const DerivedMesh same = split_corners(v, f, {{1, 1, 1}, {1, 1, 1}});
+  EXPECT_EQ(same.faces, f);
+  EXPECT_EQ(same.vertices.size(), v.size());
 }

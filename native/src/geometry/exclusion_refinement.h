@@ -22,16 +22,11 @@
 #include <vector>
 
 #include "base/vec3.h"
+#include "geometry/corner_split.h"
 #include "geometry/distance_field.h"
 #include "geometry/surface_mesh.h"
 
 namespace capscatter {
-
-struct RefinedMesh {
-  std::vector<Vec3> vertices;                 // the input's, then the midpoints added
-  std::vector<std::array<int32_t, 3>> faces;  // same winding as their input triangle
-  std::vector<double> density;                // per vertex, zero within the band
-};
 
 // The most triangles a refinement may produce by default (an error otherwise: raise the
 // tolerance).
@@ -39,9 +34,11 @@ constexpr int64_t kMaxRefinedFaces = 20000000;
 
 // Inputs: mesh (its vertices, faces, per-vertex density), zone, distance r >= 0 and tolerance
 // > 0 (finite), threads (0 = all cores; the result does not depend on it), max_faces.
-// Output: the refined mesh with the density zeroed as above. Throws Error(INVALID_ARGUMENT) for
+// Output: the refined mesh with the density zeroed as above: the input's vertices first, then
+// the midpoints; each face with the winding of its input face parent[f] and its corners'
+// barycentrics there. Throws Error(INVALID_ARGUMENT) for
 // a bad r or tolerance, or when the refinement would exceed max_faces triangles.
-RefinedMesh exclude_zone(const SurfaceMesh& mesh, const DistanceField& zone, double distance,
+DerivedMesh exclude_zone(const SurfaceMesh& mesh, const DistanceField& zone, double distance,
                          double tolerance, int threads, int64_t max_faces = kMaxRefinedFaces);
 
 }  // namespace capscatter
