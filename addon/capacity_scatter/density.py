@@ -229,7 +229,7 @@ def read_zone(objects, depsgraph, label, curves=False):
     for o in objects:
         if not hasattr(o, "type") or o.type not in kinds:
             what = getattr(o, "type", type(o).__name__).lower()
-            raise InputError("%s: object '%s' is a %s, not a %s" % (
+            raise InputError("%s: object '%s' (%s) is not a %s" % (
                 label, getattr(o, "name", o), what, " or ".join(sorted(k.lower() for k in kinds))))
         with evaluated_object(o, depsgraph) as o_eval:
             mesh = o_eval.to_mesh()
@@ -270,19 +270,35 @@ def _check_zone_objects(obj, objects, label):
                              % (label, obj.name))
 
 
-def _mask_factor(mask, v, t, origin, depsgraph):
-    """One mask's factor: per vertex (nv,) or per corner (nt, 3)."""
-    if mask.kind == "SLOPE":
-        slope = masks.face_slopes(v, t)
-        return np.repeat(masks.band(slope, mask.lo, mask.hi, mask.falloff)[:, None], 3, axis=1)
-    if mask.kind == "ALTITUDE":
-        return masks.band(v[:, 2] + origin[2], mask.lo, mask.hi, mask.falloff)
-    zone = _zone(mask.objects, depsgraph, "proximity mask", origin, curves=True)
+def _mask_factor(mask, mesh, origin, depsgraph):
+    """One mask's factor per triangle corner (nt, 3), by the library (capscatter_mask_evaluate
+    on ``mesh``, the surface in its frame)."""
     try:
-        d = zone.distances(v)
+        if mask.kind == "SLOPE":
+            return mesh.mask(native.MASK_SLOPE, mask.lo, mask.hi, mask.falloff)
+        if mask.kind == "ALTITUDE":
+            return mesh.mask(native.MASK_ALTITUDE, mask.lo, mask.hi, mask.falloff,
+                             z_offset=origin[2])
+        zone = _zone(mask.objects, depsgraph, "proximity mask", origin, curves=True)
+        try:
+            kind = native.MASK_AVOID if mask.mode == "AVOID" else native.MASK_ATTRACT
+            return mesh.mask(kind, mask.distance, 0.0, mask.falloff, zone=zone)
+        finally:
+            zone.close()
+    except native.NativeError as ex:
+        raise InputError("%s mask: %s" % (mask.kind.lower(), ex)) from None
+
+
+def _with_geometry(v, t, body):
+    """body(native.Mesh of the surface's geometry, uniform density)."""
+    try:
+        mesh = native.Mesh(v, t)
+    except native.NativeError as ex:
+        raise InputError(str(ex)) from None
+    try:
+        return body(mesh)
     finally:
-        zone.close()
-    return masks.proximity(d, mask.mode, mask.distance, mask.falloff)
+        mesh.close()
 
 
 def _as_corners(values, t):
@@ -343,15 +359,16 @@ def read_surface(obj, depsgraph, source="NONE", name="", channel="VALUE", expone
         _check_mass(obj, tri_area, t, factors[0], "%s '%s'" % (_SOURCE_WORDS[source], name))
     if feature_size > 0.0:
         factors.append(_feature_size(v, t, feature_size))
-    for mask in mask_specs:
-        factors.append(_mask_factor(mask, v, t, origin, depsgraph))
+    if mask_specs:
+        factors += _with_geometry(v, t, lambda mesh: [
+            _mask_factor(mask, mesh, origin, depsgraph) for mask in mask_specs])
     density = None
     if factors:
         corner = np.ones((nt, 3))
         for f in factors:
             corner = corner * _as_corners(f, t)
         _check_mass(obj, tri_area, t, corner, "with its masks" if mask_specs else "")
-        v, t, density = masks.split_corners(v, t, corner)
+        v, t, density = _with_geometry(v, t, lambda mesh: mesh.split_corners(corner))
     if exclusion is not None:
         v, t, density = _exclude(obj, v, t, density, exclusion, origin, depsgraph, area, count)
     s = SurfaceData()

@@ -1,5 +1,7 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""Density masks and exclusion: their parameters, defined once, and the bpy-free arithmetic.
+"""Density masks and exclusion: their parameters, defined once for the panel and the API (the
+library, capscatter_mask_evaluate and capscatter_exclusion_refine, computes them and enforces
+the same domains: tests/addon/test_masks.py), and the image lookup.
 
 A mask is a factor in [0, 1] that multiplies the density (masks multiply with each other, with
 the painted density and with the Adaptive factor):
@@ -23,8 +25,8 @@ most ``tolerance`` and zeroes the density so that no triangle keeping density co
 spacing sqrt(2 A / (sqrt(3) n)) (A: the surface's area, n: the count).
 
 Densities per corner: a source or mask on faces or corners can differ between the faces around
-a vertex; ``split_corners`` gives each such vertex one copy per distinct value, so the sampler's
-per-vertex linear density reproduces the per-corner values exactly.
+a vertex; the library (capscatter_split_corners) gives each such vertex one copy per distinct
+value, so the sampler's per-vertex linear density reproduces the per-corner values exactly.
 """
 
 import math
@@ -168,61 +170,6 @@ def automatic_tolerance(area, count):
 # ------------------------------------------------------------------------------------------
 # Arithmetic
 # ------------------------------------------------------------------------------------------
-
-def band(values, lo, hi, falloff):
-    """1 for values in [lo, hi], falling linearly to 0 over ``falloff`` outside (0: a step)."""
-    v = np.asarray(values, np.float64)
-    outside = np.maximum(lo - v, 0.0) + np.maximum(v - hi, 0.0)
-    if falloff > 0.0:
-        return np.clip(1.0 - outside / falloff, 0.0, 1.0)
-    return (outside <= 0.0).astype(np.float64)
-
-
-def proximity(distances, mode, distance, falloff):
-    """The PROXIMITY mask of per-vertex distances (see the module notes)."""
-    d = np.asarray(distances, np.float64)
-    if falloff > 0.0:
-        away = np.clip((d - distance) / falloff, 0.0, 1.0)
-    else:
-        away = (d >= distance).astype(np.float64)
-    return away if mode == "AVOID" else 1.0 - away
-
-
-def face_slopes(vertices, triangles):
-    """Degrees between each triangle's normal (by its winding) and +Z; 0 for a degenerate
-    triangle (it carries no area)."""
-    a, b, c = (vertices[triangles[:, k]] for k in range(3))
-    n = np.cross(b - a, c - a)
-    length = np.linalg.norm(n, axis=1)
-    cos = np.divide(n[:, 2], length, out=np.ones(len(n)), where=length > 0)
-    return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
-
-
-def split_corners(vertices, triangles, corner_values):
-    """Vertices, triangles and per-vertex density carrying per-corner values exactly.
-
-    Inputs: vertices (nv x 3), triangles (nt x 3), corner_values (nt x 3).
-    Each vertex keeps its index and the value of its first corner (in corner order); corners
-    with another value get a copy of the vertex per distinct value, appended in (vertex, value)
-    order. Unused vertices get 0. Without any difference the arrays come back unchanged."""
-    nv = len(vertices)
-    cv = triangles.ravel()
-    vals = np.asarray(corner_values, np.float64).ravel()
-    used, first = np.unique(cv, return_index=True)
-    density = np.zeros(nv, np.float64)
-    density[used] = vals[first]
-    differ = vals != density[cv]
-    if not differ.any():
-        return vertices, triangles, density
-    pairs = np.stack([cv[differ].astype(np.float64), vals[differ]], axis=1)
-    uniq, inverse = np.unique(pairs, axis=0, return_inverse=True)
-    inverse = np.asarray(inverse).ravel()
-    new_cv = cv.copy()
-    new_cv[differ] = nv + inverse
-    src = uniq[:, 0].astype(np.int64)
-    return (np.concatenate([vertices, vertices[src]]), new_cv.reshape(-1, 3).astype(np.int32),
-            np.concatenate([density, uniq[:, 1]]))
-
 
 def sample_image(pixels, uv, channel):
     """Bilinear lookup with repeat of an image (h x w x 4 float) at uv (n x 2), pixel centres at

@@ -60,6 +60,16 @@ class SamplerOptions(ctypes.Structure):
     ]
 
 
+class MaskOptions(ctypes.Structure):
+    """capscatter_mask (native/include/capscatter.h)."""
+    _fields_ = [("struct_size", ctypes.c_uint32), ("kind", ctypes.c_int32),
+                ("low", ctypes.c_double), ("high", ctypes.c_double),
+                ("falloff", ctypes.c_double), ("z_offset", ctypes.c_double)]
+
+
+# capscatter_mask kinds
+MASK_SLOPE, MASK_ALTITUDE, MASK_AVOID, MASK_ATTRACT = 0, 1, 2, 3
+
 _dp = ctypes.POINTER(ctypes.c_double)
 _ip = ctypes.POINTER(ctypes.c_int32)
 _vp = ctypes.c_void_p
@@ -105,6 +115,15 @@ def _declare(lib):
     lib.capscatter_refined_size.argtypes = [_vp, _ip, _ip]
     lib.capscatter_refined_arrays.restype = ctypes.c_int
     lib.capscatter_refined_arrays.argtypes = [_vp, _dp, _ip, _dp]
+    lib.capscatter_refined_parents.restype = ctypes.c_int
+    lib.capscatter_refined_parents.argtypes = [_vp, _ip, _dp]
+    lib.capscatter_split_corners.restype = ctypes.c_int
+    lib.capscatter_split_corners.argtypes = [_vp, _dp, ctypes.POINTER(_vp)]
+    lib.capscatter_mask_defaults.restype = None
+    lib.capscatter_mask_defaults.argtypes = [ctypes.POINTER(MaskOptions)]
+    lib.capscatter_mask_evaluate.restype = ctypes.c_int
+    lib.capscatter_mask_evaluate.argtypes = [_vp, ctypes.POINTER(MaskOptions), _vp,
+                                             ctypes.c_int32, _dp]
     lib.capscatter_refined_free.restype = None
     lib.capscatter_refined_free.argtypes = [_vp]
     lib.capscatter_rpd_options_defaults.restype = None
@@ -271,11 +290,36 @@ class Mesh:
     def exclude(self, zone, distance, tolerance, threads=0):
         """This mesh refined near ``zone`` with zero density within ``distance`` of it
         (capscatter_exclusion_refine): (vertices, triangles, density) arrays."""
-        lib = self._lib
         out = _vp()
-        _check(lib, lib.capscatter_exclusion_refine(self._handle, zone._handle, float(distance),
-                                                    float(tolerance), int(threads),
-                                                    ctypes.byref(out)))
+        _check(self._lib, self._lib.capscatter_exclusion_refine(
+            self._handle, zone._handle, float(distance), float(tolerance), int(threads),
+            ctypes.byref(out)))
+        return self._derived(out)
+
+    def split_corners(self, corner_values):
+        """(vertices, triangles, density) carrying per-corner values (n_triangles x 3)
+        exactly (capscatter_split_corners)."""
+        c = np.ascontiguousarray(corner_values, dtype=np.float64).reshape(-1)
+        out = _vp()
+        _check(self._lib, self._lib.capscatter_split_corners(
+            self._handle, _ptr(c, ctypes.c_double), ctypes.byref(out)))
+        return self._derived(out)
+
+    def mask(self, kind, low=0.0, high=0.0, falloff=0.0, z_offset=0.0, zone=None, threads=0):
+        """A density mask at every triangle corner (capscatter_mask_evaluate): n_triangles x 3."""
+        lib = self._lib
+        opts = MaskOptions()
+        lib.capscatter_mask_defaults(ctypes.byref(opts))
+        opts.kind, opts.low, opts.high = int(kind), float(low), float(high)
+        opts.falloff, opts.z_offset = float(falloff), float(z_offset)
+        out = np.empty((len(self.triangles), 3), np.float64)
+        _check(lib, lib.capscatter_mask_evaluate(
+            self._handle, ctypes.byref(opts), None if zone is None else zone._handle,
+            int(threads), _ptr(out, ctypes.c_double)))
+        return out
+
+    def _derived(self, out):
+        lib = self._lib
         try:
             nv, nt = ctypes.c_int32(), ctypes.c_int32()
             _check(lib, lib.capscatter_refined_size(out, ctypes.byref(nv), ctypes.byref(nt)))

@@ -1,61 +1,110 @@
-"""Masks, corner splitting and image lookup without Blender (masks.py)."""
+"""Masks, corner splitting and image lookup without Blender: masks.py and the library calls
+the add-on makes for it (capscatter_mask_evaluate, capscatter_split_corners)."""
 
+import math
+import os
 import sys
 
 import numpy as np
 import pytest
 
-from capacity_scatter import masks
-from capacity_scatter.parameters import ScatterError
+from conftest import ROOT
+
+BUILD = os.environ.get("CAPSCATTER_BUILD", os.path.join(ROOT, "build"))
+os.environ.setdefault("CAPSCATTER_LIBRARY", os.path.join(BUILD, "lib", "libcapscatter.so"))
+
+from capacity_scatter import masks, native  # noqa: E402
+from capacity_scatter.parameters import ScatterError  # noqa: E402
 
 
 def test_no_bpy_imported():
     assert "bpy" not in sys.modules
 
 
-def test_band_hard_and_with_falloff():
-    v = np.array([-2.0, -0.5, 0.0, 1.0, 2.0, 2.5, 4.0])
-    assert masks.band(v, 0.0, 2.0, 0.0).tolist() == [0, 0, 1, 1, 1, 0, 0]
-    assert np.allclose(masks.band(v, 0.0, 2.0, 1.0), [0, 0.5, 1, 1, 1, 0.5, 0])
+def _mesh(vertices, triangles):
+    return native.Mesh(np.asarray(vertices, np.float64), np.asarray(triangles, np.int32))
 
 
-def test_proximity_avoid_and_attract():
-    d = np.array([0.0, 1.0, 1.5, 2.0, 3.0])
-    assert np.allclose(masks.proximity(d, "AVOID", 1.0, 1.0), [0, 0, 0.5, 1, 1])
-    assert np.allclose(masks.proximity(d, "ATTRACT", 1.0, 1.0), [1, 1, 0.5, 0, 0])
-    assert masks.proximity(d, "AVOID", 1.0, 0.0).tolist() == [0, 1, 1, 1, 1]
+def test_library_masks_per_corner():
+    # A flat triangle, a 45-degree one rising along x from x = 1, a vertical one.
+    v = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (1, 1, 0), (2, 0, 1), (0, 0, 1)]
+    mesh = _mesh(v, [(0, 1, 2), (1, 4, 3), (0, 1, 5)])
+    try:
+        assert mesh.mask(native.MASK_SLOPE, 0, 30).tolist() == [[1] * 3, [0] * 3, [0] * 3]
+        assert np.allclose(mesh.mask(native.MASK_SLOPE, 0, 30, 30)[:, 0], [1, 0.5, 0])
+        alt = mesh.mask(native.MASK_ALTITUDE, 0.5, 2.0, 0.0, z_offset=0.25)
+        assert alt.tolist() == [[0, 0, 0], [0, 1, 0], [0, 0, 1]]
+        zone = native.Zone(np.array([[0.0, 0.0, 0.0]]))
+        try:
+            avoid = mesh.mask(native.MASK_AVOID, 1.0, 0.0, 1.0, zone=zone)
+            attract = mesh.mask(native.MASK_ATTRACT, 1.0, 0.0, 1.0, zone=zone)
+        finally:
+            zone.close()
+        d = np.linalg.norm(np.asarray(v, float), axis=1)[[0, 1, 2, 1, 4, 3, 0, 1, 5]]
+        assert np.allclose(avoid.ravel(), np.clip(d - 1.0, 0, 1))
+        assert np.allclose(attract, 1 - avoid)
+    finally:
+        mesh.close()
 
 
-def test_face_slopes():
-    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 0, 1], [0, 0, 0]], np.float64)
-    t = np.array([[0, 1, 2], [0, 2, 1], [0, 1, 3], [0, 4, 1]])
-    s = masks.face_slopes(v, t)
-    assert s[0] == pytest.approx(0.0)
-    assert s[1] == pytest.approx(180.0)
-    assert s[2] == pytest.approx(90.0)
-    assert s[3] == 0.0   # degenerate
-
-
-def test_split_corners_reproduces_corner_values_exactly():
+def test_library_split_reproduces_corner_values_exactly():
     rng = np.random.default_rng(1)
     v = rng.random((6, 3))
     t = np.array([[0, 1, 2], [2, 1, 3], [3, 4, 2], [4, 5, 2]], np.int32)
     corner = rng.random((4, 3))
     corner[1, 1] = corner[0, 1]          # shared value at vertex 1: no copy needed there
-    v2, t2, d = masks.split_corners(v, t, corner)
+    mesh = _mesh(v, t)
+    try:
+        v2, t2, d = mesh.split_corners(corner)
+        v3, t3, d3 = mesh.split_corners(np.ones((4, 3)))
+    finally:
+        mesh.close()
     assert np.array_equal(v2[t2], v[t])  # same positions at every corner
     assert np.array_equal(d[t2], corner)  # the exact value at every corner
     assert np.array_equal(v2[:6], v)     # the original vertices keep their indices
-    # vertex 1 keeps one copy, every other corner value got its own
     assert len(v2) == len(np.unique(np.stack([t.ravel(), corner.ravel()], 1), axis=0))
+    assert np.array_equal(v3, v) and np.array_equal(t3, t) and np.all(d3 == 1)
 
 
-def test_split_corners_without_difference_is_the_identity():
-    v = np.eye(3)
-    t = np.array([[0, 1, 2]], np.int32)
-    v2, t2, d = masks.split_corners(v, t, np.array([[0.5, 0.25, 1.0]]))
-    assert v2 is v and t2 is t
-    assert d.tolist() == [0.5, 0.25, 1.0]
+# (parameter of masks.py, capscatter_mask kind, field): the library's domain is the table's.
+_DOMAINS = [(masks.SLOPE_MIN, native.MASK_SLOPE, "low"), (masks.SLOPE_MAX, native.MASK_SLOPE, "high"),
+            (masks.SLOPE_FALLOFF, native.MASK_SLOPE, "falloff"),
+            (masks.ALTITUDE_MIN, native.MASK_ALTITUDE, "low"),
+            (masks.ALTITUDE_MAX, native.MASK_ALTITUDE, "high"),
+            (masks.ALTITUDE_FALLOFF, native.MASK_ALTITUDE, "falloff"),
+            (masks.PROXIMITY_DISTANCE, native.MASK_AVOID, "low"),
+            (masks.PROXIMITY_FALLOFF, native.MASK_AVOID, "falloff")]
+
+
+@pytest.mark.parametrize("param,kind,field", _DOMAINS, ids=[d[0].name for d in _DOMAINS])
+def test_library_mask_domains_match_the_table(param, kind, field):
+    mesh = _mesh([(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 1, 2)])
+    zone = native.Zone(np.array([[0.0, 0.0, 1.0]]))
+    try:
+        for bound in (param.lo, param.hi):
+            for value in (bound, math.nextafter(bound, -math.inf), math.nextafter(bound, math.inf)):
+                # the other bound at its extreme, so only this value decides
+                args = dict(low=0.0, high=0.0, falloff=0.0)
+                if kind == native.MASK_SLOPE:
+                    args.update(low=0.0, high=180.0)
+                elif kind == native.MASK_ALTITUDE:
+                    args.update(low=-1e12, high=1e12)
+                args[field] = value
+                try:
+                    param.check(value)
+                    table = True
+                except ScatterError:
+                    table = False
+                try:
+                    mesh.mask(kind, zone=zone, **args)
+                    library = True
+                except native.NativeError as ex:
+                    assert native.STATUS_NAMES[ex.status] == "invalid argument"
+                    library = False
+                assert library == table, (field, value)
+    finally:
+        zone.close()
+        mesh.close()
 
 
 def test_sample_image_pixel_centres_and_wrap():

@@ -48,7 +48,9 @@ def test_slope_falloff_is_per_face():
     terrain = _cliff()
     s = _surface(terrain, mask_specs=[cs.masks.mask_spec_from_dict(_slope(0, 30, 30), None)])
     d = s.density[s.triangles]
-    slope = cs.masks.face_slopes(s.vertices, s.triangles)
+    a, b, c = (s.vertices[s.triangles[:, k]] for k in range(3))
+    n = np.cross(b - a, c - a)
+    slope = np.degrees(np.arccos(n[:, 2] / np.linalg.norm(n, axis=1)))
     flat, cliff = slope < 1, np.abs(slope - 45) < 1
     assert np.all(d[flat] == 1.0)
     assert np.allclose(d[cliff], 0.5)            # 15 degrees into a 30-degree falloff
@@ -244,10 +246,10 @@ def test_bad_sources_and_masks_are_clear_errors_and_change_nothing():
         (dict(density=("ATTRIBUTE", "ints")), "float or color"),
         (dict(density=("IMAGE", img)), "no UV map"),
         (dict(density=("IMAGE", "nope")), "no image 'nope'"),
-        (dict(exclude=[empty]), "is a empty, not a mesh"),
+        (dict(exclude=[empty]), "'Empty' \\(empty\\) is not a mesh"),
         (dict(exclude=[plane]), "cannot be one of its own"),
         (dict(exclude="Nothing"), "neither an object nor a collection"),
-        (dict(masks=[dict(kind="PROXIMITY", objects=[empty])]), "not a curve or mesh"),
+        (dict(masks=[dict(kind="PROXIMITY", objects=[empty])]), "is not a curve or mesh"),
         (dict(masks=[_slope(60, 90)]), "zero everywhere"),
         (dict(exclude=[big], exclude_distance=20.0), "zero everywhere"),
         (dict(exclude_distance=1.0), "need exclude"),
