@@ -142,12 +142,12 @@ def camera_and_light(location, target, sun_rotation, lens=35.0, strength=3.5):
 # scenes
 # ------------------------------------------------------------------------------------------
 
-def build_terrain():
-    n, size = 120, 40.0
+def terrain_object(n, size, height):
+    """A smooth-shaded grid terrain "Terrain" of n x n quads over [-size/2, size/2]^2 at
+    z = height(X, Y), linked to the scene; returns it and its vertices."""
     xs = np.linspace(-size / 2, size / 2, n + 1)
     X, Y = np.meshgrid(xs, xs)
-    Z = 1.2 * noise2(X, Y, 11)
-    verts = np.stack([X.ravel(), Y.ravel(), Z.ravel()], 1)
+    verts = np.stack([X.ravel(), Y.ravel(), height(X, Y).ravel()], 1)
     i, j = np.meshgrid(np.arange(n), np.arange(n))
     a = (j * (n + 1) + i).ravel()
     faces = np.stack([a, a + 1, a + n + 2, a + n + 1], 1)
@@ -157,6 +157,12 @@ def build_terrain():
     bpy.context.scene.collection.objects.link(terrain)
     for p in me.polygons:
         p.use_smooth = True
+    return terrain, verts
+
+
+def build_terrain():
+    terrain, verts = terrain_object(120, 40.0, lambda X, Y: 1.2 * noise2(X, Y, 11))
+    me = terrain.data
     # The vertex-painted clearing: black (no rocks) in a soft disc, white elsewhere.
     centre = np.array([2.0, 3.0])
     r = np.hypot(verts[:, 0] - centre[0], verts[:, 1] - centre[1])
@@ -233,20 +239,7 @@ def _escarpment_height(x, y):
 
 
 def build_masks():
-    n, size = 110, 30.0
-    xs = np.linspace(-size / 2, size / 2, n + 1)
-    X, Y = np.meshgrid(xs, xs)
-    Z = _escarpment_height(X, Y)
-    verts = np.stack([X.ravel(), Y.ravel(), Z.ravel()], 1)
-    i, j = np.meshgrid(np.arange(n), np.arange(n))
-    a = (j * (n + 1) + i).ravel()
-    faces = np.stack([a, a + 1, a + n + 2, a + n + 1], 1)
-    me = mesh_from_arrays("Terrain", verts, faces)
-    me.materials.append(material("Ground", (0.09, 0.13, 0.04), 0.95))
-    terrain = bpy.data.objects.new("Terrain", me)
-    bpy.context.scene.collection.objects.link(terrain)
-    for p in me.polygons:
-        p.use_smooth = True
+    terrain, _ = terrain_object(110, 30.0, _escarpment_height)
     huts = bpy.data.collections.new("Huts")
     bpy.context.scene.collection.children.link(huts)
     wood = material("Wood", (0.35, 0.2, 0.1), 0.8)
