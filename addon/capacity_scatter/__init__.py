@@ -18,14 +18,14 @@ bl_info = {
 
 if "bpy" in locals():
     import importlib
-    for _m in (versions, native, parameters, scatter_spec, masks, density, instancing,
-               ownership, mask_properties, properties, mask_settings, mask_api, api,
-               density_preview, operators, ui_lists, panels, mask_panels, cli):
+    for _m in (versions, native, parameters, scatter_spec, masks, density, surfaces,
+               instancing, ownership, mask_properties, properties, mask_settings, mask_api,
+               api, density_preview, operators, ui_lists, panels, mask_panels, cli):
         importlib.reload(_m)
 else:
-    from . import (versions, native, parameters, scatter_spec, masks, density, instancing,
-                   ownership, mask_properties, properties, mask_settings, mask_api, api,
-                   density_preview, operators, ui_lists, panels, mask_panels, cli)
+    from . import (versions, native, parameters, scatter_spec, masks, density, surfaces,
+                   instancing, ownership, mask_properties, properties, mask_settings, mask_api,
+                   api, density_preview, operators, ui_lists, panels, mask_panels, cli)
 
 import bpy  # noqa: E402
 

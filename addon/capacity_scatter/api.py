@@ -17,6 +17,7 @@ import numpy as np
 from . import density as _density
 from . import mask_api
 from . import instancing, native, ownership, result_info
+from .surfaces import SurfaceSet, merge_warm_starts, split_by_part
 from .parameters import SamplerSettings, ScatterCancelled, ScatterError  # noqa: F401
 from .scatter_spec import (GroupSpec, adapt_warm_start, density_spec, footprints,  # noqa: F401
                            group_specs_from_dicts, resolve_counts, sample_ids)
@@ -67,28 +68,34 @@ class ScatterJob:
     """One scatter run, made by ``prepare``. ``run`` is thread-safe (no bpy); ``apply`` must run
     on the main thread.
 
-    Inputs (fixed at construction): source (the surface object), surface (density.SurfaceData),
-    specs (GroupSpec list), counts (per group), settings (SamplerSettings), density
-    (DensitySpec the surface was read with), display, collection
-    (where a new result is linked), target (the result object to replace, or None), warm
-    (dict(positions, weights, groups, ids) to start from, or None).
+    Inputs (fixed at construction): source (the owner: the surface object holding the
+    settings), surfaces (every surface object of the scatter, the owner first), surface
+    (surfaces.SurfaceSet of their evaluated meshes), specs (GroupSpec list), counts (per
+    group), settings (SamplerSettings), density (DensitySpec the surfaces were read with),
+    display, collections (per surface, where its new result is linked), targets (per surface,
+    the result object to replace, or None), stale (results of surfaces the scatter no longer
+    has: removed on apply), warm (dict(positions, weights, groups, ids) to start from, or
+    None).
     State: phase/fraction (progress), cancel_requested (set by any thread), done, then result
     or error/cancelled; timings (seconds per phase, for the benchmark).
     A caller that runs the job holds the source with ``claim`` until ``release``, so a second
     job on the same source is refused while the first runs."""
 
-    def __init__(self, *, source, surface, specs, counts, settings, density, display,
-                 collection, target=None, warm=None, timings=None):
+    def __init__(self, *, source, surfaces, surface, specs, counts, settings, density, display,
+                 collections, targets, stale=(), warm=None, timings=None):
         self.source = source
         self.source_name = source.name
+        self.surfaces = list(surfaces)
+        self.surface_names = [o.name for o in self.surfaces]
         self.surface = surface
         self.specs = specs
         self.counts = counts
         self.settings = settings
         self.density = density
         self.display = display
-        self.collection = collection
-        self.target = target
+        self.collections = list(collections)
+        self.targets = list(targets)
+        self.stale = list(stale)
         self.warm = warm
         self.timings = dict(timings or {})
         self.result = None
@@ -100,6 +107,11 @@ class ScatterJob:
         self.fraction = 0.0
         self.done = False
         self._claim = None
+
+    @property
+    def target(self):
+        """The owner's own result being replaced, or None."""
+        return self.targets[0]
 
     def claim(self):
         """Hold the source for this job; raises ScatterError when another job holds it."""
@@ -174,13 +186,14 @@ class ScatterJob:
                           r.groups, len(self.counts), dmax)
         return sample_ids(self.warm, r.groups), foot
 
-    def _check_instances(self, obj):
-        """The evaluated result shows at least one instance per sample of each group that
-        instances something (more when an instanced collection nests collection instances),
-        else ScatterError: a result is never reported that Blender does not show (a dependency
-        cycle, say, leaves it without instances). The Points display shows none in the
-        viewport and is not checked."""
-        expected = sum(c for c, s in zip(self.counts, self.specs) if s.instance is not None)
+    def _check_instances(self, obj, groups):
+        """The evaluated result ``obj`` (holding samples of ``groups``) shows at least one
+        instance per sample of each group that instances something (more when an instanced
+        collection nests collection instances), else ScatterError: a result is never reported
+        that Blender does not show (a dependency cycle, say, leaves it without instances). The
+        Points display shows none in the viewport and is not checked."""
+        shown_groups = [k for k, s in enumerate(self.specs) if s.instance is not None]
+        expected = int(np.isin(groups, shown_groups).sum())
         if self.display == "POINTS" or expected == 0:
             return
         shown = instancing.count_instances(obj, bpy.context.evaluated_depsgraph_get())
@@ -190,76 +203,101 @@ class ScatterJob:
                 "the result, e.g. through a modifier?); nothing was changed" % (shown, expected))
 
     def check_source(self):
-        """Raises ScatterError when the source was deleted after ``prepare``."""
-        try:
-            self.source.name
-        except ReferenceError:
-            raise ScatterError("'%s' was deleted while it was being scattered; nothing was "
-                               "changed" % self.source_name) from None
+        """Raises ScatterError when the source or another of its surfaces was deleted after
+        ``prepare``."""
+        for obj, name in zip(self.surfaces, self.surface_names):
+            try:
+                obj.name
+            except ReferenceError:
+                raise ScatterError("'%s' was deleted while it was being scattered; nothing was "
+                                   "changed" % name) from None
 
     def _check_still_there(self):
         """Objects may be deleted while the sampler runs (the modal Scatter keeps the UI live):
-        a deleted source or instance is an error; a deleted result is made again."""
+        a deleted surface or instance is an error; a deleted result is made again."""
         self.check_source()
         for k, s in enumerate(self.specs):
             if s.instance is not None:
                 resolve_instance(s.instance, "group %d ('%s')" % (k, s.name))
-        try:
-            if self.target is not None:
-                self.target.name
-        except ReferenceError:
-            self.target = None
-        try:
-            self.collection.name
-        except ReferenceError:
-            self.collection = instancing.visible_collection(self.source,
-                                                            bpy.context.view_layer)
+        for k, src in enumerate(self.surfaces):
+            try:
+                if self.targets[k] is not None:
+                    self.targets[k].name
+            except ReferenceError:
+                self.targets[k] = None
+            try:
+                self.collections[k].name
+            except ReferenceError:
+                self.collections[k] = instancing.visible_collection(src,
+                                                                    bpy.context.view_layer)
+        self.stale = [r for r in self.stale if _exists(r)]
+
+    def _result_name(self, k):
+        if self.targets[k] is not None:
+            return self.targets[k].name
+        if k == 0:
+            return "%s_scatter" % self.source.name
+        return "%s_scatter_%s" % (self.source.name, self.surfaces[k].name)
+
+    def _apply_part(self, k, sel, ids, foot, created, replaced):
+        """Create (or replace) the result of surface k holding the samples ``sel``."""
+        r = self.result
+        surf = self.surface
+        base = self._result_name(k)
+        t0 = time.perf_counter()
+        mesh = instancing.new_point_mesh(
+            base, surf.local_points(r.positions[sel], k), surf.local_normals(r.normals[sel], k),
+            r.groups[sel], r.capacities[sel], r.masses[sel], r.weights[sel], ids[sel],
+            foot[sel])
+        created.append(("meshes", mesh))
+        t1 = time.perf_counter()
+        ng = instancing.new_node_tree("CapacityScatter %s" % base, self.specs, self.display,
+                                      self.settings.seed, surf.parts[k].matrix)
+        created.append(("node_groups", ng))
+        t2 = time.perf_counter()
+        src, target = self.surfaces[k], self.targets[k]
+        if target is None:
+            obj = bpy.data.objects.new(base, mesh)
+            created.append(("objects", obj))
+            instancing.attach_modifier(obj, ng)
+            instancing.attach_to_source(obj, src)
+            self.collections[k].objects.link(obj)
+        else:
+            obj = target
+            replaced.append(instancing.ResultState(obj))
+            obj.data = mesh
+            instancing.attach_to_source(obj, src)
+            instancing.attach_modifier(obj, ng)
+        t3 = time.perf_counter()
+        for key, dt in (("write_points", t1 - t0), ("node_tree", t2 - t1), ("link", t3 - t2)):
+            self.timings[key] = self.timings.get(key, 0.0) + dt
+        return obj, base
 
     def apply(self):
-        """Create (or replace) the point object; returns it."""
+        """Create (or replace) the point object of every surface; returns the owner's."""
         self.raise_if_failed()
         self._check_still_there()
         r = self.result
         t0 = time.perf_counter()
         ids, foot = self._arrays()
-        src = self.source
-        created = []
-        previous = None
+        selections = split_by_part(self.surface, r.faces)
+        created, replaced, made = [], [], []
+        self.timings.update(write_points=time.perf_counter() - t0, node_tree=0.0, link=0.0)
         try:
-            target = self.target
-            base = target.name if target is not None else "%s_scatter" % src.name
-            surf = self.surface
-            mesh = instancing.new_point_mesh(base, surf.local_points(r.positions),
-                                             surf.local_normals(r.normals), r.groups,
-                                             r.capacities, r.masses, r.weights, ids, foot)
-            created.append(("meshes", mesh))
-            t1 = time.perf_counter()
-            ng = instancing.new_node_tree("CapacityScatter %s" % base, self.specs, self.display,
-                                          self.settings.seed, surf.matrix)
-            created.append(("node_groups", ng))
-            t2 = time.perf_counter()
-            if target is None:
-                obj = bpy.data.objects.new(base, mesh)
-                created.append(("objects", obj))
-                instancing.attach_modifier(obj, ng)
-                instancing.attach_to_source(obj, src)
-                self.collection.objects.link(obj)
-            else:
-                obj = target
-                previous = instancing.ResultState(obj)
-                obj.data = mesh
-                instancing.attach_to_source(obj, src)
-                instancing.attach_modifier(obj, ng)
+            for k, sel in enumerate(selections):
+                made.append(self._apply_part(k, sel, ids, foot, created, replaced))
             t3 = time.perf_counter()
-            self._check_instances(obj)
+            for (obj, _), sel in zip(made, selections):
+                self._check_instances(obj, r.groups[sel])
             t4 = time.perf_counter()
-            if previous is not None:
-                previous.free()
-                mesh.name = base
-                ng.name = "CapacityScatter %s" % base
+            for state in replaced:
+                state.free()
+            for obj, base in made:
+                obj.data.name = base
+                instancing.modifier_tree(obj).name = "CapacityScatter %s" % base
         except Exception as ex:
-            if previous is not None:
-                previous.restore()
+            for state in reversed(replaced):
+                state.restore()
             for kind, idb in reversed(created):
                 try:
                     getattr(bpy.data, kind).remove(idb)
@@ -268,16 +306,40 @@ class ScatterJob:
             if isinstance(ex, ScatterError):
                 raise
             raise ScatterError("could not create the result: %s" % ex) from ex
+        for res in self.stale:
+            remove_result(res)
+        self.stale = []
         self.ids = ids
-        self.timings.update(write_points=t1 - t0, node_tree=t2 - t1, link=t3 - t2,
-                            check_instances=t4 - t3)
-        return obj
+        self.results = [obj for obj, _ in made]
+        self.timings["check_instances"] = t4 - t3
+        return self.results[0]
 
 
-def warm_start_from(result_obj, counts, surface, seed):
-    """Initial samples for Re-scatter from a result object, adapted to new group counts."""
-    pts = instancing.read_points(result_obj)
-    pts["positions"] = surface.frame_points(pts["local"])   # the sampler's frame
+def _exists(idb):
+    try:
+        idb.name
+    except ReferenceError:
+        return False
+    return True
+
+
+def remove_result(res):
+    """Delete a result object with its point mesh and node tree (when nothing else uses
+    them)."""
+    ng = instancing.modifier_tree(res)
+    mesh = res.data
+    bpy.data.objects.remove(res)
+    if mesh is not None and mesh.users == 0:
+        bpy.data.meshes.remove(mesh)
+    if ng is not None and ng.users == 0:
+        bpy.data.node_groups.remove(ng)
+
+
+def warm_start_from(results, counts, surface, seed):
+    """Initial samples for Re-scatter from the surfaces' result objects (None: a surface
+    without a result yet), adapted to new group counts."""
+    stored = [None if r is None else instancing.read_points(r) for r in results]
+    pts = merge_warm_starts(surface, stored)
     return adapt_warm_start(pts, counts, surface.vertices, surface.triangles,
                             _density.triangle_masses(surface), seed)
 
@@ -287,24 +349,47 @@ def _busy_message(name):
             % name)
 
 
-def _check_surface_object(obj):
+def _check_surface_object(obj, label="object"):
     if obj is None:
-        raise ScatterError("no object given")
+        raise ScatterError("no %s given" % label)
     if not isinstance(obj, bpy.types.Object):
         raise ScatterError("expected a mesh object, got %s" % type(obj).__name__)
     try:
         obj.name
     except ReferenceError:
-        raise ScatterError("the object was removed") from None
+        raise ScatterError("the %s was removed" % label) from None
     if obj.type != "MESH":
         raise ScatterError("object '%s' is a %s, not a mesh" % (obj.name, obj.type.lower()))
-    if obj.as_pointer() in _busy_sources:
-        raise ScatterError(_busy_message(obj.name))
+
+
+def scatter_surfaces(owner, objects=(), collection=None):
+    """Every surface of a scatter: the owner first, then ``objects`` in their order, then the
+    mesh objects of ``collection`` (and its children) by name, each once; results are never
+    surfaces. Raises ScatterError for a named object that cannot be one."""
+    _check_surface_object(owner)
+    if owner.as_pointer() in _busy_sources:
+        raise ScatterError(_busy_message(owner.name))
+    out = [owner]
+    for obj in objects:
+        _check_surface_object(obj, "surface")
+        if ownership.is_result(obj):
+            raise ScatterError("'%s' is a scatter result, not a surface" % obj.name)
+        if obj not in out:
+            out.append(obj)
+    if collection is not None:
+        if not isinstance(collection, bpy.types.Collection):
+            raise ScatterError("surfaces must be mesh objects or a collection, not %s"
+                               % type(collection).__name__)
+        for obj in sorted(collection.all_objects, key=lambda o: o.name):
+            if obj.type == "MESH" and not ownership.is_result(obj) and obj not in out:
+                out.append(obj)
+    return out
 
 
 def _result_collection(obj, depsgraph, collection):
-    """Where a new result goes: ``collection`` (it must be in the scene, else the result would
-    not show), by default the first of obj's collections the view layer shows."""
+    """Where a new result of surface ``obj`` goes: ``collection`` (it must be in the scene,
+    else the result would not show), by default the first of obj's collections the view layer
+    shows."""
     if collection is None:
         return instancing.visible_collection(obj, depsgraph.view_layer)
     if not isinstance(collection, bpy.types.Collection):
@@ -316,6 +401,10 @@ def _result_collection(obj, depsgraph, collection):
     return collection
 
 
+def _in_scene(res, scene):
+    return res is not None and scene.objects.get(res.name) == res
+
+
 def current_result(obj, scene):
     """obj's own result object (ownership.owned_result) when it is in ``scene``; else None (a
     new result is made)."""
@@ -323,66 +412,101 @@ def current_result(obj, scene):
         res = ownership.owned_result(obj)
     except ReferenceError:
         return None   # a removed object: prepare says what is wrong
-    if res is None or scene.objects.get(res.name) != res:
-        return None
-    return res
+    return res if _in_scene(res, scene) else None
+
+
+def current_results(owner, surfaces, scene):
+    """The result to replace for each of ``surfaces`` (None: a new one), and the owner's
+    results on surfaces no longer in the list (to remove)."""
+    parts = {}
+    for surf, res in ownership.owned_parts(owner):
+        if _in_scene(res, scene) and surf is not None:
+            parts[surf.as_pointer()] = res
+    targets = [current_result(owner, scene)]
+    targets += [parts.pop(s.as_pointer(), None) for s in surfaces[1:]]
+    stale = [r for r in parts.values()] + [
+        r for s, r in ownership.owned_parts(owner) if s is None and _exists(r)]
+    return targets, stale
+
+
+def _read_surfaces(surfaces, depsgraph, density, count):
+    """The SurfaceSet of ``surfaces`` (``count``: the samples of the scatter, for an
+    exclusion's automatic tolerance). The adaptive density is relative to the smallest
+    feature of its surface, so it is refused with several surfaces (their densities would not
+    compare)."""
+    if len(surfaces) > 1 and density.feature_size > 0.0:
+        raise ScatterError("the adaptive density (feature size) works on one surface, not %d: "
+                           "set it to 0 or scatter the surfaces one by one" % len(surfaces))
+    try:
+        parts = [_density.read_surface(o, depsgraph, density.source, density.name,
+                                       density.channel, density.exponent, density.invert,
+                                       density.feature_size, uv_map=density.uv_map,
+                                       mask_specs=density.masks, exclusion=density.exclusion,
+                                       count=count)
+                 for o in surfaces]
+    except _density.InputError as ex:
+        raise ScatterError(str(ex)) from None
+    return SurfaceSet(parts)
 
 
 def prepare(obj, *, depsgraph, counts_total, specs, settings, density, display="FULL",
-            target=None, warm=False, collection=None):
-    """Validate everything and read the surface into a ScatterJob. ``settings`` is a
+            warm=False, collection=None, surfaces=(), surface_collection=None):
+    """Validate everything and read the surfaces (``obj``, the other ``surfaces`` and the mesh
+    objects of ``surface_collection``: scatter_surfaces) into a ScatterJob. ``settings`` is a
     SamplerSettings, ``density`` a DensitySpec. Raises ScatterError; changes nothing."""
-    _check_surface_object(obj)
+    surfaces = scatter_surfaces(obj, surfaces, surface_collection)
     if display not in instancing.DISPLAY_MODES:
         raise ScatterError("display must be one of %s" % ", ".join(instancing.DISPLAY_MODES))
     counts = resolve_counts(counts_total, specs)
-    collection = _result_collection(obj, depsgraph, collection)
+    targets, stale = current_results(obj, surfaces, depsgraph.scene)
+    collections = [_result_collection(o, depsgraph, collection) for o in surfaces]
     for k, s in enumerate(specs):
-        problem = s.instance is not None and instancing.instance_problem(
-            s.instance, obj, collection, target)
-        if problem:
-            raise ScatterError("group %d ('%s'): %s" % (k, s.name, problem))
-    if warm and target is None:
+        for surf, dest, target in zip(surfaces, collections, targets):
+            problem = s.instance is not None and instancing.instance_problem(
+                s.instance, surf, dest, target)
+            if problem:
+                raise ScatterError("group %d ('%s'): %s" % (k, s.name, problem))
+    if warm and all(t is None for t in targets):
         raise ScatterError("nothing to re-scatter: the object has no scatter result yet")
     if native.load() is None:
         raise ScatterError(native.load_error())
     timings = {}
     t0 = time.perf_counter()
-    try:
-        surface = _density.read_surface(obj, depsgraph, density.source, density.name,
-                                        density.channel, density.exponent, density.invert,
-                                        density.feature_size, uv_map=density.uv_map,
-                                        mask_specs=density.masks, exclusion=density.exclusion,
-                                        count=sum(counts))
-    except _density.InputError as ex:
-        raise ScatterError(str(ex)) from None
+    surface = _read_surfaces(surfaces, depsgraph, density, sum(counts))
     timings["read"] = time.perf_counter() - t0
     warm_start = None
     if warm:
         t0 = time.perf_counter()
-        warm_start = warm_start_from(target, counts, surface, settings.seed)
+        warm_start = warm_start_from(targets, counts, surface, settings.seed)
         timings["warm_start"] = time.perf_counter() - t0
-    return ScatterJob(source=obj, surface=surface, specs=specs, counts=counts,
-                      settings=settings, density=density, display=display, collection=collection, target=target,
-                      warm=warm_start, timings=timings)
+    return ScatterJob(source=obj, surfaces=surfaces, surface=surface, specs=specs,
+                      counts=counts, settings=settings, density=density, display=display,
+                      collections=collections, targets=targets, stale=stale, warm=warm_start,
+                      timings=timings)
 
 
 # ------------------------------------------------------------------------------------------
 # Storing settings on the object
 # ------------------------------------------------------------------------------------------
 
-def store_settings(obj, result_obj, job):
-    """Write the job's settings into obj.capacity_scatter (if the add-on is registered), so the
-    panel's Scatter and Re-scatter repeat it."""
+def store_settings(obj, job, surface_objects=(), surface_collection=None):
+    """Write the job's settings into obj.capacity_scatter (if the add-on is registered), with
+    the other surfaces as they were named (objects, a collection), so the panel's Scatter and
+    Re-scatter repeat it."""
     st = getattr(obj, "capacity_scatter", None)
     if st is None:
         return
     from .properties import suspend_refresh
     with suspend_refresh():
-        _store_settings(st, obj, result_obj, job)
+        _store_settings(st, obj, job)
+        st.surface_collection = surface_collection
+        st.surfaces.clear()
+        for o in surface_objects:
+            if o != obj:
+                st.surfaces.add().object = o
 
 
-def _store_settings(st, obj, result_obj, job):
+def _store_settings(st, obj, job):
     # groups=None (points only) is stored as no group at all, which the panel reads the same way.
     points_only = len(job.specs) == 1 and job.specs[0].instance is None
     st.count_mode = "TOTAL" if points_only else "PER_GROUP"
@@ -429,7 +553,14 @@ def _store_settings(st, obj, result_obj, job):
         g.scale_min = s.scale_min
         g.scale_max = s.scale_max
         g.scale_to_footprint = s.scale_to_footprint
-    ownership.link(obj, result_obj)
+    link_results(job)
+
+
+def link_results(job):
+    """Make the job's results its owner's own: the owner's result, and one per other
+    surface."""
+    ownership.link(job.source, job.results[0])
+    ownership.link_parts(job.source, list(zip(job.surfaces[1:], job.results[1:])))
 
 
 # ------------------------------------------------------------------------------------------
@@ -441,7 +572,7 @@ def scatter(obj, count=None, density=None, groups=None, seed=0, *, density_chann
             masks=None, exclude=None, exclude_distance=None, exclude_tolerance=None,
             tolerance=None, max_rounds=None,
             randomness=None, threads=0, display="FULL", collection=None, progress=None,
-            cancel_event=None, depsgraph=None):
+            cancel_event=None, depsgraph=None, surfaces=None):
     """Scatter capacity-constrained blue-noise samples on ``obj`` and instance the groups.
 
     obj       a mesh object; its evaluated mesh (modifiers applied) in world space is used
@@ -462,6 +593,9 @@ def scatter(obj, count=None, density=None, groups=None, seed=0, *, density_chann
     seed, tolerance, max_rounds, threads: see parameters.py (None: the default)
     progress  optional callable(phase, fraction) -> True to cancel
     cancel_event  optional threading.Event: set it (from another thread) to cancel
+    surfaces  other mesh objects scattered with obj as one surface: a list of objects, a
+              collection (its mesh objects, children's too), or a list of both; each gets
+              its own result, a child of it, owned by obj's scatter (results(obj) lists them)
     Returns the point object: obj's result, replaced (a new one the first time). Raises
     ScatterError (ScatterCancelled on cancel) with the scene unchanged.
     """
@@ -476,9 +610,10 @@ def scatter(obj, count=None, density=None, groups=None, seed=0, *, density_chann
                         density_feature_size, mask_list, exclusion)
     if depsgraph is None:
         depsgraph = bpy.context.evaluated_depsgraph_get()
+    objects, surface_collection = _surface_arguments(surfaces)
     job = prepare(obj, depsgraph=depsgraph, counts_total=count, specs=specs,
                   settings=settings, density=dens, display=display, collection=collection,
-                  target=current_result(obj, depsgraph.scene))
+                  surfaces=objects, surface_collection=surface_collection)
     if cancel_event is not None:
         user_progress = progress
 
@@ -489,8 +624,27 @@ def scatter(obj, count=None, density=None, groups=None, seed=0, *, density_chann
     try:
         job.run(progress)
         result_obj = job.apply()
-        store_settings(obj, result_obj, job)
+        store_settings(obj, job, objects, surface_collection)
         result_info.mark_current(obj)
     finally:
         job.release()
     return result_obj
+
+
+def _surface_arguments(surfaces):
+    """The API's ``surfaces`` as (objects, collection or None)."""
+    if surfaces is None:
+        return [], None
+    if isinstance(surfaces, (bpy.types.Object, bpy.types.Collection)):
+        surfaces = [surfaces]
+    objects, collections = [], []
+    for s in surfaces:
+        (collections if isinstance(s, bpy.types.Collection) else objects).append(s)
+    if len(collections) > 1:
+        raise ScatterError("surfaces may name one collection, not %d" % len(collections))
+    return objects, collections[0] if collections else None
+
+
+def results(obj):
+    """Every result object of obj's scatter: its own first, then one per other surface."""
+    return ownership.owned_results(obj)

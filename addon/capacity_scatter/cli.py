@@ -76,6 +76,9 @@ def build_parser(prog="blender -b scene.blend -P cli.py --"):
     p.add_argument("--blend", default=None, metavar="FILE",
                    help="the .blend file to open first (default: the open file)")
     p.add_argument("--object", required=True, help="name of the mesh object to scatter on")
+    p.add_argument("--surface", action="append", default=[], metavar="NAME",
+                   help="another mesh object, or a collection of them, scattered with "
+                   "--object as one surface (repeatable; one collection at most)")
     p.add_argument("--count", type=int, help="total number of samples (optional when every "
                    "group has a count)")
     p.add_argument("--density", default=None, metavar="KIND:NAME",
@@ -171,6 +174,12 @@ def main(argv=None, prog=None):
         fail("no object named '%s' in %s (objects: %s)" % (
             args.object, bpy.data.filepath or "the startup scene",
             ", ".join(sorted(o.name for o in bpy.data.objects)[:20]) or "none"))
+    surfaces = []
+    for name in args.surface:
+        found = bpy.data.objects.get(name) or bpy.data.collections.get(name)
+        if found is None:
+            fail("--surface '%s' is neither an object nor a collection" % name)
+        surfaces.append(found)
     try:
         groups = [parse_group(g) for g in args.group] or None
         density = parse_density(args.density)
@@ -188,7 +197,7 @@ def main(argv=None, prog=None):
                             seed=args.seed, density_channel=args.channel,
                             density_exponent=args.exponent, density_invert=args.invert,
                             tolerance=args.tolerance, max_rounds=args.max_rounds,
-                            display=args.display)
+                            display=args.display, surfaces=surfaces)
     except cs.ScatterError as ex:
         fail(str(ex))
     try:

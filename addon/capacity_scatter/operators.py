@@ -6,8 +6,8 @@ import threading
 import bpy
 from bpy.props import BoolProperty, EnumProperty
 
-from . import api, instancing, mask_settings, ownership, result_info
-from .ownership import owned_result, surface_object
+from . import api, instancing, mask_settings, result_info
+from .ownership import is_result, owned_results, surface_object
 from .properties import group_spec
 from .scatter_spec import GroupSpec
 
@@ -38,12 +38,14 @@ def job_from_settings(context, obj, warm):
                                      max_rounds=None if st.max_rounds_auto else st.max_rounds,
                                      randomness=st.randomness),
         density=mask_settings.density_from_settings(st),
-        display=st.display, target=api.current_result(obj, context.scene), warm=warm)
+        display=st.display, warm=warm,
+        surfaces=[s.object for s in st.surfaces if s.object is not None],
+        surface_collection=st.surface_collection)
 
 
 def finish_job(job):
     obj = job.apply()
-    ownership.link(job.source, obj)
+    api.link_results(job)
     result_info.mark_current(job.source)
     return obj
 
@@ -177,21 +179,17 @@ class CAPSCATTER_OT_scatter(bpy.types.Operator):
         self._cleanup(context)
 
 
-def _result_of(context):
+def _results_of(context):
     obj = surface_object(context)
     if obj is None:
-        return None, None
-    return obj, owned_result(obj)
+        return None, []
+    return obj, owned_results(obj)
 
 
-def remove_result(res):
-    ng = instancing.modifier_tree(res)
-    mesh = res.data
-    bpy.data.objects.remove(res)
-    if mesh is not None and mesh.users == 0:
-        bpy.data.meshes.remove(mesh)
-    if ng is not None and ng.users == 0:
-        bpy.data.node_groups.remove(ng)
+def _forget_results(obj):
+    st = obj.capacity_scatter
+    st.result = None
+    st.parts.clear()
 
 
 class _NeedsResult:
@@ -199,20 +197,22 @@ class _NeedsResult:
 
     @classmethod
     def poll(cls, context):
-        obj, res = _result_of(context)
-        return res is not None
+        obj, results = _results_of(context)
+        return bool(results)
 
 
 class CAPSCATTER_OT_clear(_NeedsResult, bpy.types.Operator):
-    """Delete the scatter result (the point object and its node tree)"""
+    """Delete the scatter's results (the point objects of all its surfaces and their node
+    trees)"""
     bl_idname = "capacity_scatter.clear"
     bl_label = "Clear"
     bl_options = {"REGISTER", "UNDO"}
 
     def execute(self, context):
-        obj, res = _result_of(context)
-        remove_result(res)
-        obj.capacity_scatter.result = None
+        obj, results = _results_of(context)
+        for res in results:
+            api.remove_result(res)
+        _forget_results(obj)
         return {"FINISHED"}
 
 
@@ -224,22 +224,28 @@ class CAPSCATTER_OT_make_real(_NeedsResult, bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
 
     def execute(self, context):
-        obj, res = _result_of(context)
+        obj, results = _results_of(context)
         st = obj.capacity_scatter
         display = st.display
         if display != "FULL":
             st.display = "FULL"
         depsgraph = context.evaluated_depsgraph_get()
         depsgraph.update()
-        coll = bpy.data.collections.new("%s_real" % res.name)
-        parent = res.users_collection[0] if res.users_collection else context.scene.collection
-        parent.children.link(coll)
-        made = instancing.make_real(res, depsgraph, coll)
-        remove_result(res)
-        st.result = None
+        made, names = 0, []
+        for res in results:
+            coll = bpy.data.collections.new("%s_real" % res.name)
+            parent = (res.users_collection[0] if res.users_collection
+                      else context.scene.collection)
+            parent.children.link(coll)
+            made += len(instancing.make_real(res, depsgraph, coll))
+            names.append(coll.name)
+        for res in results:
+            api.remove_result(res)
+        _forget_results(obj)
         if display != "FULL":
             st.display = display
-        self.report({"INFO"}, "Made %d objects real in collection %s" % (len(made), coll.name))
+        self.report({"INFO"}, "Made %d objects real in collection%s %s"
+                    % (made, "s" if len(names) > 1 else "", ", ".join(names)))
         return {"FINISHED"}
 
 
@@ -307,7 +313,53 @@ class CAPSCATTER_OT_group_move(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class CAPSCATTER_OT_surface_add(bpy.types.Operator):
+    """Scatter also on the selected mesh objects, as one surface with this one"""
+    bl_idname = "capacity_scatter.surface_add"
+    bl_label = "Add Selected Surfaces"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        return surface_object(context) is not None
+
+    def execute(self, context):
+        owner = surface_object(context)
+        st = owner.capacity_scatter
+        have = {s.object for s in st.surfaces}
+        added = 0
+        for o in sorted(context.selected_objects, key=lambda o: o.name):
+            if o != owner and o.type == "MESH" and o not in have and not is_result(o):
+                st.surfaces.add().object = o
+                added += 1
+        if not added:
+            self.report({"WARNING"}, "Select other mesh objects to add them as surfaces")
+            return {"CANCELLED"}
+        st.active_surface_index = len(st.surfaces) - 1
+        return {"FINISHED"}
+
+
+class CAPSCATTER_OT_surface_remove(bpy.types.Operator):
+    """Stop scattering on the active surface of the list (its result goes at the next
+    Scatter)"""
+    bl_idname = "capacity_scatter.surface_remove"
+    bl_label = "Remove Surface"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        obj = surface_object(context)
+        return obj is not None and len(obj.capacity_scatter.surfaces) > 0
+
+    def execute(self, context):
+        st = surface_object(context).capacity_scatter
+        st.surfaces.remove(st.active_surface_index)
+        st.active_surface_index = max(0, min(st.active_surface_index, len(st.surfaces) - 1))
+        return {"FINISHED"}
+
+
 classes = (CAPSCATTER_OT_scatter, CAPSCATTER_OT_clear, CAPSCATTER_OT_make_real,
-           CAPSCATTER_OT_group_add, CAPSCATTER_OT_group_remove, CAPSCATTER_OT_group_move)
+           CAPSCATTER_OT_group_add, CAPSCATTER_OT_group_remove, CAPSCATTER_OT_group_move,
+           CAPSCATTER_OT_surface_add, CAPSCATTER_OT_surface_remove)
 
 register, unregister = bpy.utils.register_classes_factory(classes)

@@ -5,7 +5,12 @@ A source (the surface object) and its result (the point object) point at each ot
 ``source.capacity_scatter.result`` and ``result.capacity_scatter.source``. Duplicating either
 object (Shift+D) copies its pointer, so one pointer alone proves nothing: a result is a source's
 only when both point at each other. A result object is marked (``is_result``) so that, once its
-source is deleted or when it is a copy, it is nobody's result and never taken for a surface."""
+source is deleted or when it is a copy, it is nobody's result and never taken for a surface.
+
+A scatter on several surfaces has one result per surface, each a child of its surface: the
+owner's own (``result``), and one per other surface in ``source.capacity_scatter.parts``
+(surface, result) pairs, each result pointing back at the owner. The same rule holds: a part's
+result is the owner's only when it points back at it."""
 
 from . import instancing
 
@@ -28,6 +33,23 @@ def owned_result(source):
     return res
 
 
+def owned_parts(source):
+    """(surface, result) of each of the source's other surfaces that has a result (surface
+    None when that surface was deleted)."""
+    st = getattr(source, "capacity_scatter", None)
+    if st is None:
+        return []
+    return [(p.surface, p.result) for p in st.parts
+            if p.result is not None and p.result.capacity_scatter.source == source]
+
+
+def owned_results(source):
+    """Every result of the source's scatter: its own first (when it has one), then its other
+    surfaces'."""
+    own = owned_result(source)
+    return ([own] if own is not None else []) + [r for _, r in owned_parts(source)]
+
+
 def surface_object_of(obj):
     """The mesh object whose settings ``obj`` edits: obj itself when it is a mesh and not a
     result; for a result, its source when the source owns it; None otherwise."""
@@ -35,7 +57,7 @@ def surface_object_of(obj):
         return None
     if is_result(obj):
         src = obj.capacity_scatter.source
-        return src if src is not None and owned_result(src) == obj else None
+        return src if src is not None and obj in owned_results(src) else None
     return obj if obj.type == "MESH" else None
 
 
@@ -50,3 +72,17 @@ def link(source, result):
     rs = result.capacity_scatter
     rs.source = source
     rs.is_result = True
+
+
+def link_parts(source, pairs):
+    """Make the results of (surface, result) ``pairs`` the source's other surfaces' results
+    (replacing the previous list)."""
+    st = source.capacity_scatter
+    st.parts.clear()
+    for surface, result in pairs:
+        p = st.parts.add()
+        p.surface = surface
+        p.result = result
+        rs = result.capacity_scatter
+        rs.source = source
+        rs.is_result = True

@@ -6,7 +6,7 @@ nothing is cut at the default sidebar width."""
 import bpy
 
 from . import native, result_info
-from .ownership import owned_result, surface_object
+from .ownership import owned_result, owned_results, surface_object
 
 
 class _ScatterPanel:
@@ -101,6 +101,24 @@ class CAPSCATTER_PT_density(_ScatterPanel, bpy.types.Panel):
         draw_preview(col, obj, st)
 
 
+class CAPSCATTER_PT_surfaces(_ScatterPanel, bpy.types.Panel):
+    bl_label = "Surfaces"
+    bl_parent_id = "CAPSCATTER_PT_scatter"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.layout
+        st = surface_object(context).capacity_scatter
+        row = layout.row()
+        row.template_list("CAPSCATTER_UL_surfaces", "", st, "surfaces", st,
+                          "active_surface_index", rows=2)
+        col = row.column(align=True)
+        col.operator("capacity_scatter.surface_add", icon="ADD", text="")
+        col.operator("capacity_scatter.surface_remove", icon="REMOVE", text="")
+        layout = self.split_layout()
+        layout.prop(st, "surface_collection")
+
+
 class CAPSCATTER_PT_groups(_ScatterPanel, bpy.types.Panel):
     bl_label = "Groups"
     bl_parent_id = "CAPSCATTER_PT_scatter"
@@ -131,7 +149,7 @@ class CAPSCATTER_PT_groups(_ScatterPanel, bpy.types.Panel):
             col.prop(g, "instance_object", text="Object")
         col.prop(g, "count" if st.count_mode == "PER_GROUP" else "share")
         col.prop(g, "capacity")
-        each = result_info.per_instance(st, result_info.total_mass(owned_result(obj)), k)
+        each = result_info.per_instance(st, result_info.total_mass(owned_results(obj)), k)
         if each is not None:
             _value_row(col, "Area", _units(context, each[0], "AREA"))
             _value_row(col, "Spacing", _units(context, each[1], "LENGTH"))
@@ -188,6 +206,7 @@ class CAPSCATTER_PT_run(_ScatterPanel, bpy.types.Panel):
         obj = surface_object(context)
         st = obj.capacity_scatter
         result = owned_result(obj)
+        results = owned_results(obj)
         col = layout.column(align=True)
         col.enabled = not native.load_error()
         row = col.row(align=True)
@@ -206,7 +225,9 @@ class CAPSCATTER_PT_run(_ScatterPanel, bpy.types.Panel):
             layout.box().label(text="Out of date", icon="ERROR")
         layout = self.split_layout()
         layout.prop(st, "display", text="Display")
-        _value_row(layout, "Result", "%d samples" % len(result.data.vertices))
+        n = sum(len(r.data.vertices) for r in results)
+        _value_row(layout, "Result", "%d samples" % n if len(results) == 1
+                   else "%d samples, %d surfaces" % (n, len(results)))
 
 
 def _wrap(text, width):
@@ -225,7 +246,8 @@ def _wrap(text, width):
     return lines
 
 
-classes = (CAPSCATTER_PT_scatter, CAPSCATTER_PT_density, CAPSCATTER_PT_groups,
+classes = (CAPSCATTER_PT_scatter, CAPSCATTER_PT_surfaces, CAPSCATTER_PT_density,
+           CAPSCATTER_PT_groups,
            CAPSCATTER_PT_placement, CAPSCATTER_PT_quality, CAPSCATTER_PT_run)
 
 register, unregister = bpy.utils.register_classes_factory(classes)

@@ -38,20 +38,18 @@ def _refresh_instancing(self, context):
     if obj is None:
         return
     from . import instancing
-    from .ownership import owned_result
+    from .ownership import owned_results
     settings = obj.capacity_scatter
-    result = owned_result(obj)
-    if result is None:
-        return
-    ng = instancing.modifier_tree(result)
-    if ng is None:
-        return
     groups = [group_spec(g) for g in settings.groups]
-    try:
-        instancing.build_node_tree(ng, groups, settings.display, settings.seed,
-                                   instancing.world_matrix(result))
-    except (KeyError, ValueError, RuntimeError) as ex:
-        print("Capacity Scatter: could not rebuild the node tree:", ex)
+    for result in owned_results(obj):
+        ng = instancing.modifier_tree(result)
+        if ng is None:
+            continue
+        try:
+            instancing.build_node_tree(ng, groups, settings.display, settings.seed,
+                                       instancing.world_matrix(result))
+        except (KeyError, ValueError, RuntimeError) as ex:
+            print("Capacity Scatter: could not rebuild the node tree:", ex)
 
 
 def group_spec(g):
@@ -103,6 +101,22 @@ class CAPSCATTER_PG_group(PropertyGroup):
         "cell's area relative to the group mean", default=False, update=_refresh_instancing)
 
 
+def _poll_surface(self, obj):
+    from .ownership import is_result
+    return obj.type == "MESH" and obj != _settings_owner(self) and not is_result(obj)
+
+
+class CAPSCATTER_PG_surface(PropertyGroup):
+    """Another surface scattered with the owner as one surface."""
+    object: PointerProperty(name="Surface", type=bpy.types.Object, poll=_poll_surface)
+
+
+class CAPSCATTER_PG_part(PropertyGroup):
+    """The result of one of the other surfaces (see ownership.py)."""
+    surface: PointerProperty(name="Surface", type=bpy.types.Object)
+    result: PointerProperty(name="Result", type=bpy.types.Object)
+
+
 class CAPSCATTER_PG_settings(PropertyGroup):
     count_mode: EnumProperty(
         name="Counts", items=[("TOTAL", "Total", "A total count split by the groups' shares"),
@@ -137,6 +151,13 @@ class CAPSCATTER_PG_settings(PropertyGroup):
         name="Adaptive", description=P.DENSITY_FEATURE_SIZE.description,
         default=P.DENSITY_FEATURE_SIZE.default, **P.DENSITY_FEATURE_SIZE.blender_limits())
     masks: PointerProperty(type=CAPSCATTER_PG_masks)
+    surfaces: CollectionProperty(type=CAPSCATTER_PG_surface)
+    active_surface_index: IntProperty(default=0)
+    surface_collection: PointerProperty(
+        name="Collection", type=bpy.types.Collection,
+        description="Also scatter on the mesh objects of this collection, as one surface with "
+                    "this object")
+    parts: CollectionProperty(type=CAPSCATTER_PG_part)
     groups: CollectionProperty(type=CAPSCATTER_PG_group)
     active_group_index: IntProperty(default=0)
     seed: IntProperty(name="Seed", description=P.SEED.description, default=P.SEED.default,
@@ -166,7 +187,8 @@ class CAPSCATTER_PG_settings(PropertyGroup):
                             default=False)
 
 
-classes = (CAPSCATTER_PG_masks, CAPSCATTER_PG_group, CAPSCATTER_PG_settings)
+classes = (CAPSCATTER_PG_masks, CAPSCATTER_PG_group, CAPSCATTER_PG_surface,
+           CAPSCATTER_PG_part, CAPSCATTER_PG_settings)
 
 
 def register():

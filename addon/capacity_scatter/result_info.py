@@ -40,8 +40,14 @@ def inputs_signature(st):
     if masks:
         density = (density, masks)
     rounds = None if st.max_rounds_auto else st.max_rounds
-    return repr((groups, density, st.seed, st.tolerance, rounds, st.randomness,
-                 _stretch(st.id_data)))
+    surfaces = tuple((s.object.name, _stretch(s.object)) for s in st.surfaces
+                     if s.object is not None)
+    collection = st.surface_collection.name if st.surface_collection is not None else None
+    inputs = (groups, density, st.seed, st.tolerance, rounds, st.randomness,
+              _stretch(st.id_data))
+    if surfaces or collection is not None:
+        inputs += (surfaces, collection)
+    return repr(inputs)
 
 
 def _stretch(obj):
@@ -84,15 +90,18 @@ def group_counts(st):
     return split_by_share(st.count, shares)
 
 
-def total_mass(result):
-    """The density-weighted world area the result's samples share (the sum of their target
-    capacities), or None."""
-    attr = result.data.attributes.get("capacity") if result is not None else None
-    if attr is None or attr.domain != "POINT" or len(attr.data) == 0:
-        return None
-    buf = np.empty(len(attr.data), np.float32)
-    attr.data.foreach_get("value", buf)
-    return float(buf.astype(np.float64).sum())
+def total_mass(results):
+    """The density-weighted world area the samples of a scatter's results share (the sum of
+    their target capacities), or None."""
+    total = 0.0
+    for result in results:
+        attr = result.data.attributes.get("capacity")
+        if attr is None or attr.domain != "POINT":
+            return None
+        buf = np.empty(len(attr.data), np.float32)
+        attr.data.foreach_get("value", buf)
+        total += float(buf.astype(np.float64).sum())
+    return total if total > 0.0 else None
 
 
 def per_instance(st, mass, k):

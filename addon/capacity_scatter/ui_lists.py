@@ -30,6 +30,15 @@ class CAPSCATTER_UL_groups(bpy.types.UIList):
         row.label(text="%s \u00d7%.3g" % (counts[index] if counts else "?", item.capacity))
 
 
-classes = (CAPSCATTER_UL_groups,)
+class CAPSCATTER_UL_surfaces(bpy.types.UIList):
+    """The other surfaces of a scatter (its own object is always one)."""
+
+    def draw_item(self, context, layout, data, item, icon, active_data, active_propname,
+                  index):
+        layout.prop(item, "object", text="", emboss=False,
+                    icon="OBJECT_DATA" if item.object is not None else "ERROR")
+
+
+classes = (CAPSCATTER_UL_groups, CAPSCATTER_UL_surfaces)
 
 register, unregister = bpy.utils.register_classes_factory(classes)
