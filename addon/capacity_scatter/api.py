@@ -15,12 +15,12 @@ import bpy
 import numpy as np
 
 from . import density as _density
-from . import mask_api
-from . import instancing, native, ownership, result_info
+from . import footprint, instancing, mask_api, native, ownership, result_info
 from .surfaces import SurfaceSet, merge_warm_starts, split_by_part
 from .parameters import SamplerSettings, ScatterCancelled, ScatterError  # noqa: F401
 from .scatter_spec import (GroupSpec, adapt_warm_start, density_spec, footprints,  # noqa: F401
-                           group_specs_from_dicts, resolve_counts, sample_ids)
+                           group_capacities, group_specs_from_dicts, resolve_counts,
+                           sample_ids)
 
 
 # ------------------------------------------------------------------------------------------
@@ -81,8 +81,8 @@ class ScatterJob:
     A caller that runs the job holds the source with ``claim`` until ``release``, so a second
     job on the same source is refused while the first runs."""
 
-    def __init__(self, *, source, surfaces, surface, specs, counts, settings, density, display,
-                 collections, targets, stale=(), warm=None, timings=None):
+    def __init__(self, *, source, surfaces, surface, specs, counts, capacities, settings,
+                 density, display, collections, targets, stale=(), warm=None, timings=None):
         self.source = source
         self.source_name = source.name
         self.surfaces = list(surfaces)
@@ -90,6 +90,7 @@ class ScatterJob:
         self.surface = surface
         self.specs = specs
         self.counts = counts
+        self.capacities = capacities
         self.settings = settings
         self.density = density
         self.display = display
@@ -145,7 +146,7 @@ class ScatterJob:
             try:
                 w = self.warm or {}
                 self.result = native.sample(
-                    mesh, self.counts, [s.capacity for s in self.specs],
+                    mesh, self.counts, self.capacities,
                     init_positions=w.get("positions"), init_weights=w.get("weights"),
                     init_groups=w.get("groups"), seed=o.seed, tolerance=o.tolerance,
                     max_rounds=o.max_rounds, randomness=o.randomness, threads=o.threads,
@@ -363,27 +364,19 @@ def _check_surface_object(obj, label="object"):
 
 
 def scatter_surfaces(owner, objects=(), collection=None):
-    """Every surface of a scatter: the owner first, then ``objects`` in their order, then the
-    mesh objects of ``collection`` (and its children) by name, each once; results are never
-    surfaces. Raises ScatterError for a named object that cannot be one."""
+    """ownership.surface_objects, checked: every named object a mesh and not a result, the
+    collection a collection. Raises ScatterError."""
     _check_surface_object(owner)
     if owner.as_pointer() in _busy_sources:
         raise ScatterError(_busy_message(owner.name))
-    out = [owner]
     for obj in objects:
         _check_surface_object(obj, "surface")
         if ownership.is_result(obj):
             raise ScatterError("'%s' is a scatter result, not a surface" % obj.name)
-        if obj not in out:
-            out.append(obj)
-    if collection is not None:
-        if not isinstance(collection, bpy.types.Collection):
-            raise ScatterError("surfaces must be mesh objects or a collection, not %s"
-                               % type(collection).__name__)
-        for obj in sorted(collection.all_objects, key=lambda o: o.name):
-            if obj.type == "MESH" and not ownership.is_result(obj) and obj not in out:
-                out.append(obj)
-    return out
+    if collection is not None and not isinstance(collection, bpy.types.Collection):
+        raise ScatterError("surfaces must be mesh objects or a collection, not %s"
+                           % type(collection).__name__)
+    return ownership.surface_objects(owner, objects, collection)
 
 
 def _result_collection(obj, depsgraph, collection):
@@ -457,7 +450,10 @@ def prepare(obj, *, depsgraph, counts_total, specs, settings, density, display="
     surfaces = scatter_surfaces(obj, surfaces, surface_collection)
     if display not in instancing.DISPLAY_MODES:
         raise ScatterError("display must be one of %s" % ", ".join(instancing.DISPLAY_MODES))
-    counts = resolve_counts(counts_total, specs)
+    try:
+        footprint.fill_footprints(specs, depsgraph)
+    except footprint.FootprintError as ex:
+        raise ScatterError(str(ex)) from None
     targets, stale = current_results(obj, surfaces, depsgraph.scene)
     collections = [_result_collection(o, depsgraph, collection) for o in surfaces]
     for k, s in enumerate(specs):
@@ -470,19 +466,24 @@ def prepare(obj, *, depsgraph, counts_total, specs, settings, density, display="
         raise ScatterError("nothing to re-scatter: the object has no scatter result yet")
     if native.load() is None:
         raise ScatterError(native.load_error())
+    # Counts from the evaluated meshes' area first (checks them; an exclusion's tolerance
+    # follows the count), then from the area of the surfaces as read.
+    estimate = resolve_counts(counts_total, specs, footprint.surfaces_area(surfaces, depsgraph))
     timings = {}
     t0 = time.perf_counter()
-    surface = _read_surfaces(surfaces, depsgraph, density, sum(counts))
+    surface = _read_surfaces(surfaces, depsgraph, density, sum(estimate))
     timings["read"] = time.perf_counter() - t0
+    counts = resolve_counts(counts_total, specs, surface.area)
+    capacities = group_capacities(specs)
     warm_start = None
     if warm:
         t0 = time.perf_counter()
         warm_start = warm_start_from(targets, counts, surface, settings.seed)
         timings["warm_start"] = time.perf_counter() - t0
     return ScatterJob(source=obj, surfaces=surfaces, surface=surface, specs=specs,
-                      counts=counts, settings=settings, density=density, display=display,
-                      collections=collections, targets=targets, stale=stale, warm=warm_start,
-                      timings=timings)
+                      counts=counts, capacities=capacities, settings=settings,
+                      density=density, display=display, collections=collections,
+                      targets=targets, stale=stale, warm=warm_start, timings=timings)
 
 
 # ------------------------------------------------------------------------------------------
@@ -509,7 +510,8 @@ def store_settings(obj, job, surface_objects=(), surface_collection=None):
 def _store_settings(st, obj, job):
     # groups=None (points only) is stored as no group at all, which the panel reads the same way.
     points_only = len(job.specs) == 1 and job.specs[0].instance is None
-    st.count_mode = "TOTAL" if points_only else "PER_GROUP"
+    by_coverage = all(s.coverage is not None for s in job.specs)
+    st.count_mode = ("TOTAL" if points_only else "COVERAGE" if by_coverage else "PER_GROUP")
     st.count = int(sum(job.counts))
     d = job.density
     st.density_source = d.source
@@ -546,8 +548,11 @@ def _store_settings(st, obj, job):
             g.instance_type = "OBJECT"
             g.instance_object = s.instance
         g.count = c
+        if s.coverage is not None:
+            g.coverage = s.coverage
         g.share = s.share
         g.capacity = s.capacity
+        g.capacity_from_footprint = s.capacity_from_footprint
         g.align_to_normal = s.align_to_normal
         g.random_spin = s.random_spin
         g.scale_min = s.scale_min

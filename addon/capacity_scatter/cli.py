@@ -71,7 +71,10 @@ def build_parser(prog="blender -b scene.blend -P cli.py --"):
         description="Scatter capacity-constrained blue-noise instances on a mesh object of the "
                     "open .blend and save the result.",
         epilog="Groups: --group INSTANCE[:COUNT[:CAPACITY]] where INSTANCE names an object or a "
-               "collection; COUNT may be empty (then the rest of --count is split evenly). "
+               "collection; COUNT may be empty (then the rest of --count is split evenly) or a "
+               "coverage in percent (30%: the instances' footprints cover 30% of the surface); "
+               "CAPACITY may be 'footprint' (the instance's footprint; the default with a "
+               "coverage). "
                "Without --group only the points are made.")
     p.add_argument("--blend", default=None, metavar="FILE",
                    help="the .blend file to open first (default: the open file)")
@@ -111,14 +114,20 @@ def parse_group(text):
     g = {"instance": parts[0], "name": parts[0]}
     if len(parts) > 1 and parts[1] != "":
         try:
-            g["count"] = int(parts[1])
+            if parts[1].endswith("%"):
+                g["coverage"] = float(parts[1][:-1]) / 100.0
+            else:
+                g["count"] = int(parts[1])
         except ValueError:
             raise ValueError("bad count in --group %r" % text) from None
     if len(parts) > 2 and parts[2] != "":
-        try:
-            g["capacity"] = float(parts[2])
-        except ValueError:
-            raise ValueError("bad capacity in --group %r" % text) from None
+        if parts[2].lower() == "footprint":
+            g["capacity"] = "footprint"
+        else:
+            try:
+                g["capacity"] = float(parts[2])
+            except ValueError:
+                raise ValueError("bad capacity in --group %r" % text) from None
     return g
 
 

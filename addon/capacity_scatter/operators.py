@@ -8,21 +8,14 @@ from bpy.props import BoolProperty, EnumProperty
 
 from . import api, instancing, mask_settings, result_info
 from .ownership import is_result, owned_results, surface_object
-from .properties import group_spec
-from .scatter_spec import GroupSpec
+from .properties import group_specs
 
 
 def _specs_from_settings(st):
-    """The panel's groups as GroupSpecs; no group: points only (as the API's groups=None)."""
-    if len(st.groups) == 0:
-        return [GroupSpec(name="points")]
-    specs = []
-    for k, g in enumerate(st.groups):
-        spec = group_spec(g)
-        spec.instance = api.resolve_instance(spec.instance, "group %d ('%s')" % (k, g.name))
-        if st.count_mode != "PER_GROUP":
-            spec.count = None
-        specs.append(spec)
+    """The panel's groups as GroupSpecs, their instances checked."""
+    specs = group_specs(st)
+    for k, spec in enumerate(specs if len(st.groups) else ()):
+        spec.instance = api.resolve_instance(spec.instance, "group %d ('%s')" % (k, spec.name))
     return specs
 
 
@@ -30,7 +23,7 @@ def job_from_settings(context, obj, warm):
     """Validate the object's settings and read its surface (raises api.ScatterError)."""
     st = obj.capacity_scatter
     specs = _specs_from_settings(st)
-    per_group = st.count_mode == "PER_GROUP" and len(st.groups) > 0
+    per_group = st.count_mode != "TOTAL" and len(st.groups) > 0
     return api.prepare(
         obj, depsgraph=context.evaluated_depsgraph_get(),
         counts_total=None if per_group else st.count, specs=specs,
@@ -272,22 +265,29 @@ class CAPSCATTER_OT_group_add(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class CAPSCATTER_OT_group_remove(bpy.types.Operator):
-    """Remove the active capacity group"""
-    bl_idname = "capacity_scatter.group_remove"
-    bl_label = "Remove Group"
+class _RemoveActive:
+    """Remove the active item of the settings' list ``items`` (its index in ``index``)."""
     bl_options = {"REGISTER", "UNDO"}
+    items = index = ""
 
     @classmethod
     def poll(cls, context):
         obj = surface_object(context)
-        return obj is not None and len(obj.capacity_scatter.groups) > 0
+        return obj is not None and len(getattr(obj.capacity_scatter, cls.items)) > 0
 
     def execute(self, context):
         st = surface_object(context).capacity_scatter
-        st.groups.remove(st.active_group_index)
-        st.active_group_index = max(0, min(st.active_group_index, len(st.groups) - 1))
+        items = getattr(st, self.items)
+        items.remove(getattr(st, self.index))
+        setattr(st, self.index, max(0, min(getattr(st, self.index), len(items) - 1)))
         return {"FINISHED"}
+
+
+class CAPSCATTER_OT_group_remove(_RemoveActive, bpy.types.Operator):
+    """Remove the active capacity group"""
+    bl_idname = "capacity_scatter.group_remove"
+    bl_label = "Remove Group"
+    items, index = "groups", "active_group_index"
 
 
 class CAPSCATTER_OT_group_move(bpy.types.Operator):
@@ -339,23 +339,12 @@ class CAPSCATTER_OT_surface_add(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class CAPSCATTER_OT_surface_remove(bpy.types.Operator):
+class CAPSCATTER_OT_surface_remove(_RemoveActive, bpy.types.Operator):
     """Stop scattering on the active surface of the list (its result goes at the next
     Scatter)"""
     bl_idname = "capacity_scatter.surface_remove"
     bl_label = "Remove Surface"
-    bl_options = {"REGISTER", "UNDO"}
-
-    @classmethod
-    def poll(cls, context):
-        obj = surface_object(context)
-        return obj is not None and len(obj.capacity_scatter.surfaces) > 0
-
-    def execute(self, context):
-        st = surface_object(context).capacity_scatter
-        st.surfaces.remove(st.active_surface_index)
-        st.active_surface_index = max(0, min(st.active_surface_index, len(st.surfaces) - 1))
-        return {"FINISHED"}
+    items, index = "surfaces", "active_surface_index"
 
 
 classes = (CAPSCATTER_OT_scatter, CAPSCATTER_OT_clear, CAPSCATTER_OT_make_real,

@@ -50,6 +50,28 @@ def owned_results(source):
     return ([own] if own is not None else []) + [r for _, r in owned_parts(source)]
 
 
+def surface_objects(owner, objects=(), collection=None):
+    """The surfaces of owner's scatter: the owner first, then ``objects`` in their order, then
+    the mesh objects of ``collection`` (and of its children) by name, each once; results are
+    never surfaces (api.scatter_surfaces checks the named ones)."""
+    out = [owner]
+    for obj in objects:
+        if obj not in out:
+            out.append(obj)
+    if collection is not None:
+        for obj in sorted(collection.all_objects, key=lambda o: o.name):
+            if obj.type == "MESH" and not is_result(obj) and obj not in out:
+                out.append(obj)
+    return out
+
+
+def settings_surfaces(owner):
+    """surface_objects as the owner's settings name them."""
+    st = owner.capacity_scatter
+    return surface_objects(owner, [s.object for s in st.surfaces if s.object is not None],
+                           st.surface_collection)
+
+
 def surface_object_of(obj):
     """The mesh object whose settings ``obj`` edits: obj itself when it is a mesh and not a
     result; for a result, its source when the source owns it; None otherwise."""

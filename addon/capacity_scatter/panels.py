@@ -147,8 +147,14 @@ class CAPSCATTER_PT_groups(_ScatterPanel, bpy.types.Panel):
             col.prop(g, "instance_collection", text="Collection")
         else:
             col.prop(g, "instance_object", text="Object")
-        col.prop(g, "count" if st.count_mode == "PER_GROUP" else "share")
-        col.prop(g, "capacity")
+        col.prop(g, {"PER_GROUP": "count", "COVERAGE": "coverage"}.get(st.count_mode, "share"))
+        sub = col.column()
+        sub.active = not g.capacity_from_footprint
+        sub.prop(g, "capacity")
+        col.column(heading="From").prop(g, "capacity_from_footprint", text="Footprint")
+        specs = result_info.measured_specs(st)
+        if specs is not None and specs[k].footprint is not None:
+            _value_row(col, "Footprint", _units(context, specs[k].footprint, "AREA"))
         each = result_info.per_instance(st, result_info.total_mass(owned_results(obj)), k)
         if each is not None:
             _value_row(col, "Area", _units(context, each[0], "AREA"))
@@ -227,7 +233,7 @@ class CAPSCATTER_PT_run(_ScatterPanel, bpy.types.Panel):
         layout.prop(st, "display", text="Display")
         n = sum(len(r.data.vertices) for r in results)
         _value_row(layout, "Result", "%d samples" % n if len(results) == 1
-                   else "%d samples, %d surfaces" % (n, len(results)))
+                   else "%d on %d surfaces" % (n, len(results)))
 
 
 def _wrap(text, width):

@@ -137,6 +137,10 @@ GROUP_COUNT = Parameter("count", int, 1, INT32_MAX, default=100,
                         description="Number of samples of this group")
 
 # Capacity groups.
+COVERAGE = Parameter(
+    "coverage", float, 0.0, 1.0, lo_open=True, default=0.1,
+    description="Fraction of the surface's area covered by the footprints of this group's "
+                "instances: count = coverage x area / footprint")
 SHARE = Parameter("share", float, 0.0, None, default=1.0,
                   description="Share of the total count (relative)")
 CAPACITY = Parameter(

@@ -57,8 +57,26 @@ def group_spec(g):
     inst = g.instance_collection if g.instance_type == "COLLECTION" else g.instance_object
     return GroupSpec(
         name=g.name, instance=inst, count=g.count, share=g.share, capacity=g.capacity,
-        align_to_normal=g.align_to_normal, random_spin=g.random_spin, scale_min=g.scale_min,
-        scale_max=g.scale_max, scale_to_footprint=g.scale_to_footprint)
+        capacity_from_footprint=g.capacity_from_footprint, align_to_normal=g.align_to_normal,
+        random_spin=g.random_spin, scale_min=g.scale_min, scale_max=g.scale_max,
+        scale_to_footprint=g.scale_to_footprint)
+
+
+def group_specs(st):
+    """The panel's groups as GroupSpecs for its count mode: a count per group (PER_GROUP), a
+    coverage per group (COVERAGE), or shares of the total (TOTAL); no group: points only (as
+    the API's groups=None). Instances are as stored (api.resolve_instance checks them)."""
+    if len(st.groups) == 0:
+        return [GroupSpec(name="points")]
+    specs = []
+    for g in st.groups:
+        spec = group_spec(g)
+        if st.count_mode != "PER_GROUP":
+            spec.count = None
+        if st.count_mode == "COVERAGE":
+            spec.coverage = g.coverage
+        specs.append(spec)
+    return specs
 
 
 def _poll_instance_object(self, obj):
@@ -82,6 +100,13 @@ class CAPSCATTER_PG_group(PropertyGroup):
                        **P.GROUP_COUNT.blender_limits())
     share: FloatProperty(name="Share", description=P.SHARE.description,
                          default=P.SHARE.default, soft_max=100.0, **P.SHARE.blender_limits())
+    coverage: FloatProperty(name="Coverage", description=P.COVERAGE.description,
+                            default=P.COVERAGE.default, subtype="FACTOR",
+                            **P.COVERAGE.blender_limits())
+    capacity_from_footprint: BoolProperty(
+        name="From Footprint", description="The capacity is the footprint of the instance "
+        "(its bounding box's X by Y area times the mean squared scale), so bigger instances "
+        "own proportionally more of the surface", default=False)
     capacity: FloatProperty(name="Capacity", description=P.CAPACITY.description,
                             default=P.CAPACITY.default, soft_min=1e-3, soft_max=100.0,
                             **P.CAPACITY.blender_limits())
@@ -120,7 +145,9 @@ class CAPSCATTER_PG_part(PropertyGroup):
 class CAPSCATTER_PG_settings(PropertyGroup):
     count_mode: EnumProperty(
         name="Counts", items=[("TOTAL", "Total", "A total count split by the groups' shares"),
-                              ("PER_GROUP", "Per Group", "Each group gives its own count")],
+                              ("PER_GROUP", "Per Group", "Each group gives its own count"),
+                              ("COVERAGE", "Coverage", "Each group gives the fraction of the "
+                               "surface its instances' footprints cover")],
         default="TOTAL")
     count: IntProperty(name="Count", description=P.COUNT.description, default=P.COUNT.default,
                        soft_max=200000, **P.COUNT.blender_limits())

@@ -9,11 +9,14 @@ stale."""
 
 import math
 
+import bpy
 import numpy as np
 
-from . import mask_settings
-from .ownership import owned_result
-from .scatter_spec import split_by_share
+from . import footprint, mask_settings
+from .ownership import owned_result, settings_surfaces
+from .parameters import ScatterError
+from .properties import group_specs
+from .scatter_spec import group_capacities, resolve_counts, split_by_share
 
 RECORD_KEY = "capacity_scatter_inputs"
 
@@ -22,7 +25,7 @@ def inputs_signature(st):
     """The settings that decide where the samples go, as one string (counts as resolved, so
     a total split by shares and the same counts per group are the same input)."""
     counts = group_counts(st)
-    groups = tuple((n, g.capacity) for n, g in zip(counts or (), st.groups))
+    groups = tuple(zip(counts or (), capacities(st) or ()))
     density = st.density_source
     if density == "VERTEX_GROUP":
         density = (density, st.density_vertex_group)
@@ -78,16 +81,47 @@ def is_out_of_date(source):
 
 
 def group_counts(st):
-    """Samples per group the settings ask for (shares split the total as a scatter would), or
-    None when they do not resolve (no groups, shares all 0)."""
+    """Samples per group the settings ask for (shares split the total, coverages give counts
+    on the surfaces' area, as a scatter would), or None when they do not resolve (no groups,
+    shares all 0, a coverage without a footprint...)."""
     if len(st.groups) == 0:
         return None
     if st.count_mode == "PER_GROUP":
         return [g.count for g in st.groups]
+    if st.count_mode == "COVERAGE":
+        specs = measured_specs(st)
+        try:
+            area = footprint.surfaces_area(settings_surfaces(st.id_data),
+                                           bpy.context.evaluated_depsgraph_get())
+            return resolve_counts(None, specs, area) if specs else None
+        except ScatterError:
+            return None
     shares = [g.share for g in st.groups]
     if not sum(shares) > 0.0:
         return None
     return split_by_share(st.count, shares)
+
+
+def measured_specs(st):
+    """The settings' GroupSpecs with their instances' footprints, or None."""
+    specs = group_specs(st)
+    try:
+        footprint.fill_footprints(specs, bpy.context.evaluated_depsgraph_get())
+    except footprint.FootprintError:
+        return None
+    return specs
+
+
+def capacities(st):
+    """Each group's relative capacity (its footprint when it takes it from there), or None
+    when a footprint is missing."""
+    if not any(g.capacity_from_footprint for g in st.groups):
+        return [g.capacity for g in st.groups]
+    specs = measured_specs(st)
+    try:
+        return group_capacities(specs) if specs else None
+    except ScatterError:
+        return None
 
 
 def total_mass(results):
@@ -110,11 +144,11 @@ def per_instance(st, mass, k):
     the distance between neighbours of a hexagonal packing of cells of that area,
     sqrt(2 area / sqrt 3). Where the density is below 1 cells grow by 1 / density. None when
     the counts do not resolve."""
-    counts = group_counts(st)
-    if counts is None or mass is None:
+    counts, caps = group_counts(st), capacities(st)
+    if counts is None or caps is None or mass is None:
         return None
-    weight = sum(n * g.capacity for n, g in zip(counts, st.groups))
+    weight = sum(n * c for n, c in zip(counts, caps))
     if not weight > 0.0:
         return None
-    area = mass * st.groups[k].capacity / weight
+    area = mass * caps[k] / weight
     return area, math.sqrt(2.0 * area / math.sqrt(3.0))

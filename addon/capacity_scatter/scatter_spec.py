@@ -7,29 +7,39 @@ callable it passes in; everything else here works on plain Python values and num
 is tested by plain pytest (tests/addon/).
 """
 
+import math
+
 import numpy as np
 
-from .parameters import (CAPACITY, COUNT, DENSITY_EXPONENT, DENSITY_FEATURE_SIZE, GROUP_COUNT, INT32_MAX, RANDOM_SPIN, SCALE, SHARE,
-                         ScatterError, _as_int)
+from .parameters import (CAPACITY, COUNT, COVERAGE, DENSITY_EXPONENT, DENSITY_FEATURE_SIZE,
+                         GROUP_COUNT, INT32_MAX, RANDOM_SPIN, SCALE, SHARE, ScatterError, _as_int)
 
 
 class GroupSpec:
-    """One capacity group: what to instance, how many samples (``count``, or None for a share of
-    the total), its relative capacity, and how its instances are placed. Values are taken as
-    given; ``check_groups`` checks them against their domains (parameters.py)."""
+    """One capacity group: what to instance, how many samples (``count``; or ``coverage``, the
+    fraction of the surface its footprints cover; or None for a share of the total), its
+    relative capacity (``capacity``, or its footprint when ``capacity_from_footprint``), and how
+    its instances are placed. ``footprint`` is the area of one instance (footprint_area), set
+    by the caller when the group has an instance. Values are taken as given; ``check_groups``
+    checks them against their domains (parameters.py)."""
 
-    __slots__ = ("name", "instance", "count", "share", "capacity", "align_to_normal",
-                 "random_spin", "scale_min", "scale_max", "scale_to_footprint")
+    __slots__ = ("name", "instance", "count", "coverage", "share", "capacity",
+                 "capacity_from_footprint", "footprint", "align_to_normal", "random_spin",
+                 "scale_min", "scale_max", "scale_to_footprint")
 
     def __init__(self, name="", instance=None, count=None, share=SHARE.default,
                  capacity=CAPACITY.default, align_to_normal=True,
                  random_spin=RANDOM_SPIN.default, scale_min=SCALE.default,
-                 scale_max=SCALE.default, scale_to_footprint=False):
+                 scale_max=SCALE.default, scale_to_footprint=False, coverage=None,
+                 capacity_from_footprint=False, footprint=None):
         self.name = name
         self.instance = instance
         self.count = count
+        self.coverage = coverage
         self.share = share
         self.capacity = capacity
+        self.capacity_from_footprint = capacity_from_footprint
+        self.footprint = footprint
         self.align_to_normal = align_to_normal
         self.random_spin = random_spin
         self.scale_min = scale_min
@@ -37,8 +47,10 @@ class GroupSpec:
         self.scale_to_footprint = scale_to_footprint
 
 
-GROUP_KEYS = frozenset({"name", "instance", "count", "share", "capacity", "align_to_normal",
-                        "random_spin", "scale_min", "scale_max", "scale_to_footprint", "scale"})
+GROUP_KEYS = frozenset({"name", "instance", "count", "coverage", "share", "capacity",
+                        "align_to_normal", "random_spin", "scale_min", "scale_max",
+                        "scale_to_footprint", "scale"})
+FOOTPRINT = "footprint"   # the API's capacity value meaning "the instance's footprint"
 
 
 def _no_instance(value, label):
@@ -65,10 +77,15 @@ def group_spec(d, k, resolve_instance=_no_instance):
         smin, smax = scale
     else:
         smin = smax = scale
+    # A group given by its coverage is sized by its footprint unless it says otherwise.
+    capacity = d.get("capacity", FOOTPRINT if d.get("coverage") is not None
+                     else CAPACITY.default)
+    from_footprint = isinstance(capacity, str) and capacity.lower() == FOOTPRINT
     return GroupSpec(
         name=name, instance=resolve_instance(d.get("instance"), "group %d ('%s')" % (k, name)),
-        count=d.get("count"), share=d.get("share", SHARE.default),
-        capacity=d.get("capacity", CAPACITY.default),
+        count=d.get("count"), coverage=d.get("coverage"), share=d.get("share", SHARE.default),
+        capacity=CAPACITY.default if from_footprint else capacity,
+        capacity_from_footprint=from_footprint,
         align_to_normal=d.get("align_to_normal", True),
         random_spin=d.get("random_spin", RANDOM_SPIN.default),
         scale_min=d.get("scale_min", smin), scale_max=d.get("scale_max", smax),
@@ -86,11 +103,17 @@ def check_groups(specs):
                 raise ScatterError("%s is empty: its count is %d, every group needs at least 1 "
                                    "sample" % (label, s.count))
             s.count = GROUP_COUNT.check(s.count, label + " count")
+        if s.coverage is not None:
+            if s.count is not None:
+                raise ScatterError("%s gives both a count and a coverage: give one" % label)
+            s.coverage = COVERAGE.check(s.coverage, label + " coverage")
         s.share = SHARE.check(s.share, label + " share")
         s.capacity = CAPACITY.check(s.capacity, label + " capacity")
         s.random_spin = RANDOM_SPIN.check(s.random_spin, label + " random_spin")
         s.scale_min = SCALE.check(s.scale_min, label + " scale_min")
         s.scale_max = SCALE.check(s.scale_max, label + " scale_max")
+        s.capacity_from_footprint = _as_bool(s.capacity_from_footprint,
+                                             label + " capacity_from_footprint")
         s.align_to_normal = _as_bool(s.align_to_normal, label + " align_to_normal")
         s.scale_to_footprint = _as_bool(s.scale_to_footprint, label + " scale_to_footprint")
 
@@ -114,25 +137,30 @@ def group_specs_from_dicts(groups, resolve_instance=_no_instance):
     return [group_spec(g, k, resolve_instance) for k, g in enumerate(groups)]
 
 
-def resolve_counts(total, specs):
-    """Per-group sample counts: the groups' own counts, the rest of ``total`` split by share.
+def resolve_counts(total, specs, area=None):
+    """Per-group sample counts: the groups' own counts, the counts their coverages give on a
+    surface of ``area`` (coverage_counts), the rest of ``total`` split by share.
 
-    Inputs: total (None when every group has a count), specs (GroupSpec list, checked here by
-    check_groups). Output: a list of ints >= 1 summing to total. Raises ScatterError."""
+    Inputs: total (None when every group has a count or a coverage), specs (GroupSpec list,
+    checked here by check_groups), area (the surfaces' world area; needed only for coverages).
+    Output: a list of ints >= 1 summing to total. Raises ScatterError."""
     check_groups(specs)
-    free = [k for k, s in enumerate(specs) if s.count is None]
-    fixed = sum(s.count for s in specs if s.count is not None)
+    given = [s.count for s in specs]
+    for k, c in coverage_counts(specs, area).items():
+        given[k] = c
+    free = [k for k, c in enumerate(given) if c is None]
+    fixed = sum(c for c in given if c is not None)
     if total is None:
         if free:
             raise ScatterError("no total count given and group(s) %s have no count"
                                % ", ".join("'%s'" % specs[k].name for k in free))
-        return _checked_total([s.count for s in specs])
+        return _checked_total(given)
     total = COUNT.check(total)
     if not free:
         if fixed != total:
             raise ScatterError("counts do not add up: the groups ask for %d samples in all but "
                                "count=%d" % (fixed, total))
-        return [s.count for s in specs]
+        return given
     rest = total - fixed
     if rest < len(free):
         raise ScatterError("counts do not add up: count=%d leaves %d sample(s) for %d group(s) "
@@ -145,9 +173,74 @@ def resolve_counts(total, specs):
         bad = free[int(np.argmin(counts))]
         raise ScatterError("group %d ('%s') is empty: its share of count=%d rounds to 0 samples"
                            % (bad, specs[bad].name, total))
-    out = [s.count for s in specs]
     for k, c in zip(free, counts):
-        out[k] = c
+        given[k] = c
+    return given
+
+
+def footprint_area(extents, scale_min, scale_max):
+    """The footprint of one instance of a group: the area of its bounding box projected on the
+    plane it stands on (its local XY plane, which Align to Normal turns to the surface's
+    tangent plane), dx * dy, averaged over the objects it may instance (a collection's are
+    picked at random), times the mean squared scale of its instances, uniform in [scale_min,
+    scale_max]: (a^2 + a b + b^2) / 3. Scale to Footprint is not counted (it averages to 1).
+
+    Inputs: extents, a list of (dx, dy) in the instance's own units. Output: the area (0 for an
+    instance flat in X or Y), in the same units squared."""
+    if len(extents) == 0:
+        return 0.0
+    a, b = float(scale_min), float(scale_max)
+    mean_box = float(np.mean([float(dx) * float(dy) for dx, dy in extents]))
+    return mean_box * (a * a + a * b + b * b) / 3.0
+
+
+def coverage_counts(specs, area):
+    """{group index: count} of the groups given by a coverage c: the nearest integer to
+    c * area / footprint, so their footprints cover the fraction c of the surface (the
+    coverages may add up to 1 at most). Raises ScatterError."""
+    covered = [k for k, s in enumerate(specs) if s.coverage is not None]
+    if not covered:
+        return {}
+    if sum(specs[k].coverage for k in covered) > 1.0 + 1e-12:
+        raise ScatterError("the coverages add up to %.4g: footprints cannot cover more than "
+                           "the whole surface (1)" % sum(specs[k].coverage for k in covered))
+    if area is None or not area > 0.0:
+        raise ScatterError("coverage needs the surface's area")
+    out = {}
+    for k in covered:
+        s = specs[k]
+        label = "group %d ('%s')" % (k, s.name)
+        _check_footprint(s, label, "a coverage")
+        n = math.floor(s.coverage * area / s.footprint + 0.5)
+        if n < 1:
+            raise ScatterError("%s: coverage %.4g of %.4g gives no instance of footprint %.4g"
+                               % (label, s.coverage, area, s.footprint))
+        if n > INT32_MAX:
+            raise ScatterError("%s: coverage %.4g asks for %d instances, more than %d"
+                               % (label, s.coverage, n, INT32_MAX))
+        out[k] = int(n)
+    return out
+
+
+def _check_footprint(s, label, what):
+    if s.footprint is None:
+        raise ScatterError("%s: %s needs an instance, whose footprint it is measured by"
+                           % (label, what))
+    if not (math.isfinite(s.footprint) and s.footprint > 0.0):
+        raise ScatterError("%s: its instance has no footprint (its bounding box is flat in X "
+                           "or Y)" % label)
+
+
+def group_capacities(specs):
+    """Each group's relative capacity: its footprint (in the surface's units squared) when it
+    takes the capacity from it, else its capacity value. Raises ScatterError."""
+    out = []
+    for k, s in enumerate(specs):
+        if s.capacity_from_footprint:
+            _check_footprint(s, "group %d ('%s')" % (k, s.name), "a capacity from the footprint")
+            out.append(float(s.footprint))
+        else:
+            out.append(float(s.capacity))
     return out
 
 

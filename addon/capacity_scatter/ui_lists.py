@@ -25,9 +25,11 @@ class CAPSCATTER_UL_groups(bpy.types.UIList):
         split = layout.split(factor=0.6)
         split.prop(item, "name", text="", emboss=False, icon=item_icon)
         counts = result_info.group_counts(data)
+        caps = result_info.capacities(data)
         row = split.row()
         row.alignment = "RIGHT"
-        row.label(text="%s \u00d7%.3g" % (counts[index] if counts else "?", item.capacity))
+        row.label(text="%s \u00d7%s" % (counts[index] if counts else "?",
+                                          "%.3g" % caps[index] if caps else "?"))
 
 
 class CAPSCATTER_UL_surfaces(bpy.types.UIList):
