@@ -74,8 +74,8 @@ class ScatterJob:
     group), settings (SamplerSettings), density (DensitySpec the surfaces were read with),
     display, collections (per surface, where its new result is linked), targets (per surface,
     the result object to replace, or None), stale (results of surfaces the scatter no longer
-    has: removed on apply), warm (dict(positions, weights, groups, ids) to start from, or
-    None).
+    has: removed on apply), warm (dict(positions, weights, groups, ids, and optionally faces
+    and barycentric: the samples' triangles and (u, v)) to start from, or None).
     State: phase/fraction (progress), cancel_requested (set by any thread), done, then result
     or error/cancelled; timings (seconds per phase, for the benchmark).
     A caller that runs the job holds the source with ``claim`` until ``release``, so a second
@@ -148,7 +148,8 @@ class ScatterJob:
                 self.result = native.sample(
                     mesh, self.counts, self.capacities,
                     init_positions=w.get("positions"), init_weights=w.get("weights"),
-                    init_groups=w.get("groups"), seed=o.seed, tolerance=o.tolerance,
+                    init_groups=w.get("groups"), init_faces=w.get("faces"),
+                    init_barycentric=w.get("barycentric"), seed=o.seed, tolerance=o.tolerance,
                     max_rounds=o.max_rounds, randomness=o.randomness, threads=o.threads,
                     progress=cb)
             finally:

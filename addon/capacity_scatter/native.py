@@ -136,6 +136,10 @@ def _declare(lib):
     lib.capscatter_sample.restype = ctypes.c_int
     lib.capscatter_sample.argtypes = [_vp, ctypes.c_int32, _ip, _dp, _dp, _dp, _ip,
                                       ctypes.POINTER(SamplerOptions), ctypes.POINTER(_vp)]
+    lib.capscatter_sample_located.restype = ctypes.c_int
+    lib.capscatter_sample_located.argtypes = [_vp, ctypes.c_int32, _ip, _dp, _dp, _dp, _ip, _ip,
+                                              _dp, ctypes.POINTER(SamplerOptions),
+                                              ctypes.POINTER(_vp)]
     lib.capscatter_result_free.restype = None
     lib.capscatter_result_free.argtypes = [_vp]
     lib.capscatter_result_count.restype = ctypes.c_int32
@@ -362,8 +366,10 @@ class Result:
 
 def sample(mesh, group_counts, group_capacity=None, init_positions=None, init_weights=None,
            init_groups=None, seed=0, tolerance=None, max_rounds=None, randomness=None,
-           threads=0, progress=None):
-    """Run capscatter_sample. ``progress(phase, fraction) -> bool`` returns True to cancel.
+           threads=0, progress=None, init_faces=None, init_barycentric=None):
+    """Run capscatter_sample, or capscatter_sample_located when the initial samples come with
+    their triangles ``init_faces`` and (u, v) ``init_barycentric`` (a warm start placed without
+    a search). ``progress(phase, fraction) -> bool`` returns True to cancel.
 
     Raises NativeError (status 4 on cancel). Exceptions raised by ``progress`` cancel the run
     and are re-raised here."""
@@ -395,10 +401,16 @@ def sample(mesh, group_counts, group_capacity=None, init_positions=None, init_we
         c_cb = PROGRESS_FN(_cb)
         opts.progress = c_cb
     handle = _vp()
-    status = lib.capscatter_sample(
-        mesh._handle, len(counts), _ptr(counts, ctypes.c_int32), _ptr(caps, ctypes.c_double),
-        _ptr(ipos, ctypes.c_double), _ptr(iw, ctypes.c_double), _ptr(ig, ctypes.c_int32),
-        ctypes.byref(opts), ctypes.byref(handle))
+    args = (mesh._handle, len(counts), _ptr(counts, ctypes.c_int32), _ptr(caps, ctypes.c_double),
+            _ptr(ipos, ctypes.c_double), _ptr(iw, ctypes.c_double), _ptr(ig, ctypes.c_int32))
+    if init_faces is not None:
+        ifaces = np.ascontiguousarray(init_faces, np.int32)
+        ibary = np.ascontiguousarray(init_barycentric, np.float64)
+        status = lib.capscatter_sample_located(
+            *args, _ptr(ifaces, ctypes.c_int32), _ptr(ibary, ctypes.c_double),
+            ctypes.byref(opts), ctypes.byref(handle))
+    else:
+        status = lib.capscatter_sample(*args, ctypes.byref(opts), ctypes.byref(handle))
     if raised:
         if handle:
             lib.capscatter_result_free(handle)

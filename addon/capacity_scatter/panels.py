@@ -5,7 +5,7 @@ nothing is cut at the default sidebar width."""
 
 import bpy
 
-from . import native, result_info
+from . import live, native, result_info
 from .ownership import owned_result, owned_results, surface_object
 
 
@@ -227,6 +227,13 @@ class CAPSCATTER_PT_run(_ScatterPanel, bpy.types.Panel):
         row.operator("capacity_scatter.make_real", icon="OUTLINER_OB_GROUP_INSTANCE")
         if result is None:
             return
+        layout.prop(st, "live", icon="BRUSH_DATA")
+        problem = live.problem(obj) if st.live else None
+        if problem:
+            box = layout.box()
+            box.alert = True
+            for line in _wrap(problem, 30):
+                box.label(text=line)
         if result_info.is_out_of_date(obj):
             layout.box().label(text="Out of date", icon="ERROR")
         layout = self.split_layout()

@@ -142,6 +142,13 @@ class CAPSCATTER_PG_part(PropertyGroup):
     result: PointerProperty(name="Result", type=bpy.types.Object)
 
 
+def _live_changed(self, context):
+    obj = _settings_owner(self)
+    if obj is not None:
+        from . import live
+        live.set_live(obj, self.live)
+
+
 class CAPSCATTER_PG_settings(PropertyGroup):
     count_mode: EnumProperty(
         name="Counts", items=[("TOTAL", "Total", "A total count split by the groups' shares"),
@@ -205,6 +212,11 @@ class CAPSCATTER_PG_settings(PropertyGroup):
                ("BOUNDS", "Bounds", "Show bounding boxes in the viewport (render is full)"),
                ("POINTS", "Points", "Show only the points in the viewport (render is full)")],
         default="FULL", update=_refresh_instancing)
+    live: BoolProperty(
+        name="Live", description="Re-scatter in the background after each change of the "
+        "density (a paint stroke, a density setting), starting from the current result so the "
+        "samples away from the change stay where they are", default=False,
+        update=_live_changed)
     result: PointerProperty(name="Result", type=bpy.types.Object,
                             description="The point object of the last scatter")
     source: PointerProperty(name="Source", type=bpy.types.Object,
