@@ -1,6 +1,7 @@
 """Run in a *windowed* Blender (under Xvfb) by test_modal.py: opens the 3D view's sidebar and
 draws the add-on's panels through several states (uniform, vertex group, color attribute,
-with a result, with the result object active, with the library missing). Prints the panels
+coverage counts, with a result, Live on, with the result object active, with the library
+missing). Prints the panels
 drawn; Python errors in draw() go to stderr as tracebacks."""
 
 import json
@@ -62,9 +63,15 @@ def tick():
         st.density_source = "COLOR"
         st.density_color = "paint"
         st.count_mode = "PER_GROUP"
+    elif t == 10:
+        st.count_mode = "COVERAGE"     # counts from the footprint and the area, at each draw
+        g.coverage = 0.3
+        g.capacity_from_footprint = True
     elif t == 12:
         cs.scatter(plane, count=50, groups=[dict(instance=rock)])
         bpy.context.view_layer.objects.active = plane
+    elif t == 14:
+        st.live = True
     elif t == 16:
         bpy.context.view_layer.objects.active = st.result
     elif t == 20:
