@@ -389,16 +389,18 @@ TEST(Rpd, TriangulationCacheGivesTheSameBits) {
   EXPECT_EQ(cache.repairs, 2);
 }
 
-// Large inputs use CGAL's parallel insertion on several threads (its order depends on thread
-// timing): the rows, and so every output, must be those of one thread; also with duplicates
-// (inserted sequentially) and on a lattice (degenerate power tests).
+// Large inputs use CGAL's parallel insertion on many threads (its order depends on thread
+// timing; 8 threads here, oversubscribed on a smaller machine): the rows, and so every output,
+// must be those of one thread; also with duplicates (inserted sequentially) and on a lattice
+// (degenerate power tests).
 TEST(Rpd, ParallelInsertionGivesTheSameBits) {
+  constexpr int kMany = 8;  // power_triangulation.cpp inserts in parallel from 8 threads on
   const SurfaceMesh m = build(icosphere(4));
   auto x = random_surface_points(m, 40000, 5);
   const std::vector<double> w = random_weights(x.size(), 2e-5, 3);
   for (int variant = 0; variant < 2; ++variant) {
     if (variant == 1) x[7] = x[11];  // an exact duplicate
-    const RpdResult one = rpd(m, x, w, false, 1), two = rpd(m, x, w, false, 2);
+    const RpdResult one = rpd(m, x, w, false, 1), two = rpd(m, x, w, false, kMany);
     ASSERT_EQ(one.adj_index, two.adj_index);
     EXPECT_EQ(one.hidden, two.hidden);
     EXPECT_EQ(0, std::memcmp(one.mass.data(), two.mass.data(), one.mass.size() * sizeof(double)));
@@ -408,7 +410,7 @@ TEST(Rpd, ParallelInsertionGivesTheSameBits) {
   // structure) gives the rows of a rebuild on one thread.
   PowerTriangulationCache cache;
   RpdOptions o;
-  o.threads = 2;
+  o.threads = kMany;
   o.triangulation_cache = &cache;
   RpdResult cached;
   // On an ellipsoid every site is extreme, so none is hidden (a hidden site always rebuilds);
@@ -420,6 +422,7 @@ TEST(Rpd, ParallelInsertionGivesTheSameBits) {
     p.z *= 1.3;
   }
   evaluate_rpd(m, y, w, o, cached);
+  EXPECT_EQ(cache.parallel_builds, 1) << "40K sites on 8 threads: CGAL's parallel insertion";
   std::vector<double> stepped = w;
   for (size_t i = 0; i < y.size(); ++i) stepped[i] += 2e-7 * double((i * 7919) % 13) / 13.0;
   evaluate_rpd(m, y, stepped, o, cached);
@@ -431,9 +434,27 @@ TEST(Rpd, ParallelInsertionGivesTheSameBits) {
   std::vector<Vec3> lattice;
   for (int j = 0; j < 200; ++j)
     for (int i = 0; i < 200; ++i) lattice.emplace_back((i + 0.5) / 200, (j + 0.5) / 200, 0.0);
-  const RpdResult a = rpd(plane, lattice, {}, false, 1), b = rpd(plane, lattice, {}, false, 2);
+  const RpdResult a = rpd(plane, lattice, {}, false, 1), b = rpd(plane, lattice, {}, false, kMany);
   EXPECT_EQ(a.adj_index, b.adj_index);
   EXPECT_EQ(0, std::memcmp(a.mass.data(), b.mass.data(), a.mass.size() * sizeof(double)));
+}
+
+// On fewer than 8 threads the regular triangulation is always inserted sequentially: CGAL's
+// parallel insertion loses on 2 cores, most of all while another process holds a core.
+TEST(Rpd, TwoThreadsInsertSequentially) {
+  const SurfaceMesh m = build(icosphere(4));
+  const auto x = random_surface_points(m, 40000, 5);
+  for (int threads : {2, 0}) {
+    PowerTriangulationCache cache;
+    RpdOptions o;
+    o.threads = threads;
+    o.want_hessian = false;
+    o.triangulation_cache = &cache;
+    RpdResult r;
+    evaluate_rpd(m, x, {}, o, r);
+    EXPECT_EQ(cache.builds, 1);
+    EXPECT_EQ(cache.parallel_builds, resolved_threads(threads) >= 8 ? 1 : 0) << "threads " << threads;
+  }
 }
 
 TEST(Rpd, RejectsNonFiniteSites) {

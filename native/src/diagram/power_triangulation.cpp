@@ -84,8 +84,12 @@ using ParallelRt = RtOf<CGAL::Parallel_tag>;
 using WPoint = K::Weighted_point_3;
 
 constexpr int64_t kVerticesPerChunk = 1024;
-// Below this CGAL's parallel insertion is no faster on 2 cores (bench/README.md).
+// CGAL's parallel insertion only for this many sites on at least this many threads. On 2 cores
+// it is slower than the sequential insertion at every size, and several times slower while
+// another process holds one of the cores (its lock grid waits for a descheduled thread); both
+// in bench/README.md. The sequential insertion gives the same rows (see the notes).
 constexpr int32_t kParallelInsertionMinSites = 30000;
+constexpr int kParallelInsertionMinThreads = 8;
 constexpr int64_t kCellsPerChunk = 8192;
 // Repair by flips only for this few non-regular facets (per cell of the triangulation), with
 // this many flips per such facet at most; beyond, CGAL's insertion is the faster way.
@@ -289,7 +293,8 @@ void triangulate(const Buffer<std::pair<WPoint, SiteId>>& input, const CGAL::Bbo
   for (size_t k = 0; k < edges.size(); ++k) pt.adj_index[k] = edges[k].second;  // already sorted
 }
 
-void build(const std::vector<Vec3>& sites, const std::vector<double>& weights, int threads, State& st) {
+// Returns whether CGAL's parallel insertion built it.
+bool build(const std::vector<Vec3>& sites, const std::vector<double>& weights, int threads, State& st) {
   const int32_t n = static_cast<int32_t>(sites.size());
   st.reusable = false;
   st.sites = sites;
@@ -303,7 +308,7 @@ void build(const std::vector<Vec3>& sites, const std::vector<double>& weights, i
   if (n == 0) {
     st.sequential.reset();
     st.parallel.reset();
-    return;
+    return false;
   }
 
   // Morton order of the sites in their own bounding cube.
@@ -333,8 +338,8 @@ void build(const std::vector<Vec3>& sites, const std::vector<double>& weights, i
   }
   // CGAL's parallel insertion (see the notes) for large inputs on several threads, when no two
   // sites coincide (which copy of a duplicate survives depends on the insertion order).
-  const bool parallel =
-      n >= kParallelInsertionMinSites && threads != 1 && !has_coincident_sites(keyed, sites);
+  const bool parallel = n >= kParallelInsertionMinSites && resolved_threads(threads) >= kParallelInsertionMinThreads &&
+                        !has_coincident_sites(keyed, sites);
   const CGAL::Bbox_3 box(lo.x, lo.y, lo.z, hi.x, hi.y, hi.z);
   if (parallel) {
     st.sequential.reset();
@@ -345,6 +350,7 @@ void build(const std::vector<Vec3>& sites, const std::vector<double>& weights, i
     if (!st.sequential) st.sequential = std::make_unique<Triangulation<SequentialRt>>();
     triangulate(input, box, threads, *st.sequential, pt, st.reusable);
   }
+  return parallel;
 }
 
 // The power test of facet (c, i): is the vertex across it outside the power sphere of c?
@@ -547,7 +553,7 @@ const PowerTriangulation& build_power_triangulation(const std::vector<Vec3>& sit
                        : "rpd: triangulation reused (certified regular)");
   } else {
     ++cache.builds;
-    build(sites, weights, threads, st);
+    if (build(sites, weights, threads, st)) ++cache.parallel_builds;
   }
   return st.pt;
 }

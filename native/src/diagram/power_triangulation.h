@@ -37,7 +37,8 @@ class PowerTriangulationCache {
   PowerTriangulationCache(const PowerTriangulationCache&) = delete;
   PowerTriangulationCache& operator=(const PowerTriangulationCache&) = delete;
 
-  int64_t builds = 0;  // triangulations built by CGAL
+  int64_t builds = 0;  // triangulations built by CGAL...
+  int64_t parallel_builds = 0;  // ...of which by its parallel insertion
   int64_t reuses = 0;  // calls answered by a certified old triangulation...
   int64_t repairs = 0; // ...of which repaired by flips first
 
