@@ -230,6 +230,52 @@ def phases_table(ph, ins):
     return out
 
 
+def terrain_tables(tr):
+    """Terrains, 1 vs 2 threads and a competing process (bench/terrain_bench.py)."""
+    lines = [f"Terrains (`bench/terrain_bench.py`: height fields {tr['width_m']:g} m wide on a {tr['grid']} x "
+             f"{tr['grid']} grid, 131K triangles, `bumps_1m` on 1M; random sites, weights 0; one evaluation, "
+             f"median of {tr['repeats']}, 1 and 2 threads interleaved; 'competing process': a CPU-bound process pinned "
+             f"to one of the {tr['cpu_count']} cores). One RPD evaluation (`capscatter_rpd_evaluate`):", "",
+             "| terrain | sites | 1 thread | 2 threads | 2 threads / 1 | displaced / flat (1 thread) | load |",
+             "|---|---:|---:|---:|---:|---:|---:|"]
+    rpd = tr["rpd"]
+    for r1 in (r for r in rpd if r["threads"] == 1):
+        r2 = next(r for r in rpd if r["threads"] == 2 and r["terrain"] == r1["terrain"] and r["n"] == r1["n"]
+                  and r.get("contention") == r1.get("contention"))
+        name = r1["terrain"] + (" + competing process" if r1.get("contention") else "")
+        ratio = f"{r1['over_flat']:.2f}" if "over_flat" in r1 else ""
+        lines.append(f"| {name} | {r1['n']} | {fmt_time(r1['seconds'])} | {fmt_time(r2['seconds'])} | "
+                     f"{r2['seconds'] / r1['seconds']:.2f} | {ratio} | {r1['load_average']:.1f} |")
+    lines.append("")
+    sm = tr.get("sampler")
+    if sm:
+        lines += ["Whole sampler (`capscatter sample -n N --seed 1`, wall time of the process, 1 then 2 threads back "
+                  "to back; peak resident memory by GNU time):", "",
+                  "| surface | triangles | n | extra load | 1 thread | 2 threads | 2 / 1 | RPD evaluations | "
+                  "peak memory | worst cell | empty | load |",
+                  "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+        for r1 in (r for r in sm if r["threads"] == 1):
+            r2 = next((r for r in sm if r["threads"] == 2 and r["surface"] == r1["surface"] and r["n"] == r1["n"]
+                       and r["contention"] == r1["contention"]), None)
+            t2 = fmt_time(r2["wall_seconds"]) if r2 else ""
+            q = f"{r2['wall_seconds'] / r1['wall_seconds']:.2f}" if r2 else ""
+            mem = max(r["peak_rss_mb"] or 0 for r in (r1, r2) if r)
+            lines.append(f"| {r1['surface']} | {tr['triangles'][r1['surface']]} | {r1['n']} | "
+                         f"{'competing process' if r1['contention'] else '-'} | {fmt_time(r1['wall_seconds'])} | {t2} | {q} | "
+                         f"{r1['rpd_evaluations']} | {mem:.0f} MB | {r1['max_rel_capacity_error']:.1e} | "
+                         f"{r1['empty_cells']} | {r1['load_average']:.1f} |")
+        for r in (r for r in sm if r["threads"] == 2 and not any(
+                s["threads"] == 1 and s["surface"] == r["surface"] and s["n"] == r["n"] for s in sm)):
+            lines.append(f"| {r['surface']} | {tr['triangles'][r['surface']]} | {r['n']} | - |  | "
+                         f"{fmt_time(r['wall_seconds'])} |  | {r['rpd_evaluations']} | {r['peak_rss_mb']:.0f} MB | "
+                         f"{r['max_rel_capacity_error']:.1e} | {r['empty_cells']} | {r['load_average']:.1f} |")
+        lines.append("")
+    lines += [f"(Measured on a machine shared with other jobs: 1-minute load average {tr['load_average_at_start']:.1f} "
+              f"at the start, {tr['load_average_at_end']:.1f} at the end, and per row above; wall-clock figures "
+              "are noisy, the ratios within a row less so.)", ""]
+    return lines
+
+
 def block():
     lines = [BEGIN, ""]
     recs, runs = bc.quality_results()
@@ -258,6 +304,9 @@ def block():
     sm = load("sampler.json")
     if sm:
         lines += sampler_tables(sm)
+    terrain = load("terrain.json")
+    if terrain:
+        lines += terrain_tables(terrain)
     adaptive = load("adaptive.json")
     if adaptive:
         lines += adaptive_table(adaptive)

@@ -2,7 +2,8 @@
 # bench/run_all.sh — regenerate every benchmark number and plot of the README.
 #
 #   bench/run_all.sh            quick set (a few minutes): elk + bunny00, n = 1K and 10K
-#   bench/run_all.sh --full     elk, bunny00, armadillo, fandisk; n = 1K .. 100K (long)
+#   bench/run_all.sh --full     elk, bunny00, armadillo, fandisk; n = 1K .. 100K; 1M samples on
+#                               the 1M-triangle terrain (long)
 #   bench/run_all.sh --methods ours,random     only these methods (others' results are kept)
 #   bench/run_all.sh --full --meshes bunny00 --counts 1000,100000   a subset of the full set
 #   bench/run_all.sh --readme   also rewrite the README block between the BENCH markers
@@ -56,6 +57,7 @@ step $py plot_quality.py
 step $py pcf.py
 step $py sampler_bench.py  # always whole: the README shows its 100K row
 step $py adaptive_bench.py
+step $py terrain_bench.py $([ ${#full[@]} -gt 0 ] && echo --million)
 if command -v blender >/dev/null; then
   step blender -b --factory-startup --python-exit-code 1 -P "$here/addon_overhead.py"
 fi
