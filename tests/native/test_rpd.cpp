@@ -1,5 +1,6 @@
 // test_rpd.cpp — the mathematics of the restricted power diagram.
 #include <gtest/gtest.h>
+#include <tbb/task_arena.h>
 
 #include <cmath>
 #include <cstring>
@@ -453,7 +454,8 @@ TEST(Rpd, TwoThreadsInsertSequentially) {
     RpdResult r;
     evaluate_rpd(m, x, {}, o, r);
     EXPECT_EQ(cache.builds, 1);
-    EXPECT_EQ(cache.parallel_builds, resolved_threads(threads) >= 8 ? 1 : 0) << "threads " << threads;
+    const int resolved = threads > 0 ? threads : tbb::this_task_arena::max_concurrency();
+    EXPECT_EQ(cache.parallel_builds, resolved >= 8 ? 1 : 0) << "threads " << threads;
   }
 }
 

@@ -38,12 +38,10 @@ void parallel_chunks(int64_t count, int64_t chunk_size, int threads,
   });
 }
 
-int resolved_threads(int threads) {
+int ordered_slots(int threads) {
   const int t = threads > 0 ? threads : tbb::this_task_arena::max_concurrency();
-  return t > 0 ? t : 1;
+  return 4 * (t > 0 ? t : 1);
 }
-
-int ordered_slots(int threads) { return 4 * resolved_threads(threads); }
 
 void parallel_chunks_ordered(int64_t count, int64_t chunk_size, int threads, int slots,
                              const std::function<void(int64_t, int64_t, int64_t, int)>& produce,

@@ -27,9 +27,6 @@ void parallel_chunks_ordered(int64_t count, int64_t chunk_size, int threads, int
                              const std::function<void(int64_t chunk, int64_t begin, int64_t end, int slot)>& produce,
                              const std::function<void(int64_t chunk, int slot)>& consume);
 
-// The number of threads `threads` stands for (0 = all cores of the caller's arena), >= 1.
-int resolved_threads(int threads);
-
 // Slots worth giving parallel_chunks_ordered for `threads` (0 = all cores).
 int ordered_slots(int threads);
 

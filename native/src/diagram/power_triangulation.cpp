@@ -50,6 +50,7 @@
 #include <CGAL/Triangulation_cell_base_with_info_3.h>
 #include <CGAL/Triangulation_vertex_base_with_info_3.h>
 #include <tbb/enumerable_thread_specific.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <atomic>
@@ -96,6 +97,12 @@ constexpr int64_t kCellsPerChunk = 8192;
 constexpr double kMaxRepairFacetsPerCell = 0.1;
 constexpr int64_t kMaxFlipsPerRepairFacet = 16;
 constexpr int32_t kDeadCell = -2;  // cell info of a cell a 3-2 flip deletes (repair queue)
+
+// The number of threads `threads` stands for (0 = all cores of the caller's arena), >= 1.
+int thread_count(int threads) {
+  const int t = threads > 0 ? threads : tbb::this_task_arena::max_concurrency();
+  return t > 0 ? t : 1;
+}
 
 }  // namespace
 
@@ -338,7 +345,7 @@ bool build(const std::vector<Vec3>& sites, const std::vector<double>& weights, i
   }
   // CGAL's parallel insertion (see the notes) for large inputs on several threads, when no two
   // sites coincide (which copy of a duplicate survives depends on the insertion order).
-  const bool parallel = n >= kParallelInsertionMinSites && resolved_threads(threads) >= kParallelInsertionMinThreads &&
+  const bool parallel = n >= kParallelInsertionMinSites && thread_count(threads) >= kParallelInsertionMinThreads &&
                         !has_coincident_sites(keyed, sites);
   const CGAL::Bbox_3 box(lo.x, lo.y, lo.z, hi.x, hi.y, hi.z);
   if (parallel) {
