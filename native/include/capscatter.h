@@ -251,6 +251,64 @@ CAPSCATTER_API int capscatter_refined_arrays(const capscatter_refined* refined, 
 CAPSCATTER_API void capscatter_refined_free(capscatter_refined* refined);
 
 /* ---------------------------------------------------------------------------------------------
+ * Tiled scatters: the pieces a runner needs to split one scatter into tiles and windows that
+ * separate processes or machines solve (the bpy-free runner addon/capscatter_tiles/).
+ * ------------------------------------------------------------------------------------------- */
+/* The part of the surface over an axis-aligned box of the xy plane, box [4] = x0, x1, y0, y1
+ * (x0 <= x1, y0 <= y1; infinite bounds allowed; z is not bounded): every triangle clipped
+ * exactly by the four half-spaces, the density interpolated linearly at the new vertices, pieces
+ * of neighbouring triangles sharing their vertices. *out_mesh is a new mesh (capscatter_mesh_free)
+ * with uniform density when `mesh` has it. Errors: a NaN bound or an empty interval
+ * (INVALID_ARGUMENT), no surface or no mass in the box (INVALID_MESH, ZERO_MASS). */
+CAPSCATTER_API int capscatter_mesh_clip_box(const capscatter_mesh* mesh, const double* box,
+                                            capscatter_mesh** out_mesh);
+/* The mass of the surface over the box (0 when there is none): the total mass of the mesh
+ * capscatter_mesh_clip_box would make, bit for bit, without making it. */
+CAPSCATTER_API int capscatter_mesh_box_mass(const capscatter_mesh* mesh, const double* box,
+                                            double* out_mass);
+/* Closest points of the surface (its part carrying mass) to points [3n], as the sampler places
+ * samples: out_positions [3n], out_normals [3n] (interpolated vertex normals, unit), out_faces
+ * [n], out_barycentric [2n] (u, v as in capscatter_result_samples); any output may be NULL.
+ * threads in [0, 1024] (0 = all cores; results do not depend on it). */
+CAPSCATTER_API int capscatter_mesh_locate(const capscatter_mesh* mesh, const double* points,
+                                          int32_t n_points, int32_t threads, double* out_positions,
+                                          double* out_normals, int32_t* out_faces,
+                                          double* out_barycentric);
+
+typedef struct capscatter_window_options {
+  uint32_t struct_size;          /* sizeof(capscatter_window_options) */
+  int32_t threads;               /* [0, 1024], 0 = all cores */
+  double tolerance;              /* (0, 1): max relative capacity error of the free samples at
+                                    return; default 1e-4 */
+  int32_t lloyd_rounds;          /* [0, 10000]: Lloyd moves of the free samples, each after a
+                                    loose solve of their weights; default 0 (weights only) */
+  int32_t max_newton_iterations; /* per weight solve, >= 1; default 100 */
+  capscatter_progress_fn progress; /* may be NULL; phase "window" */
+  void* progress_user_data;
+} capscatter_window_options;
+
+CAPSCATTER_API void capscatter_window_options_defaults(capscatter_window_options* options);
+
+/* One window of a tiled scatter: the free samples (held[i] == 0) of n_sites weighted sites on the
+ * window's surface `window` (usually a capscatter_mesh_clip_box), the held ones (held[i] == 1:
+ * neighbours from other tiles, the halo) keeping their positions and weights. Solves the free
+ * weights (and moves the free samples, lloyd_rounds) so that every free cell's mass on `window`
+ * is its target: targets [n] (read for free samples only; absolute masses, not ratios). The
+ * free sites are first put on the surface (closest point). When every free cell lies inside the
+ * window with all its neighbours among the sites, these are its masses in the diagram of all
+ * samples on the whole surface: a runner makes halos wide enough and checks the merged result.
+ * Outputs (each [n] or [3n], any may be NULL; held entries are copies of the inputs):
+ * out_positions, out_weights, out_masses (on `window`), out_max_rel_error [1] (free samples).
+ * Errors: sizes, ranges, no free sample (INVALID_ARGUMENT), tolerance not reached
+ * (NOT_CONVERGED), CANCELLED. */
+CAPSCATTER_API int capscatter_window_solve(const capscatter_mesh* window, const double* sites,
+                                           const double* weights, const double* targets,
+                                           const uint8_t* held, int32_t n_sites,
+                                           const capscatter_window_options* options,
+                                           double* out_positions, double* out_weights,
+                                           double* out_masses, double* out_max_rel_error);
+
+/* ---------------------------------------------------------------------------------------------
  * Quality metrics of any point set on a mesh.
  * ------------------------------------------------------------------------------------------- */
 typedef struct capscatter_metrics {

@@ -29,6 +29,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <numeric>
 
@@ -39,26 +40,34 @@
 namespace capscatter {
 
 void capacity_errors(const RpdResult& rpd, const std::vector<double>& targets, double* max_rel,
-                     double* rms_rel) {
+                     double* rms_rel, const std::vector<uint8_t>* held) {
   double mx = 0, sum2 = 0;
+  int32_t free_count = rpd.n;
   for (int32_t i = 0; i < rpd.n; ++i) {
+    if (held && (*held)[i]) {
+      --free_count;
+      continue;
+    }
     const double e = std::abs(rpd.mass[i] - targets[i]) / targets[i];
     mx = std::max(mx, e);
     sum2 += e * e;
   }
   if (max_rel) *max_rel = mx;
-  if (rms_rel) *rms_rel = rpd.n ? std::sqrt(sum2 / rpd.n) : 0;
+  if (rms_rel) *rms_rel = free_count ? std::sqrt(sum2 / free_count) : 0;
 }
 
 namespace {
 
 // Connected components of the coupling graph (edges with c_ij > 0); returns the count.
-int32_t coupling_components(const RpdResult& rpd, std::vector<int32_t>& comp) {
+// Held sites (optional) join nothing.
+int32_t coupling_components(const RpdResult& rpd, const std::vector<uint8_t>* held, std::vector<int32_t>& comp) {
   const int32_t n = rpd.n;
   UnionFind sets(n);
-  for (int32_t i = 0; i < n; ++i)
+  for (int32_t i = 0; i < n; ++i) {
+    if (held && (*held)[i]) continue;
     for (int32_t s = rpd.adj_offset[i]; s < rpd.adj_offset[i + 1]; ++s)
-      if (rpd.coupling[s] > 0) sets.unite(i, rpd.adj_index[s]);
+      if (rpd.coupling[s] > 0 && !(held && (*held)[rpd.adj_index[s]])) sets.unite(i, rpd.adj_index[s]);
+  }
   comp.assign(n, -1);
   int32_t count = 0;
   std::vector<int32_t> label(n, -1);
@@ -70,22 +79,42 @@ int32_t coupling_components(const RpdResult& rpd, std::vector<int32_t>& comp) {
   return count;
 }
 
-double gradient_norm(const RpdResult& rpd, const std::vector<double>& targets) {
+bool is_held(const std::vector<uint8_t>* held, int32_t i) { return held && (*held)[i]; }
+
+// t_i - m_i, 0 for held sites.
+double gradient_at(const RpdResult& rpd, const std::vector<double>& targets, const std::vector<uint8_t>* held,
+                   int32_t i) {
+  return is_held(held, i) ? 0.0 : targets[i] - rpd.mass[i];
+}
+
+double gradient_norm(const RpdResult& rpd, const std::vector<double>& targets, const std::vector<uint8_t>* held) {
   double s = 0;
-  for (int32_t i = 0; i < rpd.n; ++i) s += (targets[i] - rpd.mass[i]) * (targets[i] - rpd.mass[i]);
+  for (int32_t i = 0; i < rpd.n; ++i) s += gradient_at(rpd, targets, held, i) * gradient_at(rpd, targets, held, i);
   return std::sqrt(s);
 }
 
-// Norm of the gradient with its per-component mean removed (the part Newton can reduce).
-double projected_norm(const RpdResult& rpd, const std::vector<double>& targets,
-                      const std::vector<int32_t>& comp, int32_t ncomp) {
+// The smallest mass of a free cell.
+double smallest_free_mass(const RpdResult& rpd, const std::vector<uint8_t>* held) {
+  if (!held) return rpd.smallest_mass();
+  double m = std::numeric_limits<double>::infinity();
+  for (int32_t i = 0; i < rpd.n; ++i)
+    if (!(*held)[i]) m = std::min(m, rpd.mass[i]);
+  return m;
+}
+
+// Norm of the gradient with its mean removed on every component that is not grounded (the part
+// Newton can reduce).
+double projected_norm(const RpdResult& rpd, const std::vector<double>& targets, const std::vector<uint8_t>* held,
+                      const CouplingLaplacian& laplacian) {
+  const std::vector<int32_t>& comp = laplacian.components();
+  const int32_t ncomp = laplacian.component_count();
   std::vector<double> mean(ncomp, 0.0);
   std::vector<int32_t> cnt(ncomp, 0);
-  for (int32_t i = 0; i < rpd.n; ++i) { mean[comp[i]] += targets[i] - rpd.mass[i]; ++cnt[comp[i]]; }
-  for (int32_t c = 0; c < ncomp; ++c) mean[c] /= cnt[c];
+  for (int32_t i = 0; i < rpd.n; ++i) { mean[comp[i]] += gradient_at(rpd, targets, held, i); ++cnt[comp[i]]; }
+  for (int32_t c = 0; c < ncomp; ++c) mean[c] = laplacian.grounded(c) ? 0.0 : mean[c] / cnt[c];
   double s = 0;
   for (int32_t i = 0; i < rpd.n; ++i) {
-    const double g = targets[i] - rpd.mass[i] - mean[comp[i]];
+    const double g = gradient_at(rpd, targets, held, i) - mean[comp[i]];
     s += g * g;
   }
   return std::sqrt(s);
@@ -93,21 +122,27 @@ double projected_norm(const RpdResult& rpd, const std::vector<double>& targets,
 
 // L: -c_ij off the diagonal, sum_j c_ij on it, plus a shift of 1e-12 of the largest diagonal
 // that keeps the Jacobi preconditioner finite for isolated sites (see the notes on the gauge).
-Eigen::SparseMatrix<double> assemble_laplacian(const RpdResult& rpd) {
+// Held sites (optional): their rows and columns are dmax times the identity (the scale of the
+// other rows, for the preconditioned CG), a free site's couplings to them only on its diagonal.
+Eigen::SparseMatrix<double> assemble_laplacian(const RpdResult& rpd, const std::vector<uint8_t>* held) {
   const int32_t n = rpd.n;
   std::vector<Eigen::Triplet<double>> trip;
   trip.reserve(rpd.adj_index.size() + n);
   std::vector<double> diag(n, 0.0);
-  for (int32_t i = 0; i < n; ++i)
+  for (int32_t i = 0; i < n; ++i) {
+    if (is_held(held, i)) continue;
     for (int32_t s = rpd.adj_offset[i]; s < rpd.adj_offset[i + 1]; ++s) {
       const double c = rpd.coupling[s];
       if (c > 0) {
-        trip.emplace_back(i, rpd.adj_index[s], -c);
+        if (!is_held(held, rpd.adj_index[s])) trip.emplace_back(i, rpd.adj_index[s], -c);
         diag[i] += c;
       }
     }
+  }
   const double dmax = *std::max_element(diag.begin(), diag.end());
   const double shift = 1e-12 * (dmax > 0 ? dmax : 1.0);
+  for (int32_t i = 0; i < n; ++i)
+    if (is_held(held, i)) diag[i] = dmax > 0 ? dmax : 1.0;
   for (int32_t i = 0; i < n; ++i) trip.emplace_back(i, i, diag[i] + shift);
   Eigen::SparseMatrix<double> L(n, n);
   L.setFromTriplets(trip.begin(), trip.end());
@@ -139,15 +174,26 @@ void cg_solve(const Eigen::SparseMatrix<double>& L, const Eigen::VectorXd& rhs, 
 
 struct CouplingLaplacian::Impl {
   std::vector<int32_t> comp, count;
+  std::vector<uint8_t> grounded;  // [components]
   Eigen::SparseMatrix<double> L;
 };
 
-CouplingLaplacian::CouplingLaplacian(const RpdResult& rpd) : impl_(new Impl) {
-  const int32_t ncomp = coupling_components(rpd, impl_->comp);
+CouplingLaplacian::CouplingLaplacian(const RpdResult& rpd, const std::vector<uint8_t>* held) : impl_(new Impl) {
+  const int32_t ncomp = coupling_components(rpd, held, impl_->comp);
   impl_->count.assign(ncomp, 0);
   for (int32_t c : impl_->comp) ++impl_->count[c];
-  impl_->L = assemble_laplacian(rpd);
+  impl_->grounded.assign(ncomp, 0);
+  if (held)
+    for (int32_t i = 0; i < rpd.n; ++i) {
+      if ((*held)[i]) impl_->grounded[impl_->comp[i]] = 1;
+      else
+        for (int32_t s = rpd.adj_offset[i]; s < rpd.adj_offset[i + 1]; ++s)
+          if (rpd.coupling[s] > 0 && (*held)[rpd.adj_index[s]]) impl_->grounded[impl_->comp[i]] = 1;
+    }
+  impl_->L = assemble_laplacian(rpd, held);
 }
+
+bool CouplingLaplacian::grounded(int32_t component) const { return impl_->grounded[component] != 0; }
 
 CouplingLaplacian::~CouplingLaplacian() = default;
 
@@ -159,7 +205,8 @@ std::vector<double> CouplingLaplacian::project(const std::vector<double>& rhs) c
   const int32_t n = static_cast<int32_t>(impl_->comp.size());
   std::vector<double> mean(impl_->count.size(), 0.0), b(n);
   for (int32_t i = 0; i < n; ++i) mean[impl_->comp[i]] += rhs[i];
-  for (int32_t i = 0; i < n; ++i) b[i] = rhs[i] - mean[impl_->comp[i]] / impl_->count[impl_->comp[i]];
+  for (int32_t i = 0; i < n; ++i)
+    b[i] = impl_->grounded[impl_->comp[i]] ? rhs[i] : rhs[i] - mean[impl_->comp[i]] / impl_->count[impl_->comp[i]];
   return b;
 }
 
@@ -214,7 +261,7 @@ struct GradientSplit {
 };
 
 GradientSplit split_gradient(const RpdResult& rpd, const std::vector<double>& targets,
-                             const CouplingLaplacian& laplacian) {
+                             const CouplingLaplacian& laplacian, const std::vector<uint8_t>* held) {
   const int32_t n = rpd.n, ncomp = laplacian.component_count();
   const std::vector<int32_t>& comp = laplacian.components();
   GradientSplit g;
@@ -224,7 +271,8 @@ GradientSplit split_gradient(const RpdResult& rpd, const std::vector<double>& ta
   g.msum.assign(ncomp, 0.0);
   std::vector<int32_t> cnt(ncomp, 0);
   for (int32_t i = 0; i < n; ++i) {
-    g.gradient[i] = targets[i] - rpd.mass[i];
+    g.gradient[i] = gradient_at(rpd, targets, held, i);
+    if (is_held(held, i)) continue;
     g.gsum[comp[i]] += targets[i] - rpd.mass[i];
     g.tsum[comp[i]] += targets[i];
     g.msum[comp[i]] += rpd.mass[i];
@@ -232,6 +280,7 @@ GradientSplit split_gradient(const RpdResult& rpd, const std::vector<double>& ta
   }
   for (double r : laplacian.project(g.gradient)) g.within2 += r * r;
   for (int32_t c = 0; c < ncomp; ++c) {
+    if (laplacian.grounded(c)) continue;  // its imbalance is Newton's (and held sites have none)
     g.aggregate2 += g.gsum[c] * g.gsum[c] / cnt[c];
     const double rel = std::abs(g.gsum[c]) / g.tsum[c];
     if (rel > g.worst_aggregate) {
@@ -247,8 +296,8 @@ GradientSplit split_gradient(const RpdResult& rpd, const std::vector<double>& ta
 // is between 1/4 and 3/2 of its imbalance with no cell below `threshold`. On success
 // (wtrial, trial) is the new state.
 bool merge_step(const std::vector<double>& weights, const std::vector<int32_t>& comp, const GradientSplit& g,
-                double area_per_site, double min_target, double threshold, TrialEvaluator& evaluate,
-                std::vector<double>& wtrial, RpdResult& trial) {
+                double area_per_site, double min_target, double threshold, const std::vector<uint8_t>* held,
+                TrialEvaluator& evaluate, std::vector<double>& wtrial, RpdResult& trial) {
   const int32_t n = static_cast<int32_t>(weights.size()), worst = g.worst;
   const double sign = g.gsum[worst] > 0 ? 1.0 : -1.0;
   double s = area_per_site, lo = 0, hi = -1;
@@ -261,7 +310,7 @@ bool merge_step(const std::vector<double>& weights, const std::vector<int32_t>& 
     const bool crossed = std::abs(m - g.msum[worst]) > 1e-10 * std::max(g.msum[worst], min_target);
     // Mass moved into the component (positive in the wanted direction), against its need.
     const double moved = sign * (m - g.msum[worst]), need = std::abs(g.gsum[worst]);
-    const bool keeps_cells = trial.smallest_mass() >= threshold;
+    const bool keeps_cells = smallest_free_mass(trial, held) >= threshold;
     if (crossed && keeps_cells && moved >= 0.25 * need && moved <= 1.5 * need) return true;
     if (crossed && (!keeps_cells || moved > 1.5 * need)) hi = s; else lo = s;
     if (hi < 0) s *= 4;
@@ -275,7 +324,8 @@ bool merge_step(const std::vector<double>& weights, const std::vector<int32_t>& 
 // gradient enough. On success (wtrial, trial) is the new state and last_alpha its step.
 bool newton_step(const RpdResult& rpd, const std::vector<double>& targets, const std::vector<double>& weights,
                  const CouplingLaplacian& laplacian, const GradientSplit& g, double tolerance, double threshold,
-                 TrialEvaluator& evaluate, double& last_alpha, std::vector<double>& wtrial, RpdResult& trial) {
+                 const std::vector<uint8_t>* held, TrialEvaluator& evaluate, double& last_alpha,
+                 std::vector<double>& wtrial, RpdResult& trial) {
   const int32_t n = rpd.n, ncomp = laplacian.component_count();
   WeightSolverStats& stats = evaluate.stats;
   const auto t0 = std::chrono::steady_clock::now();
@@ -289,7 +339,7 @@ bool newton_step(const RpdResult& rpd, const std::vector<double>& targets, const
   laplacian.solve(g.gradient, dw, forcing, -1);
   stats.solve_seconds += seconds_since(t0);
   if (evaluate.options.step_done) evaluate.options.step_done();
-  const double pnorm = std::sqrt(g.within2), gnorm = gradient_norm(rpd, targets);
+  const double pnorm = std::sqrt(g.within2), gnorm = gradient_norm(rpd, targets, held);
   // Start from twice the last accepted step: on strongly nonlinear states (thin parts of a
   // mesh) the full step keeps failing, and each rejected trial costs one evaluation.
   double alpha = std::min(1.0, 2 * last_alpha);
@@ -298,12 +348,12 @@ bool newton_step(const RpdResult& rpd, const std::vector<double>& targets, const
     evaluate(wtrial, trial);
     if (trace_enabled())
       std::fprintf(stderr, "[capscatter] newton: error %.3g, step %.3g, smallest cell / threshold %.3g\n",
-                   stats.max_rel_error, alpha, trial.smallest_mass() / threshold);
-    if (trial.smallest_mass() < threshold) continue;
+                   stats.max_rel_error, alpha, smallest_free_mass(trial, held) / threshold);
+    if (smallest_free_mass(trial, held) < threshold) continue;
     // KMT decrease test, on the part of the gradient Newton acts on (equal to the full gradient
     // when the coupling graph is connected).
-    const double tnorm = ncomp > 1 ? projected_norm(trial, targets, laplacian.components(), ncomp)
-                                   : gradient_norm(trial, targets);
+    const double tnorm = ncomp > 1 ? projected_norm(trial, targets, held, laplacian)
+                                   : gradient_norm(trial, targets, held);
     if (trace_enabled())
       std::fprintf(stderr, "[capscatter] newton: gradient ratio %.3g (accepted if <= %.3g)\n",
                    tnorm / (ncomp > 1 ? pnorm : gnorm), 1 - 0.5 * alpha);
@@ -332,30 +382,33 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
   TrialEvaluator evaluate{mesh, sites, ropt, checkpoint, stats};
   if (weights.size() != (size_t)n) weights.assign(n, 0.0);
   if (rpd.n != n || rpd.mass.size() != (size_t)n) evaluate(weights, rpd);
-  if (rpd.smallest_mass() <= 0) {
-    capacity_errors(rpd, targets, &stats.max_rel_error, nullptr);
+  const std::vector<uint8_t>* held = options.held;
+  if (smallest_free_mass(rpd, held) <= 0) {
+    capacity_errors(rpd, targets, &stats.max_rel_error, nullptr, held);
     return stats;  // not converged: an empty cell at the start (see header)
   }
-  const double min_target = *std::min_element(targets.begin(), targets.end());
+  double min_target = std::numeric_limits<double>::infinity();
+  for (int32_t i = 0; i < n; ++i)
+    if (!is_held(held, i)) min_target = std::min(min_target, targets[i]);
   const double area_per_site = mesh.total_area / std::max(1, n);
   RpdResult trial;
   double last_alpha = 1;
   std::vector<double> wtrial(n);
   for (;;) {
-    capacity_errors(rpd, targets, &stats.max_rel_error, nullptr);
+    capacity_errors(rpd, targets, &stats.max_rel_error, nullptr, held);
     if (stats.max_rel_error <= options.tolerance) { stats.converged = true; return stats; }
     if (stats.iterations >= options.max_iterations) return stats;
-    const CouplingLaplacian laplacian(rpd);
-    const GradientSplit g = split_gradient(rpd, targets, laplacian);
-    const double threshold = 0.5 * std::min(min_target, rpd.smallest_mass());
+    const CouplingLaplacian laplacian(rpd, held);
+    const GradientSplit g = split_gradient(rpd, targets, laplacian, held);
+    const double threshold = 0.5 * std::min(min_target, smallest_free_mass(rpd, held));
     bool accepted;
     if (laplacian.component_count() > 1 && g.within2 < g.aggregate2 &&
         g.worst_aggregate > 0.1 * options.tolerance) {
-      accepted = merge_step(weights, laplacian.components(), g, area_per_site, min_target, threshold, evaluate,
-                            wtrial, trial);
+      accepted = merge_step(weights, laplacian.components(), g, area_per_site, min_target, threshold, held,
+                            evaluate, wtrial, trial);
       if (accepted) ++stats.component_merges;
     } else {
-      accepted = newton_step(rpd, targets, weights, laplacian, g, options.tolerance, threshold, evaluate,
+      accepted = newton_step(rpd, targets, weights, laplacian, g, options.tolerance, threshold, held, evaluate,
                              last_alpha, wtrial, trial);
     }
     if (!accepted) return stats;

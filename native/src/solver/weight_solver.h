@@ -29,6 +29,14 @@ struct WeightSolverOptions {
   PowerTriangulationCache* triangulation_cache = nullptr;  // see RpdOptions
   bool want_moment_derivative = false;  // the returned evaluation carries coupling moments
   std::function<void()> step_done;      // see RpdOptions; also called after each linear solve
+  // Optional [n]: 1 = a held site (a tile's halo): its weight is kept and its mass is free
+  // (it has no target). The free sites' masses are then solved with the held weights as
+  // boundary values: the coupling block of the free sites is the Laplacian with the couplings
+  // to held sites on its diagonal (nonsingular on every part of the coupling graph that
+  // touches a held site), so a free set whose targets do not add up to the mass it can own
+  // takes the difference from (or gives it to) the held cells. Errors, the smallest-cell test
+  // and the merge steps look at free sites only.
+  const std::vector<uint8_t>* held = nullptr;
 };
 
 struct WeightSolverStats {
@@ -42,14 +50,20 @@ struct WeightSolverStats {
 };
 
 // Relative capacity errors of an RPD: max_i and RMS of |m_i - t_i| / t_i.
+// `held` (optional [n], WeightSolverOptions::held): sites left out (their targets are not read).
 void capacity_errors(const RpdResult& rpd, const std::vector<double>& targets, double* max_rel,
-                     double* rms_rel);
+                     double* rms_rel, const std::vector<uint8_t>* held = nullptr);
 
 // The coupling Laplacian L of an evaluated RPD (minus the Hessian of F, Appendix B) with its
 // connected components, assembled once for several solves (a combined round solves it twice).
 class CouplingLaplacian {
  public:
-  explicit CouplingLaplacian(const RpdResult& rpd);
+  // held (optional [n], WeightSolverOptions::held): rows and columns of held sites are a
+  // multiple of the identity; a free site's couplings to held sites stay on its diagonal. A
+  // component of free sites coupled to a held site is "grounded": its block is nonsingular and
+  // project() keeps its mean. Held sites are (grounded) components of their own.
+  explicit CouplingLaplacian(const RpdResult& rpd, const std::vector<uint8_t>* held = nullptr);
+  bool grounded(int32_t component) const;
   ~CouplingLaplacian();
   CouplingLaplacian(const CouplingLaplacian&) = delete;
   CouplingLaplacian& operator=(const CouplingLaplacian&) = delete;
@@ -57,7 +71,7 @@ class CouplingLaplacian {
   // by their smallest site, and the number of components.
   const std::vector<int32_t>& components() const;
   int32_t component_count() const;
-  // rhs [n] minus its mean over each component: its part in the range of L.
+  // rhs [n] minus its mean over each component that is not grounded: its part in the range of L.
   std::vector<double> project(const std::vector<double>& rhs) const;
   // x [n] with L x = rhs [n] (rhs projected per coupling component first), by Jacobi-
   // preconditioned CG to relative residual `tolerance` or `max_iterations` (-1: enough for any

@@ -1,0 +1,122 @@
+// window_solve.cpp — free samples of a window solved with held neighbours (window_solve.h).
+//
+// Implementation notes
+//  * Rounds. Each Lloyd round solves the free weights loosely (kRoundTolerance, as the paper's
+//    schedule) and moves the free samples to their cells' barycenters, projected onto the window
+//    surface; the held samples never move. The final solve reaches kFinalToleranceFactor of the
+//    tolerance, so that an independent evaluation of the same diagram (rounding about 1e-12)
+//    still meets it.
+//  * A free cell empty at the start (free weights far from the held ones' gauge, e.g. a tile
+//    solved on its own) is recovered once by giving every free sample the mean held weight:
+//    then every free site on the surface owns a neighbourhood of itself.
+#include "sampling/window_solve.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "base/error.h"
+#include "base/json.h"
+#include "diagram/power_triangulation.h"
+#include "solver/position_relaxation.h"
+#include "solver/weight_solver.h"
+
+namespace capscatter {
+
+namespace {
+
+constexpr double kRoundTolerance = 5e-2;
+constexpr double kFinalToleranceFactor = 0.9;
+constexpr double kLocalProjectionReach = 0.1;  // x spacing (surface_projection.h)
+
+void check_window_input(const SurfaceMesh& mesh, const std::vector<Vec3>& sites, const std::vector<double>& weights,
+                        const std::vector<double>& targets, const std::vector<uint8_t>& held) {
+  const size_t n = sites.size();
+  if (weights.size() != n || targets.size() != n || held.size() != n)
+    fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "window arrays differ in size");
+  check_sites(mesh, sites.data(), weights.data(), (int64_t)n, "window site");
+  int64_t free_count = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (held[i]) continue;
+    ++free_count;
+    if (!(std::isfinite(targets[i]) && targets[i] > 0))
+      fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "window target " + std::to_string(i) + " is not a positive number");
+  }
+  if (free_count == 0) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "window has no free sample");
+}
+
+bool has_empty_free_cell(const RpdResult& rpd, const std::vector<uint8_t>& held) {
+  if (rpd.n != (int32_t)held.size()) return false;
+  for (int32_t i = 0; i < rpd.n; ++i)
+    if (!held[i] && !(rpd.mass[i] > 0)) return true;
+  return false;
+}
+
+// Free weights := the mean held weight (0 without held samples).
+void reset_free_weights(const std::vector<uint8_t>& held, std::vector<double>& w) {
+  double sum = 0;
+  int64_t count = 0;
+  for (size_t i = 0; i < w.size(); ++i)
+    if (held[i]) { sum += w[i]; ++count; }
+  const double mean = count ? sum / count : 0.0;
+  for (size_t i = 0; i < w.size(); ++i)
+    if (!held[i]) w[i] = mean;
+}
+
+}  // namespace
+
+WindowResult solve_window(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
+                          const std::vector<double>& weights, const std::vector<double>& targets,
+                          const std::vector<uint8_t>& held, const WindowOptions& options) {
+  check_window_input(mesh, sites, weights, targets, held);
+  const int32_t n = (int32_t)sites.size();
+  const double spacing = std::sqrt(2.0 * mesh.total_area / (std::sqrt(3.0) * n));
+  SurfaceProjector projector(mesh, kLocalProjectionReach * spacing);
+  std::vector<SurfacePoint> points(n);
+  std::vector<uint8_t> free_mask(n);
+  for (int32_t i = 0; i < n; ++i) {
+    free_mask[i] = !held[i];
+    if (held[i]) points[i].position = sites[i];
+    else points[i] = projector.project(sites[i]);
+  }
+  WindowResult out;
+  out.weights = weights;
+  const int expected = 4 * (options.lloyd_rounds + 1) + 4;
+  auto report = [&] {
+    if (options.progress && options.progress("window", std::min(0.99, (double)out.evaluations / expected)))
+      fail(CAPSCATTER_ERROR_CANCELLED, "cancelled by the progress callback");
+  };
+  PowerTriangulationCache cache;
+  WeightSolverOptions wo;
+  wo.threads = options.threads;
+  wo.max_iterations = options.max_newton_iterations;
+  wo.triangulation_cache = &cache;
+  wo.held = &held;
+  wo.step_done = report;
+  const Checkpoint checkpoint = [&] { ++out.evaluations; report(); };
+  RpdResult rpd;
+  auto solve = [&](double tolerance) {
+    wo.tolerance = tolerance;
+    WeightSolverStats st = solve_weights(mesh, positions_of(points), targets, wo, checkpoint, out.weights, rpd);
+    if (!st.converged && st.iterations == 0 && has_empty_free_cell(rpd, held)) {
+      reset_free_weights(held, out.weights);
+      rpd = RpdResult();
+      st = solve_weights(mesh, positions_of(points), targets, wo, checkpoint, out.weights, rpd);
+    }
+    if (!st.converged)
+      fail(CAPSCATTER_ERROR_NOT_CONVERGED, "window weight solve stopped at max relative capacity error " +
+                                               json_number(st.max_rel_error) + " (tolerance " + json_number(tolerance) + ")");
+  };
+  for (int r = 0; r < options.lloyd_rounds; ++r) {
+    solve(std::max(options.tolerance, kRoundTolerance));
+    lloyd_step(projector, rpd, options.threads, points, &free_mask);
+    rpd = RpdResult();  // sites moved
+    report();
+  }
+  solve(kFinalToleranceFactor * options.tolerance);
+  out.positions = positions_of(points);
+  out.masses.assign(rpd.mass.begin(), rpd.mass.end());
+  capacity_errors(rpd, targets, &out.max_rel_error, nullptr, &held);
+  return out;
+}
+
+}  // namespace capscatter
