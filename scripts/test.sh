@@ -2,6 +2,8 @@
 # The README's test command: install + build if needed, then run ALL tests:
 #   1. native GoogleTest suite (ctest)      2. CLI / reference tests (pytest, Debian's python3)
 #   3. add-on logic without Blender (pytest)  4. the zip's native code, self-contained (pytest)
+#   4b. the tiled runner on Dask (pytest in build/tiles-venv, scripts/tiles_venv.sh: a
+#      LocalCluster, and a scheduler + two workers on 127.0.0.1, one killed mid-run)
 #   5. Blender add-on tests: pytest in every Blender of this machine's matrix (Debian's blender,
 #      windowed tests under Xvfb; PyPI's bpy LTS and 5.x in venvs under build/blender-venvs/),
 #      see tests/blender/run.sh
@@ -23,6 +25,13 @@ echo "=== CLI and reference tests (pytest)"
 
 echo "=== add-on logic without Blender (pytest)"
 /usr/bin/python3 -m pytest -q "$root/tests/addon" || status=1
+
+echo "=== tiled runner on Dask (pytest in build/tiles-venv)"
+if tiles_python="$("$root/scripts/tiles_venv.sh")"; then
+  "$tiles_python" -m pytest -q -p no:cacheprovider "$root/tests/tiles" || status=1
+else
+  status=1
+fi
 
 echo "=== packaged native code (pytest: NEEDED allow-list, loads in a bare chroot)"
 /usr/bin/python3 -m pytest -q "$root/tests/packaging" || status=1

@@ -70,6 +70,19 @@ class MaskOptions(ctypes.Structure):
 # capscatter_mask kinds
 MASK_SLOPE, MASK_ALTITUDE, MASK_AVOID, MASK_ATTRACT = 0, 1, 2, 3
 
+
+class WindowOptions(ctypes.Structure):
+    _fields_ = [
+        ("struct_size", ctypes.c_uint32),
+        ("threads", ctypes.c_int32),
+        ("tolerance", ctypes.c_double),
+        ("lloyd_rounds", ctypes.c_int32),
+        ("max_newton_iterations", ctypes.c_int32),
+        ("progress", PROGRESS_FN),
+        ("progress_user_data", ctypes.c_void_p),
+    ]
+
+
 _dp = ctypes.POINTER(ctypes.c_double)
 _ip = ctypes.POINTER(ctypes.c_int32)
 _vp = ctypes.c_void_p
@@ -146,6 +159,19 @@ def _declare(lib):
     lib.capscatter_result_count.argtypes = [_vp]
     lib.capscatter_result_samples.restype = ctypes.c_int
     lib.capscatter_result_samples.argtypes = [_vp, _dp, _dp, _dp, _dp, _dp, _ip, _ip, _dp]
+    lib.capscatter_mesh_clip_box.restype = ctypes.c_int
+    lib.capscatter_mesh_clip_box.argtypes = [_vp, _dp, ctypes.POINTER(_vp)]
+    lib.capscatter_mesh_box_mass.restype = ctypes.c_int
+    lib.capscatter_mesh_box_mass.argtypes = [_vp, _dp, _dp]
+    lib.capscatter_mesh_locate.restype = ctypes.c_int
+    lib.capscatter_mesh_locate.argtypes = [_vp, _dp, ctypes.c_int32, ctypes.c_int32, _dp, _dp, _ip,
+                                           _dp]
+    lib.capscatter_window_options_defaults.restype = None
+    lib.capscatter_window_options_defaults.argtypes = [ctypes.POINTER(WindowOptions)]
+    lib.capscatter_window_solve.restype = ctypes.c_int
+    lib.capscatter_window_solve.argtypes = [_vp, _dp, _dp, _dp, ctypes.POINTER(ctypes.c_uint8),
+                                            ctypes.c_int32, ctypes.POINTER(WindowOptions), _dp, _dp,
+                                            _dp, _dp]
     lib.capscatter_result_stats_json.restype = ctypes.c_int
     lib.capscatter_result_stats_json.argtypes = [_vp, ctypes.c_char_p, ctypes.c_size_t,
                                                  ctypes.POINTER(ctypes.c_size_t)]
@@ -268,6 +294,15 @@ class Mesh:
             _ptr(self.density, ctypes.c_double), ctypes.byref(handle)))
         self._handle = handle
 
+    @classmethod
+    def _adopt(cls, lib, handle):
+        """A Mesh owning a handle the library made (its arrays stay inside the library)."""
+        mesh = cls.__new__(cls)
+        mesh._lib = lib
+        mesh._handle = handle
+        mesh.vertices = mesh.triangles = mesh.density = None
+        return mesh
+
     def close(self):
         if getattr(self, "_handle", None):
             self._lib.capscatter_mesh_free(self._handle)
@@ -337,6 +372,35 @@ class Mesh:
             lib.capscatter_refined_free(out)
         return v, t, d
 
+    def clip_box(self, box):
+        """The surface over the xy box (x0, x1, y0, y1), infinite bounds allowed, as a new Mesh
+        (capscatter_mesh_clip_box: exact clipping, density interpolated)."""
+        b = np.ascontiguousarray(box, dtype=np.float64).reshape(4)
+        handle = _vp()
+        _check(self._lib, self._lib.capscatter_mesh_clip_box(
+            self._handle, _ptr(b, ctypes.c_double), ctypes.byref(handle)))
+        return Mesh._adopt(self._lib, handle)
+
+    def box_mass(self, box):
+        """The mass of the surface over the xy box (capscatter_mesh_box_mass; 0 when none)."""
+        b = np.ascontiguousarray(box, dtype=np.float64).reshape(4)
+        mass = ctypes.c_double()
+        _check(self._lib, self._lib.capscatter_mesh_box_mass(
+            self._handle, _ptr(b, ctypes.c_double), ctypes.byref(mass)))
+        return mass.value
+
+    def locate(self, points, threads=0):
+        """Closest points of the surface: (positions [n, 3], normals [n, 3], faces [n],
+        barycentric [n, 2]) as the sampler reports its samples (capscatter_mesh_locate)."""
+        q = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
+        n = len(q)
+        pos, nrm = np.empty((n, 3), np.float64), np.empty((n, 3), np.float64)
+        faces, bary = np.empty(n, np.int32), np.empty((n, 2), np.float64)
+        _check(self._lib, self._lib.capscatter_mesh_locate(
+            self._handle, _ptr(q, ctypes.c_double), n, int(threads), _ptr(pos, ctypes.c_double),
+            _ptr(nrm, ctypes.c_double), _ptr(faces, ctypes.c_int32), _ptr(bary, ctypes.c_double)))
+        return pos, nrm, faces, bary
+
     def rpd(self, sites, weights=None, threads=0):
         """Restricted power diagram: (masses, centroids, valences, energy)."""
         lib = self._lib
@@ -362,6 +426,51 @@ class Result:
 
     __slots__ = ("positions", "normals", "weights", "capacities", "masses", "groups", "faces",
                  "barycentric", "stats")
+
+
+def _set_progress(opts, progress):
+    """Install ``progress(phase, fraction) -> bool`` (True cancels) in an options struct; returns
+    the list that receives an exception the callback raised (it then cancels the call)."""
+    raised = []
+    if progress is not None:
+        def _cb(_user, phase, fraction):
+            try:
+                return 1 if progress((phase or b"").decode("utf-8", "replace"), fraction) else 0
+            except BaseException as ex:  # never let a Python exception unwind through C
+                raised.append(ex)
+                return 1
+        opts.progress = PROGRESS_FN(_cb)
+    return raised
+
+
+def window_solve(mesh, sites, weights, targets, held, tolerance=None, lloyd_rounds=0, threads=0,
+                 progress=None):
+    """capscatter_window_solve: the free samples (held == 0) solved among the held ones on the
+    window surface ``mesh``. Returns (positions [n, 3], weights [n], masses [n], max relative
+    capacity error of the free samples). Raises NativeError (status 4 on cancel)."""
+    lib = mesh._lib
+    x = np.ascontiguousarray(sites, dtype=np.float64).reshape(-1, 3)
+    n = len(x)
+    w = np.ascontiguousarray(weights, dtype=np.float64).reshape(n)
+    t = np.ascontiguousarray(targets, dtype=np.float64).reshape(n)
+    h = np.ascontiguousarray(held, dtype=np.uint8).reshape(n)
+    opts = WindowOptions()
+    lib.capscatter_window_options_defaults(ctypes.byref(opts))
+    opts.threads = int(threads)
+    opts.lloyd_rounds = int(lloyd_rounds)
+    if tolerance is not None:
+        opts.tolerance = float(tolerance)
+    raised = _set_progress(opts, progress)
+    pos, w_out, m_out = np.empty((n, 3), np.float64), np.empty(n, np.float64), np.empty(n, np.float64)
+    err = ctypes.c_double()
+    status = lib.capscatter_window_solve(
+        mesh._handle, _ptr(x, ctypes.c_double), _ptr(w, ctypes.c_double), _ptr(t, ctypes.c_double),
+        _ptr(h, ctypes.c_uint8), n, ctypes.byref(opts), _ptr(pos, ctypes.c_double),
+        _ptr(w_out, ctypes.c_double), _ptr(m_out, ctypes.c_double), ctypes.byref(err))
+    if raised:
+        raise raised[0]
+    _check(lib, status)
+    return pos, w_out, m_out, err.value
 
 
 def sample(mesh, group_counts, group_capacity=None, init_positions=None, init_weights=None,
@@ -390,16 +499,7 @@ def sample(mesh, group_counts, group_capacity=None, init_positions=None, init_we
         opts.max_rounds = int(max_rounds)
     if randomness is not None:
         opts.randomness = 1 if randomness else 0
-    raised = []
-    if progress is not None:
-        def _cb(_user, phase, fraction):
-            try:
-                return 1 if progress((phase or b"").decode("utf-8", "replace"), fraction) else 0
-            except BaseException as ex:  # never let a Python exception unwind through C
-                raised.append(ex)
-                return 1
-        c_cb = PROGRESS_FN(_cb)
-        opts.progress = c_cb
+    raised = _set_progress(opts, progress)
     handle = _vp()
     args = (mesh._handle, len(counts), _ptr(counts, ctypes.c_int32), _ptr(caps, ctypes.c_double),
             _ptr(ipos, ctypes.c_double), _ptr(iw, ctypes.c_double), _ptr(ig, ctypes.c_int32))

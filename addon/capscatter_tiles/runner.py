@@ -1,0 +1,263 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+"""A tiled scatter on Dask distributed: plan, tiles, sweeps, check, merge (plan.py says how).
+
+The client plans on its own (cuts by exact box masses), then every piece of work is one Dask task
+(tasks.py): the tiles sampled apart, then sweeps of seam and tile windows until every cell of
+the merged result, checked per tile with its halo, is within the tolerance. Results are merged
+in tile (and window) order by the client, and every task is a pure function of its arguments, so
+the output is the same bytes for any number of workers and any scheduling order, and a task
+lost with a killed worker is simply run again elsewhere.
+"""
+
+import math
+import time
+
+import numpy as np
+
+from . import plan as tile_plan
+from . import tasks
+
+
+class TilesError(Exception):
+    """A tiled scatter cannot be done as asked (bad input, not converged)."""
+
+
+class TilesCancelled(TilesError):
+    """The progress callback or the cancel event stopped the run."""
+
+
+class TiledResult:
+    """The merged samples, in tile order (the layout `capscatter sample` writes): positions,
+    normals [n, 3], weights, capacities (targets t_i), masses (cells of the global diagram, as
+    checked), groups, faces [n], barycentric [n, 2]; stats (a dict: plan, sweeps, errors, tasks)."""
+
+
+def _spacing(area, mass, largest_target):
+    """Neighbour distance of hexagonal cells of the largest target at the mean density."""
+    return math.sqrt(2.0 * (area / mass) * largest_target / math.sqrt(3.0))
+
+
+class _Phase:
+    """Tasks of one phase, submitted together; results in submission order."""
+
+    def __init__(self, client, progress, cancel, stats):
+        self.client = client
+        self.progress = progress
+        self.cancel = cancel
+        self.stats = stats
+
+    def run(self, name, calls):
+        """calls: (label, (function, *arguments)) of tasks.py functions."""
+        from dask.distributed import as_completed
+
+        futures = [self.client.submit(args[0], *args[1:], pure=True) for _, args in calls]
+        index = {f.key: i for i, f in enumerate(futures)}
+        done = 0
+        try:
+            for future in as_completed(futures):
+                if self.cancel is not None and self.cancel.is_set():
+                    raise TilesCancelled("cancelled")
+                if future.status == "error":
+                    raise TilesError("%s, %s: %s" % (name, calls[index[future.key]][0], future.exception()))
+                done += 1
+                if self.progress is not None and self.progress(name, calls[index[future.key]][0], done, len(calls)):
+                    raise TilesCancelled("cancelled by the progress callback")
+        except BaseException:
+            self.client.cancel(futures)
+            raise
+        results = [f.result() for f in futures]
+        self.stats.setdefault("tasks", []).extend(
+            dict(r["report"], phase=name, window=label) for (label, _), r in zip(calls, results))
+        return results
+
+
+def _window_sites(window, xy):
+    """The window's sites (global ids, ascending) and their held flags."""
+    ids = np.nonzero(tile_plan.in_box(xy, window.surface))[0]
+    held = (~tile_plan.in_box(xy[ids], window.free)).astype(np.uint8)
+    return ids, held
+
+
+def _sweep(phase, name, windows, surface, state, tolerance, lloyd_rounds, threads):
+    """One sweep over `windows` (run at once); updates state's positions and weights."""
+    pos, w, t = state["positions"], state["weights"], state["targets"]
+    xy = pos[:, :2]
+    calls, sites = [], []
+    for win in windows:
+        ids, held = _window_sites(win, xy)
+        if not (held == 0).any():
+            continue
+        sites.append((ids, held))
+        calls.append((win.name, (tasks.solve_window, surface, win.surface, pos[ids], w[ids], t[ids], held,
+                                 tolerance, lloyd_rounds, threads)))
+    results = phase.run(name, calls) if calls else []
+    new_pos, new_w = pos.copy(), w.copy()
+    covered = np.zeros(len(pos), bool)
+    for (ids, held), r in zip(sites, results):
+        free = held == 0
+        new_pos[ids[free]] = r["positions"][free]
+        new_w[ids[free]] = r["weights"][free]
+        covered[ids[free]] = True
+    state["positions"], state["weights"] = new_pos, new_w
+    return covered
+
+
+def _check(phase, name, windows, surface, state, threads):
+    """Every sample's cell mass, each from the check window of its tile (the windows' free boxes
+    are a partition of the plane)."""
+    pos, w = state["positions"], state["weights"]
+    xy = pos[:, :2]
+    calls, parts = [], []
+    for win in windows:
+        ids = np.nonzero(tile_plan.in_box(xy, win.surface))[0]
+        own = tile_plan.in_box(xy[ids], win.free)
+        if not own.any():
+            continue
+        parts.append((ids, own))
+        calls.append((win.name, (tasks.cell_masses, surface, win.surface, pos[ids], w[ids], threads)))
+    masses = np.full(len(pos), np.nan)
+    for (ids, own), r in zip(parts, phase.run(name, calls)):
+        masses[ids[own]] = r["masses"][own]
+    return masses
+
+
+def _relative_error(masses, targets):
+    return float(np.max(np.abs(masses - targets) / targets))
+
+
+def _client(scheduler, workers):
+    """(client, cluster or None): a client of the scheduler at `scheduler`, or of a new
+    LocalCluster of `workers` single-threaded worker processes on 127.0.0.1."""
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler:
+        return Client(scheduler), None
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                           host="127.0.0.1", dashboard_address=None)
+    return Client(cluster), cluster
+
+
+def run_tiles(vertices, triangles, group_counts, group_capacity=None, density=None, tiles=(2, 2),
+              seed=0, tolerance=1e-4, halo=2.0, seam_rounds=4, max_sweeps=30, threads=1,
+              scheduler=None, workers=2, client=None, progress=None, cancel=None):
+    """A tiled scatter of ``group_counts`` [K] samples (relative capacities ``group_capacity``,
+    default all 1) on the surface (vertices [n, 3], triangles [m, 3], density [n] or None) over a
+    grid of ``tiles`` = (columns, rows) tiles of the xy plane.
+
+    halo: window halo in spacings of the largest cells; seam_rounds: Lloyd moves of the seam
+    samples in the first sweep; max_sweeps: sweeps before giving up (TilesError); threads: the
+    library's threads per task. Work goes to ``client``, else a client of ``scheduler`` (an
+    address), else a new LocalCluster of ``workers`` processes. ``progress(phase, window, done,
+    total) -> True`` cancels, as does setting the ``cancel`` event (TilesCancelled)."""
+    native = tasks.binding.native()
+    counts = np.asarray(group_counts, dtype=np.int64).reshape(-1)
+    theta = (np.ones(len(counts)) if group_capacity is None
+             else np.asarray(group_capacity, dtype=np.float64).reshape(-1))
+    columns, rows = (int(tiles[0]), int(tiles[1]))
+    if len(theta) != len(counts) or not (counts >= 1).all() or not (theta > 0).all():
+        raise TilesError("every group needs a count >= 1 and a capacity > 0")
+    if columns < 1 or rows < 1:
+        raise TilesError("tiles must be at least 1 x 1")
+    if not (0 < tolerance < 1) or not halo > 0 or seam_rounds < 0 or max_sweeps < 1:
+        raise TilesError("tolerance must be in (0, 1), halo > 0, seam_rounds >= 0, max_sweeps >= 1")
+    surface = tasks.SurfaceData(vertices, triangles, density)
+    try:
+        mesh = native.Mesh(surface.vertices, surface.triangles, surface.density)
+        area, mass = mesh.measure()
+        v = surface.vertices
+        bbox = (float(v[:, 0].min()), float(v[:, 0].max()), float(v[:, 1].min()), float(v[:, 1].max()))
+        plan = tile_plan.plan_tiles(mesh, bbox, counts, theta, columns, rows)
+    except (native.NativeError, ValueError) as ex:
+        raise TilesError(str(ex)) from None
+    stats = {"tiles": [columns, rows], "n": int(counts.sum()), "tile_counts": plan.counts.tolist()}
+    spacing = _spacing(area, mass, float(theta.max()) * plan.unit)
+    gap, reach = 0.55 * halo * spacing, halo * spacing
+    narrowest = tile_plan.narrowest_tile(plan)
+    if narrowest <= 4 * gap:  # the two offsets' gaps would meet (plan.py)
+        raise TilesError("the tiles are too small for the halo: the narrowest is %.3g wide, the "
+                         "windows need more than %.3g (use fewer tiles or a smaller halo)"
+                         % (narrowest, 4 * gap))
+    own_client = client is None
+    cluster = None
+    if own_client:
+        client, cluster = _client(scheduler, workers)
+    started = time.perf_counter()
+    try:
+        phase = _Phase(client, progress, cancel, stats)
+        surface_f = client.scatter(surface, broadcast=True, hash=False)
+        calls = [("tile %d" % i, (tasks.sample_tile, surface_f, box, plan.counts[c, r], theta,
+                                  (seed * 1000003 + i) % 2147483648, tolerance, threads))
+                 for i, (c, r), box in plan.tiles()]
+        results = phase.run("tiles", calls)
+        state = {"positions": np.concatenate([r["positions"] for r in results]),
+                 "weights": np.concatenate([r["weights"] for r in results]),
+                 "groups": np.concatenate([r["groups"] for r in results])}
+        state["targets"] = theta[state["groups"]] * plan.unit
+        grids = [("corners", tile_plan.shifted_windows(plan, True, True, gap, reach)),
+                 ("columns", tile_plan.shifted_windows(plan, True, False, gap, reach)),
+                 ("rows", tile_plan.shifted_windows(plan, False, True, gap, reach)),
+                 ("tiles", tile_plan.shifted_windows(plan, False, False, gap, reach))]
+        checks = tile_plan.check_windows(plan, reach)
+        masses = _check(phase, "check", checks, surface_f, state, threads)
+        errors = [_relative_error(masses, state["targets"])]
+        for sweep in range(max_sweeps if errors[-1] > tolerance else 0):
+            covered = np.zeros(len(state["positions"]), bool)
+            for name, windows in grids:
+                # The seams' samples are relaxed in the first sweep (the tiles' own are).
+                rounds = seam_rounds if sweep == 0 and name != "tiles" else 0
+                covered |= _sweep(phase, "%s %d" % (name, sweep), windows, surface_f, state, tolerance,
+                                  rounds, threads)
+            if not covered.all():
+                raise TilesError("%d samples lie in no window's free part: the tiles are too small "
+                                 "for the halo (use fewer tiles or a smaller halo)" % int((~covered).sum()))
+            masses = _check(phase, "check %d" % sweep, checks, surface_f, state, threads)
+            errors.append(_relative_error(masses, state["targets"]))
+            if errors[-1] <= tolerance:
+                break
+        stats["sweep_errors"] = errors
+        if not errors[-1] <= tolerance:
+            raise TilesError("the sweeps stopped at max relative capacity error %.3g (tolerance %g) "
+                             "after %d sweeps (before the first and after each: %s)"
+                             % (errors[-1], tolerance, max_sweeps, ", ".join("%.3g" % e for e in errors)))
+        located = phase.run("locate",
+                            [(w.name, (tasks.locate, surface_f, state["positions"][ids], threads))
+                             for w, ids in _partition(checks, state["positions"])])
+        result = _merge(state, masses, located, _partition(checks, state["positions"]))
+        stats["seconds"] = time.perf_counter() - started
+        stats["max_rel_capacity_error"] = errors[-1]
+        result.stats = stats
+        return result
+    finally:
+        if own_client:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+
+
+def _partition(windows, positions):
+    """(window, ids) of the windows' own samples (free boxes: a partition), non-empty ones."""
+    out = []
+    for w in windows:
+        ids = np.nonzero(tile_plan.in_box(positions[:, :2], w.free))[0]
+        if len(ids):
+            out.append((w, ids))
+    return out
+
+
+def _merge(state, masses, located, parts):
+    n = len(state["positions"])
+    r = TiledResult()
+    r.positions = np.empty((n, 3))
+    r.normals = np.empty((n, 3))
+    r.faces = np.empty(n, np.int32)
+    r.barycentric = np.empty((n, 2))
+    for (_, ids), loc in zip(parts, located):
+        r.positions[ids] = loc["positions"]
+        r.normals[ids] = loc["normals"]
+        r.faces[ids] = loc["faces"]
+        r.barycentric[ids] = loc["barycentric"]
+    r.weights = state["weights"]
+    r.capacities = state["targets"]
+    r.masses = masses
+    r.groups = state["groups"].astype(np.int32)
+    return r

@@ -1,0 +1,103 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+"""The work of one tile or window (a Dask task): pure functions of plain arrays.
+
+Each function depends on its arguments only (the library is deterministic for any thread
+count), so a task retried on another worker, or run in any order, gives the same bytes. The
+surface arrives as a SurfaceData (vertices, triangles, density, and a digest of them); each worker
+process keeps the native mesh of the last digest it saw, which changes no result.
+"""
+
+import hashlib
+import os
+import resource
+import time
+
+import numpy as np
+
+from . import binding
+
+
+class SurfaceData:
+    """The whole surface, as shipped to the workers (once per run)."""
+
+    def __init__(self, vertices, triangles, density=None):
+        self.vertices = np.ascontiguousarray(vertices, dtype=np.float64).reshape(-1, 3)
+        self.triangles = np.ascontiguousarray(triangles, dtype=np.int32).reshape(-1, 3)
+        self.density = (None if density is None
+                        else np.ascontiguousarray(density, dtype=np.float64).reshape(-1))
+        h = hashlib.sha256(self.vertices.tobytes())
+        h.update(self.triangles.tobytes())
+        h.update(b"-" if self.density is None else self.density.tobytes())
+        self.digest = h.hexdigest()
+
+
+_mesh_cache = {}
+
+
+def native_mesh(surface):
+    """The native mesh of ``surface`` (kept per process for the last digest)."""
+    mesh = _mesh_cache.get(surface.digest)
+    if mesh is None:
+        _mesh_cache.clear()
+        native = binding.native()
+        mesh = native.Mesh(surface.vertices, surface.triangles, surface.density)
+        _mesh_cache[surface.digest] = mesh
+    return mesh
+
+
+def _report(started):
+    """What a task says about itself besides its result: process, seconds, peak memory (KB)."""
+    return {"pid": os.getpid(), "seconds": time.perf_counter() - started,
+            "peak_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}
+
+
+def sample_tile(surface, box, counts, capacities, seed, tolerance, threads):
+    """A tile sampled on its own: the sampler on the surface over ``box`` with ``counts`` [K]
+    samples per group. Returns positions [n, 3], weights [n] (their mean removed: tiles solved
+    apart agree on the gauge of the weights, see plan.py), groups [n] and the task report."""
+    started = time.perf_counter()
+    native = binding.native()
+    part = native_mesh(surface).clip_box(box)
+    try:
+        keep = [k for k in range(len(counts)) if counts[k] > 0]
+        r = native.sample(part, [int(counts[k]) for k in keep], [float(capacities[k]) for k in keep],
+                          seed=seed, tolerance=tolerance, threads=threads)
+    finally:
+        part.close()
+    groups = np.asarray(keep, dtype=np.int32)[r.groups]
+    return {"positions": r.positions, "weights": r.weights - r.weights.mean(), "groups": groups,
+            "report": _report(started)}
+
+
+def solve_window(surface, box, sites, weights, targets, held, tolerance, lloyd_rounds, threads):
+    """capscatter_window_solve on the surface over ``box``: positions, weights and masses of the
+    window's sites (held ones unchanged), the free samples' largest relative error, the report."""
+    started = time.perf_counter()
+    native = binding.native()
+    part = native_mesh(surface).clip_box(box)
+    try:
+        pos, w, m, err = native.window_solve(part, sites, weights, targets, held, tolerance=tolerance,
+                                             lloyd_rounds=lloyd_rounds, threads=threads)
+    finally:
+        part.close()
+    return {"positions": pos, "weights": w, "masses": m, "max_rel_error": err,
+            "report": _report(started)}
+
+
+def cell_masses(surface, box, sites, weights, threads):
+    """The masses [n] of the cells of the sites on the surface over ``box`` (a check window)."""
+    started = time.perf_counter()
+    part = native_mesh(surface).clip_box(box)
+    try:
+        masses = part.rpd(sites, weights, threads=threads)[0]
+    finally:
+        part.close()
+    return {"masses": masses, "report": _report(started)}
+
+
+def locate(surface, points, threads):
+    """Closest points of the whole surface: positions, normals, faces, barycentric."""
+    started = time.perf_counter()
+    pos, nrm, faces, bary = native_mesh(surface).locate(points, threads=threads)
+    return {"positions": pos, "normals": nrm, "faces": faces, "barycentric": bary,
+            "report": _report(started)}
