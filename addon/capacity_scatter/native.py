@@ -159,6 +159,9 @@ def _declare(lib):
     lib.capscatter_result_count.argtypes = [_vp]
     lib.capscatter_result_samples.restype = ctypes.c_int
     lib.capscatter_result_samples.argtypes = [_vp, _dp, _dp, _dp, _dp, _dp, _ip, _ip, _dp]
+    lib.capscatter_rpd_hessian.restype = ctypes.c_int
+    lib.capscatter_rpd_hessian.argtypes = [_vp, _dp, _dp, ctypes.c_int32, ctypes.POINTER(RpdOptions),
+                                           ctypes.POINTER(ctypes.c_int64), _ip, _dp]
     lib.capscatter_mesh_clip_box.restype = ctypes.c_int
     lib.capscatter_mesh_clip_box.argtypes = [_vp, _dp, ctypes.POINTER(_vp)]
     lib.capscatter_mesh_box_mass.restype = ctypes.c_int
@@ -371,6 +374,25 @@ class Mesh:
         finally:
             lib.capscatter_refined_free(out)
         return v, t, d
+
+    def rpd_hessian(self, sites, weights=None, threads=0):
+        """Couplings c_ij of the Newton Hessian (capscatter_rpd_hessian): pairs [p, 2] (i < j,
+        sorted) and values [p]."""
+        lib = self._lib
+        sites = np.ascontiguousarray(sites, dtype=np.float64).reshape(-1, 3)
+        w = None if weights is None else np.ascontiguousarray(weights, dtype=np.float64)
+        opts = RpdOptions()
+        lib.capscatter_rpd_options_defaults(ctypes.byref(opts))
+        opts.threads = threads
+        count = ctypes.c_int64()
+        args = (self._handle, _ptr(sites, ctypes.c_double), _ptr(w, ctypes.c_double), len(sites),
+                ctypes.byref(opts), ctypes.byref(count))
+        _check(lib, lib.capscatter_rpd_hessian(*args, None, None))
+        pairs = np.empty((count.value, 2), np.int32)
+        values = np.empty(count.value, np.float64)
+        _check(lib, lib.capscatter_rpd_hessian(*args, _ptr(pairs, ctypes.c_int32),
+                                               _ptr(values, ctypes.c_double)))
+        return pairs, values
 
     def clip_box(self, box):
         """The surface over the xy box (x0, x1, y0, y1), infinite bounds allowed, as a new Mesh

@@ -2,8 +2,9 @@
 """A tiled scatter on Dask distributed: plan, tiles, sweeps, check, merge (plan.py says how).
 
 The client plans on its own (cuts by exact box masses), then every piece of work is one Dask task
-(tasks.py): the tiles sampled apart, then sweeps of seam and tile windows until every cell of
-the merged result, checked per tile with its halo, is within the tolerance. Results are merged
+(tasks.py): the tiles sampled apart, then a coarse step (coarse.py) and sweeps of windows over
+four grids, until every cell of the merged result, checked per tile with its halo, is within
+the tolerance. Results are merged
 in tile (and window) order by the client, and every task is a pure function of its arguments, so
 the output is the same bytes for any number of workers and any scheduling order, and a task
 lost with a killed worker is simply run again elsewhere.
@@ -14,8 +15,8 @@ import time
 
 import numpy as np
 
+from . import coarse, tasks
 from . import plan as tile_plan
-from . import tasks
 
 
 class TilesError(Exception):
@@ -102,9 +103,9 @@ def _sweep(phase, name, windows, surface, state, tolerance, lloyd_rounds, thread
     return covered
 
 
-def _check(phase, name, windows, surface, state, threads):
+def _check(phase, name, windows, surface, state, lattice, threads):
     """Every sample's cell mass, each from the check window of its tile (the windows' free boxes
-    are a partition of the plane)."""
+    are a partition of the plane), and the coarse Galerkin matrix (coarse.py)."""
     pos, w = state["positions"], state["weights"]
     xy = pos[:, :2]
     calls, parts = [], []
@@ -114,11 +115,14 @@ def _check(phase, name, windows, surface, state, threads):
         if not own.any():
             continue
         parts.append((ids, own))
-        calls.append((win.name, (tasks.cell_masses, surface, win.surface, pos[ids], w[ids], threads)))
+        calls.append((win.name, (tasks.check_cells, surface, win.surface, pos[ids], w[ids],
+                                 own.astype(np.uint8), lattice, threads)))
     masses = np.full(len(pos), np.nan)
+    galerkin = np.zeros((lattice.size, lattice.size))
     for (ids, own), r in zip(parts, phase.run(name, calls)):
         masses[ids[own]] = r["masses"][own]
-    return masses
+        galerkin += r["galerkin"]
+    return masses, galerkin
 
 
 def _relative_error(masses, targets):
@@ -137,6 +141,80 @@ def _client(scheduler, workers):
     return Client(cluster), cluster
 
 
+class _Layout:
+    """What the planning gives the phases: the plan, the window grids, the check windows, the
+    coarse lattice and the bounding box."""
+
+    def __init__(self, plan, halo, spacing):
+        gap, reach = 0.55 * halo * spacing, halo * spacing
+        narrowest = tile_plan.narrowest_tile(plan)
+        if narrowest <= 4 * gap:  # the two offsets' gaps would meet (plan.py)
+            raise TilesError("the tiles are too small for the halo: the narrowest is %.3g wide, "
+                             "the windows need more than %.3g (use fewer tiles or a smaller halo)"
+                             % (narrowest, 4 * gap))
+        columns, rows = plan.shape
+        self.plan = plan
+        self.grids = [("corners", tile_plan.shifted_windows(plan, True, True, gap, reach)),
+                      ("columns", tile_plan.shifted_windows(plan, True, False, gap, reach)),
+                      ("rows", tile_plan.shifted_windows(plan, False, True, gap, reach)),
+                      ("tiles", tile_plan.shifted_windows(plan, False, False, gap, reach))]
+        self.checks = tile_plan.check_windows(plan, reach)
+        self.lattice = coarse.Lattice(plan.bbox, 2 * columns, 2 * rows)
+
+
+def _layout(surface, counts, theta, tiles, halo):
+    native = tasks.binding.native()
+    try:
+        mesh = native.Mesh(surface.vertices, surface.triangles, surface.density)
+        area, mass = mesh.measure()
+        v = surface.vertices
+        bbox = (float(v[:, 0].min()), float(v[:, 0].max()), float(v[:, 1].min()), float(v[:, 1].max()))
+        plan = tile_plan.plan_tiles(mesh, bbox, counts, theta, tiles[0], tiles[1])
+    except (native.NativeError, ValueError) as ex:
+        raise TilesError(str(ex)) from None
+    return _Layout(plan, halo, _spacing(area, mass, float(theta.max()) * plan.unit))
+
+
+def _sample_tiles(phase, layout, surface, theta, seed, tolerance, threads):
+    """The tiles sampled apart, concatenated in tile order: the state of the sweeps."""
+    plan = layout.plan
+    calls = [("tile %d" % i, (tasks.sample_tile, surface, box, plan.counts[c, r], theta,
+                              (seed * 1000003 + i) % 2147483648, tolerance, threads))
+             for i, (c, r), box in plan.tiles()]
+    results = phase.run("tiles", calls)
+    state = {key: np.concatenate([r[key] for r in results]) for key in ("positions", "weights", "groups")}
+    state["targets"] = theta[state["groups"]] * plan.unit
+    return state
+
+
+def _converge(phase, layout, surface, state, tolerance, seam_rounds, max_sweeps, threads):
+    """Coarse step and sweeps until every cell is within the tolerance; returns the checked
+    masses and the largest error before the first sweep and after each."""
+    masses, galerkin = _check(phase, "check", layout.checks, surface, state, layout.lattice, threads)
+    errors = [_relative_error(masses, state["targets"])]
+    for sweep in range(max_sweeps if errors[-1] > tolerance else 0):
+        state["weights"] = state["weights"] + coarse.step(
+            layout.lattice, galerkin, state["positions"][:, :2], state["targets"] - masses)
+        covered = np.zeros(len(state["positions"]), bool)
+        for name, windows in layout.grids:
+            # The seams' samples are relaxed in the first sweep (the tiles' own are).
+            rounds = seam_rounds if sweep == 0 and name != "tiles" else 0
+            covered |= _sweep(phase, "%s %d" % (name, sweep), windows, surface, state, tolerance, rounds, threads)
+        if not covered.all():
+            raise TilesError("%d samples lie in no window's free part: the tiles are too small for "
+                             "the halo (use fewer tiles or a smaller halo)" % int((~covered).sum()))
+        masses, galerkin = _check(phase, "check %d" % sweep, layout.checks, surface, state, layout.lattice,
+                                  threads)
+        errors.append(_relative_error(masses, state["targets"]))
+        if errors[-1] <= tolerance:
+            return masses, errors
+    if errors[-1] <= tolerance:
+        return masses, errors
+    raise TilesError("the sweeps stopped at max relative capacity error %.3g (tolerance %g) after %d "
+                     "sweeps (before the first and after each: %s)"
+                     % (errors[-1], tolerance, max_sweeps, ", ".join("%.3g" % e for e in errors)))
+
+
 def run_tiles(vertices, triangles, group_counts, group_capacity=None, density=None, tiles=(2, 2),
               seed=0, tolerance=1e-4, halo=2.0, seam_rounds=4, max_sweeps=30, threads=1,
               scheduler=None, workers=2, client=None, progress=None, cancel=None):
@@ -149,34 +227,19 @@ def run_tiles(vertices, triangles, group_counts, group_capacity=None, density=No
     library's threads per task. Work goes to ``client``, else a client of ``scheduler`` (an
     address), else a new LocalCluster of ``workers`` processes. ``progress(phase, window, done,
     total) -> True`` cancels, as does setting the ``cancel`` event (TilesCancelled)."""
-    native = tasks.binding.native()
     counts = np.asarray(group_counts, dtype=np.int64).reshape(-1)
     theta = (np.ones(len(counts)) if group_capacity is None
              else np.asarray(group_capacity, dtype=np.float64).reshape(-1))
-    columns, rows = (int(tiles[0]), int(tiles[1]))
+    tiles = (int(tiles[0]), int(tiles[1]))
     if len(theta) != len(counts) or not (counts >= 1).all() or not (theta > 0).all():
         raise TilesError("every group needs a count >= 1 and a capacity > 0")
-    if columns < 1 or rows < 1:
+    if min(tiles) < 1:
         raise TilesError("tiles must be at least 1 x 1")
     if not (0 < tolerance < 1) or not halo > 0 or seam_rounds < 0 or max_sweeps < 1:
         raise TilesError("tolerance must be in (0, 1), halo > 0, seam_rounds >= 0, max_sweeps >= 1")
     surface = tasks.SurfaceData(vertices, triangles, density)
-    try:
-        mesh = native.Mesh(surface.vertices, surface.triangles, surface.density)
-        area, mass = mesh.measure()
-        v = surface.vertices
-        bbox = (float(v[:, 0].min()), float(v[:, 0].max()), float(v[:, 1].min()), float(v[:, 1].max()))
-        plan = tile_plan.plan_tiles(mesh, bbox, counts, theta, columns, rows)
-    except (native.NativeError, ValueError) as ex:
-        raise TilesError(str(ex)) from None
-    stats = {"tiles": [columns, rows], "n": int(counts.sum()), "tile_counts": plan.counts.tolist()}
-    spacing = _spacing(area, mass, float(theta.max()) * plan.unit)
-    gap, reach = 0.55 * halo * spacing, halo * spacing
-    narrowest = tile_plan.narrowest_tile(plan)
-    if narrowest <= 4 * gap:  # the two offsets' gaps would meet (plan.py)
-        raise TilesError("the tiles are too small for the halo: the narrowest is %.3g wide, the "
-                         "windows need more than %.3g (use fewer tiles or a smaller halo)"
-                         % (narrowest, 4 * gap))
+    layout = _layout(surface, counts, theta, tiles, halo)
+    stats = {"tiles": list(tiles), "n": int(counts.sum()), "tile_counts": layout.plan.counts.tolist()}
     own_client = client is None
     cluster = None
     if own_client:
@@ -185,46 +248,15 @@ def run_tiles(vertices, triangles, group_counts, group_capacity=None, density=No
     try:
         phase = _Phase(client, progress, cancel, stats)
         surface_f = client.scatter(surface, broadcast=True, hash=False)
-        calls = [("tile %d" % i, (tasks.sample_tile, surface_f, box, plan.counts[c, r], theta,
-                                  (seed * 1000003 + i) % 2147483648, tolerance, threads))
-                 for i, (c, r), box in plan.tiles()]
-        results = phase.run("tiles", calls)
-        state = {"positions": np.concatenate([r["positions"] for r in results]),
-                 "weights": np.concatenate([r["weights"] for r in results]),
-                 "groups": np.concatenate([r["groups"] for r in results])}
-        state["targets"] = theta[state["groups"]] * plan.unit
-        grids = [("corners", tile_plan.shifted_windows(plan, True, True, gap, reach)),
-                 ("columns", tile_plan.shifted_windows(plan, True, False, gap, reach)),
-                 ("rows", tile_plan.shifted_windows(plan, False, True, gap, reach)),
-                 ("tiles", tile_plan.shifted_windows(plan, False, False, gap, reach))]
-        checks = tile_plan.check_windows(plan, reach)
-        masses = _check(phase, "check", checks, surface_f, state, threads)
-        errors = [_relative_error(masses, state["targets"])]
-        for sweep in range(max_sweeps if errors[-1] > tolerance else 0):
-            covered = np.zeros(len(state["positions"]), bool)
-            for name, windows in grids:
-                # The seams' samples are relaxed in the first sweep (the tiles' own are).
-                rounds = seam_rounds if sweep == 0 and name != "tiles" else 0
-                covered |= _sweep(phase, "%s %d" % (name, sweep), windows, surface_f, state, tolerance,
-                                  rounds, threads)
-            if not covered.all():
-                raise TilesError("%d samples lie in no window's free part: the tiles are too small "
-                                 "for the halo (use fewer tiles or a smaller halo)" % int((~covered).sum()))
-            masses = _check(phase, "check %d" % sweep, checks, surface_f, state, threads)
-            errors.append(_relative_error(masses, state["targets"]))
-            if errors[-1] <= tolerance:
-                break
-        stats["sweep_errors"] = errors
-        if not errors[-1] <= tolerance:
-            raise TilesError("the sweeps stopped at max relative capacity error %.3g (tolerance %g) "
-                             "after %d sweeps (before the first and after each: %s)"
-                             % (errors[-1], tolerance, max_sweeps, ", ".join("%.3g" % e for e in errors)))
-        located = phase.run("locate",
-                            [(w.name, (tasks.locate, surface_f, state["positions"][ids], threads))
-                             for w, ids in _partition(checks, state["positions"])])
-        result = _merge(state, masses, located, _partition(checks, state["positions"]))
+        state = _sample_tiles(phase, layout, surface_f, theta, seed, tolerance, threads)
+        masses, stats["sweep_errors"] = _converge(phase, layout, surface_f, state, tolerance, seam_rounds,
+                                                  max_sweeps, threads)
+        parts = _partition(layout.checks, state["positions"])
+        located = phase.run("locate", [(w.name, (tasks.locate, surface_f, state["positions"][ids], threads))
+                                       for w, ids in parts])
+        result = _merge(state, masses, located, parts)
         stats["seconds"] = time.perf_counter() - started
-        stats["max_rel_capacity_error"] = errors[-1]
+        stats["max_rel_capacity_error"] = stats["sweep_errors"][-1]
         result.stats = stats
         return result
     finally:

@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from . import binding
+from . import binding, coarse
 
 
 class SurfaceData:
@@ -84,15 +84,21 @@ def solve_window(surface, box, sites, weights, targets, held, tolerance, lloyd_r
             "report": _report(started)}
 
 
-def cell_masses(surface, box, sites, weights, threads):
-    """The masses [n] of the cells of the sites on the surface over ``box`` (a check window)."""
+def check_cells(surface, box, sites, weights, own, lattice, threads):
+    """A check window: the masses [n] of the cells of the sites on the surface over ``box``, and
+    the part of the coarse Galerkin matrix (coarse.py) of the coupled pairs whose first
+    (smaller) site is its own (``own`` [n]; sites in ascending global order, so each pair of
+    the whole diagram is counted by exactly one window)."""
     started = time.perf_counter()
     part = native_mesh(surface).clip_box(box)
     try:
         masses = part.rpd(sites, weights, threads=threads)[0]
+        pairs, couplings = part.rpd_hessian(sites, weights, threads=threads)
     finally:
         part.close()
-    return {"masses": masses, "report": _report(started)}
+    own = np.asarray(own, dtype=bool)
+    galerkin = coarse.galerkin_part(lattice, sites[:, :2], pairs, couplings, own[pairs[:, 0]])
+    return {"masses": masses, "galerkin": galerkin, "report": _report(started)}
 
 
 def locate(surface, points, threads):

@@ -21,7 +21,7 @@ from capscatter_tiles.binding import native
 from conftest import ADDON, ROOT
 
 COUNTS, CAPS = [400, 60], [1.0, 4.0]
-OPTIONS = dict(tiles=(2, 2), seed=3, tolerance=1e-3, halo=2.0)
+OPTIONS = dict(tiles=(2, 2), seed=3, tolerance=1e-4)
 
 
 def _run(surface, **kw):
