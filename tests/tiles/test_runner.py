@@ -32,7 +32,7 @@ def _run(surface, **kw):
 @pytest.fixture(scope="module")
 def reference(surface):
     """One worker process: the bytes every other run must reproduce."""
-    with LocalCluster(n_workers=1, threads_per_worker=1, host="127.0.0.1", dashboard_address=None) as cluster, \
+    with LocalCluster(n_workers=1, threads_per_worker=1, host="127.0.0.1", dashboard_address="127.0.0.1:0") as cluster, \
             Client(cluster) as client:
         result = _run(surface, client=client)
     return result, files.sample_ply_bytes(result)
@@ -71,7 +71,7 @@ def test_ply_has_the_columns_of_capscatter_sample(surface, reference, tmp_path):
 
 
 def test_two_workers_give_the_same_bytes(surface, reference):
-    with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None) as cluster, \
+    with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address="127.0.0.1:0") as cluster, \
             Client(cluster) as client:
         assert files.sample_ply_bytes(_run(surface, client=client)) == reference[1]
 
@@ -130,7 +130,7 @@ def test_killed_worker_changes_nothing(surface, reference, loopback_cluster):
 
 
 def test_cancel_and_bad_input(surface):
-    with LocalCluster(n_workers=1, threads_per_worker=1, host="127.0.0.1", dashboard_address=None) as cluster, \
+    with LocalCluster(n_workers=1, threads_per_worker=1, host="127.0.0.1", dashboard_address="127.0.0.1:0") as cluster, \
             Client(cluster) as client:
         seen = []
         with pytest.raises(TilesCancelled):
