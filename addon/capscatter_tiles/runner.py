@@ -51,7 +51,7 @@ class _Phase:
         """calls: (label, (function, *arguments)) of tasks.py functions."""
         from dask.distributed import as_completed
 
-        futures = [self.client.submit(args[0], *args[1:], pure=True) for _, args in calls]
+        futures = [self.client.submit(args[0], *args[1:], pure=False) for _, args in calls]
         index = {f.key: i for i, f in enumerate(futures)}
         done = 0
         try:
