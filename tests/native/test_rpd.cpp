@@ -459,6 +459,59 @@ TEST(Rpd, TwoThreadsInsertSequentially) {
   }
 }
 
+// One long evaluation reports within its two long steps too (step_done), not only after them:
+// between batches of the CGAL insertion (many sites, a mesh of one chunk) and between groups of
+// triangles in the clipping (a large mesh, few sites). After each step it reports once.
+TEST(Rpd, ReportsWithinTheInsertionAndTheClipping) {
+  const SurfaceMesh sphere = build(icosphere(4));  // 5120 triangles: one group of the clipping
+  const SurfaceMesh plane = build(grid_square(100));  // 20000 triangles
+  for (int threads : {1, 8}) {  // 30000 sites on 8 threads: CGAL's parallel insertion
+    int calls = 0;
+    RpdOptions o;
+    o.threads = threads;
+    o.want_hessian = false;
+    o.step_done = [&] { ++calls; };
+    RpdResult r;
+    evaluate_rpd(sphere, random_surface_points(sphere, 30000, 9), {}, o, r);
+    EXPECT_GE(calls, 2 + 2) << "reports between batches of the insertion";
+    calls = 0;
+    evaluate_rpd(plane, random_surface_points(plane, 50, 9), {}, o, r);
+    EXPECT_GE(calls, 2 + 1) << "reports between groups of the clipping";
+  }
+}
+
+// A cancel (step_done throws) at the first report of a long insertion stops the evaluation
+// there: no further report, and the cache keeps no half-built triangulation (the next call with
+// the same sites builds one, and gives the bits of a fresh evaluation).
+TEST(Rpd, CancelInTheInsertionStopsThere) {
+  const SurfaceMesh m = build(icosphere(4));
+  const auto x = random_surface_points(m, 30000, 4);
+  RpdOptions plain;
+  plain.want_hessian = false;
+  RpdResult fresh;
+  evaluate_rpd(m, x, {}, plain, fresh);
+  for (int threads : {1, 8}) {  // 8: CGAL's parallel insertion
+    PowerTriangulationCache cache;
+    int calls = 0;
+    RpdOptions o = plain;
+    o.threads = threads;
+    o.triangulation_cache = &cache;
+    o.step_done = [&] {
+      ++calls;
+      fail(CAPSCATTER_ERROR_CANCELLED, "cancelled");
+    };
+    RpdResult r;
+    EXPECT_THROW(evaluate_rpd(m, x, {}, o, r), Error);
+    EXPECT_EQ(calls, 1);
+    o.step_done = nullptr;
+    evaluate_rpd(m, x, {}, o, r);
+    EXPECT_EQ(cache.builds, 2) << "a triangulation cut short by a cancel is never reused";
+    EXPECT_EQ(cache.reuses, 0);
+    ASSERT_EQ(r.adj_index, fresh.adj_index);
+    EXPECT_EQ(0, std::memcmp(r.mass.data(), fresh.mass.data(), fresh.mass.size() * sizeof(double)));
+  }
+}
+
 TEST(Rpd, RejectsNonFiniteSites) {
   const SurfaceMesh m = build(grid_square(2));
   std::vector<Vec3> x = {{0.5, 0.5, 0}, {NAN, 0.1, 0}};

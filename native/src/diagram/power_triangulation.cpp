@@ -13,6 +13,11 @@
 //    same rows, bit for bit, as one thread: rows are sorted site ids, and cell indices only serve
 //    the walks. The one order-dependent case, two sites at the same position (which copy
 //    survives), is detected first and inserted sequentially.
+//  - Progress. The sites go in fixed batches (their boundaries depend on the count only) with a
+//    report between two batches. Sequentially the batches split CGAL's own insertion sequence
+//    (its spatial sort, then one located insertion after the other), so the data structure is
+//    exactly the one a single range insertion builds, duplicates included; in parallel each
+//    batch is one range insertion, and the triangulation is the same for the reason above.
 //  - Adjacency in dimension 3: every cell carries its index in one sequential pass over the
 //    cells; the row of a vertex is a walk over its incident cells, deduplicated with
 //    thread-local stamp arrays (per cell and per vertex), so rows are computed in parallel with
@@ -47,6 +52,9 @@
 #define CGAL_ALLOCATOR(T) tbb::scalable_allocator<T>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Regular_triangulation_3.h>
+#include <CGAL/Spatial_sort_traits_adapter_3.h>
+#include <CGAL/property_map.h>
+#include <CGAL/spatial_sort.h>
 #include <CGAL/Triangulation_cell_base_with_info_3.h>
 #include <CGAL/Triangulation_vertex_base_with_info_3.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -85,6 +93,8 @@ using ParallelRt = RtOf<CGAL::Parallel_tag>;
 using WPoint = K::Weighted_point_3;
 
 constexpr int64_t kVerticesPerChunk = 1024;
+// The insertion reports (between_batches) after every this many sites.
+constexpr int64_t kSitesPerBatch = 8192;
 // CGAL's parallel insertion only for this many sites on at least this many threads. On 2 cores
 // it is slower than the sequential insertion at every size, and several times slower while
 // another process holds one of the cores (its lock grid waits for a descheduled thread); both
@@ -241,26 +251,80 @@ void adjacency_from_cells(const Triangulation<Rt>& tr, const Buffer<int32_t>& al
   });
 }
 
+// The order in which CGAL's range insertion inserts `input`: its spatial sort (a shuffle by a
+// default-seeded rand48, then a multiscale Hilbert sort), a pure function of the points.
+Buffer<int32_t> cgal_insertion_order(const Buffer<std::pair<WPoint, SiteId>>& input) {
+  std::vector<K::Point_3> points;
+  points.reserve(input.size());
+  for (const auto& e : input) points.push_back(e.first.point());
+  std::vector<std::size_t> order(input.size());
+  for (size_t k = 0; k < order.size(); ++k) order[k] = k;
+  using PointMap = CGAL::Pointer_property_map<K::Point_3>::type;
+  CGAL::spatial_sort(order.begin(), order.end(),
+                     CGAL::Spatial_sort_traits_adapter_3<K, PointMap>(CGAL::make_property_map(points)));
+  return Buffer<int32_t>(order.begin(), order.end());
+}
+
+// Inserts `input` into the empty rt in batches of kSitesPerBatch, calling between_batches (on
+// this thread; it may throw, leaving rt partly built) between two batches. Sequential: CGAL's
+// own insertion sequence (cgal_insertion_order, each point located from the last one's cell),
+// split, so the data structure is the one a single range insertion builds. Parallel: CGAL's
+// range insertion per batch of that order. Either way the batches only interrupt the insertion:
+// the regular triangulation does not depend on the order (see the notes).
+template <class Rt>
+void insert_in_batches(const Buffer<std::pair<WPoint, SiteId>>& input, const CGAL::Bbox_3& box, int threads,
+                       const std::function<void()>& between_batches, Rt& rt) {
+  const Buffer<int32_t> order = cgal_insertion_order(input);
+  const int64_t n = static_cast<int64_t>(order.size());
+  typename Rt::Cell_handle hint;
+  for (int64_t begin = 0; begin < n; begin += kSitesPerBatch) {
+    if (begin > 0 && between_batches) between_batches();
+    const int64_t end = std::min(n, begin + kSitesPerBatch);
+    if constexpr (std::is_same_v<Rt, ParallelRt>) {
+      (void)hint;
+      Buffer<std::pair<WPoint, SiteId>> batch;
+      batch.reserve(end - begin);
+      for (int64_t k = begin; k < end; ++k) batch.push_back(input[order[k]]);
+      typename Rt::Lock_data_structure lock(box, 50);
+      rt.set_lock_data_structure(&lock);
+      struct Unlock {
+        Rt& rt;
+        ~Unlock() { rt.set_lock_data_structure(nullptr); }
+      } unlock{rt};
+      with_threads(threads, [&] { rt.insert(batch.begin(), batch.end()); });
+    } else {
+      (void)box;
+      (void)threads;
+      for (int64_t k = begin; k < end; ++k) {
+        const auto& [p, id] = input[order[k]];
+        typename Rt::Locate_type lt;
+        int li, lj;
+        const typename Rt::Cell_handle c = rt.locate(p, lt, li, lj, hint);
+        const typename Rt::Vertex_handle v = rt.insert(p, lt, c, li, lj);
+        if (v != typename Rt::Vertex_handle()) {
+          v->info() = id;
+          hint = v->cell();
+        } else {
+          hint = c;  // hidden
+        }
+      }
+    }
+  }
+}
+
 // Inserts `input` into tr (emptied first) and computes the rows of pt (n, hidden, adj_*; the
 // Morton order is already set).
 template <class Rt>
 void triangulate(const Buffer<std::pair<WPoint, SiteId>>& input, const CGAL::Bbox_3& box, int threads,
-                 Triangulation<Rt>& tr, PowerTriangulation& pt, bool& reusable) {
+                 const std::function<void()>& between_batches, Triangulation<Rt>& tr, PowerTriangulation& pt,
+                 bool& reusable) {
   const int32_t n = pt.n;
   Rt& rt = tr.rt;
   rt.clear();
   tr.cells.clear();
   tr.vertex_of.assign(n, typename Rt::Vertex_handle());
   TraceTimer timer;
-  if constexpr (std::is_same_v<Rt, ParallelRt>) {
-    typename Rt::Lock_data_structure lock(box, 50);
-    rt.set_lock_data_structure(&lock);
-    with_threads(threads, [&] { rt.insert(input.begin(), input.end()); });
-    rt.set_lock_data_structure(nullptr);
-  } else {
-    (void)box;
-    rt.insert(input.begin(), input.end());
-  }
+  insert_in_batches(input, box, threads, between_batches, rt);
   timer.lap("rpd: CGAL insertion");
 
   Buffer<int32_t> alive;
@@ -301,7 +365,8 @@ void triangulate(const Buffer<std::pair<WPoint, SiteId>>& input, const CGAL::Bbo
 }
 
 // Returns whether CGAL's parallel insertion built it.
-bool build(const std::vector<Vec3>& sites, const std::vector<double>& weights, int threads, State& st) {
+bool build(const std::vector<Vec3>& sites, const std::vector<double>& weights, int threads,
+           const std::function<void()>& between_batches, State& st) {
   const int32_t n = static_cast<int32_t>(sites.size());
   st.reusable = false;
   st.sites = sites;
@@ -351,11 +416,11 @@ bool build(const std::vector<Vec3>& sites, const std::vector<double>& weights, i
   if (parallel) {
     st.sequential.reset();
     if (!st.parallel) st.parallel = std::make_unique<Triangulation<ParallelRt>>();
-    triangulate(input, box, threads, *st.parallel, pt, st.reusable);
+    triangulate(input, box, threads, between_batches, *st.parallel, pt, st.reusable);
   } else {
     st.parallel.reset();
     if (!st.sequential) st.sequential = std::make_unique<Triangulation<SequentialRt>>();
-    triangulate(input, box, threads, *st.sequential, pt, st.reusable);
+    triangulate(input, box, threads, between_batches, *st.sequential, pt, st.reusable);
   }
   return parallel;
 }
@@ -548,7 +613,8 @@ bool same_sites(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
 
 const PowerTriangulation& build_power_triangulation(const std::vector<Vec3>& sites,
                                                     const std::vector<double>& weights, int threads,
-                                                    PowerTriangulationCache& cache) {
+                                                    PowerTriangulationCache& cache,
+                                                    const std::function<void()>& between_batches) {
   if (!cache.state) cache.state = std::make_unique<State>();
   State& st = *cache.state;
   TraceTimer timer;
@@ -560,7 +626,7 @@ const PowerTriangulation& build_power_triangulation(const std::vector<Vec3>& sit
                        : "rpd: triangulation reused (certified regular)");
   } else {
     ++cache.builds;
-    if (build(sites, weights, threads, st)) ++cache.parallel_builds;
+    if (build(sites, weights, threads, between_batches, st)) ++cache.parallel_builds;
   }
   return st.pt;
 }

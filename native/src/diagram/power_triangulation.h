@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -49,8 +50,13 @@ class PowerTriangulationCache {
 // The regular triangulation of sites [n] with weights [n] (power distance |p-x|^2 - w); the
 // result lives in `cache` until its next call. Deterministic: a pure function of the input,
 // whatever `threads` and whether the cache's old triangulation answered.
+// `between_batches` (optional) is called on the calling thread between two fixed batches of
+// sites inserted into CGAL's triangulation (at most a few thousand sites apart), so that a long
+// insertion still reports progress. It may throw (a cancel): the cache then keeps nothing it
+// would reuse, and its next call builds a triangulation from scratch.
 const PowerTriangulation& build_power_triangulation(const std::vector<Vec3>& sites,
                                                     const std::vector<double>& weights, int threads,
-                                                    PowerTriangulationCache& cache);
+                                                    PowerTriangulationCache& cache,
+                                                    const std::function<void()>& between_batches = {});
 
 }  // namespace capscatter

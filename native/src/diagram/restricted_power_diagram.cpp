@@ -62,6 +62,8 @@ namespace capscatter {
 namespace {
 
 constexpr int64_t kTrianglesPerChunk = 512;
+// The clipping reports (step_done) after every this many triangles, a multiple of the chunk.
+constexpr int64_t kTrianglesPerReport = 32 * kTrianglesPerChunk;
 
 // ---- traversal ------------------------------------------------------------------------------
 
@@ -471,7 +473,8 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
   PowerTriangulationCache local_cache;
   PowerCells cells{sites, weights,
                    build_power_triangulation(sites, weights, options.threads,
-                                             options.triangulation_cache ? *options.triangulation_cache : local_cache),
+                                             options.triangulation_cache ? *options.triangulation_cache : local_cache,
+                                             options.step_done),
                    {}, {}, {}};
   timer.lap("rpd: regular triangulation");
   if (options.step_done) options.step_done();
@@ -505,8 +508,17 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
     }
   };
   auto reduce_chunk = [&](int64_t, int slot) { add_records(pool[slot], out); };
-  parallel_chunks_ordered(static_cast<int64_t>(order.size()), kTrianglesPerChunk, options.threads, slots,
-                          clip_chunk, reduce_chunk);
+  // The pass runs in fixed groups of chunks with a report between two (on this thread, where
+  // step_done may throw): the same chunks, reduced in the same order as in one pass.
+  const int64_t n_triangles = static_cast<int64_t>(order.size());
+  for (int64_t group = 0; group < n_triangles; group += kTrianglesPerReport) {
+    if (group > 0 && options.step_done) options.step_done();
+    const int64_t count = std::min(kTrianglesPerReport, n_triangles - group);
+    parallel_chunks_ordered(
+        count, kTrianglesPerChunk, options.threads, slots,
+        [&](int64_t chunk, int64_t begin, int64_t end, int slot) { clip_chunk(chunk, group + begin, group + end, slot); },
+        reduce_chunk);
+  }
   pool.clear();
   timer.lap("rpd: clipping and ordered reduction");
   if (options.step_done) options.step_done();

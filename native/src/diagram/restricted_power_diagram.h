@@ -31,8 +31,9 @@ struct RpdOptions {
   bool want_moment_derivative = false;  // fill RpdResult::coupling_moment (needs want_hessian)
   bool want_energy = false;  // fill RpdResult::energy
   // Optional: called on the calling thread after each step of the evaluation (the regular
-  // triangulation, the clipping), so that one long evaluation still reports progress. It may
-  // throw (a cancel); `out` is then unspecified.
+  // triangulation, the clipping) and within the two long ones, between fixed batches of sites
+  // inserted into the triangulation and of triangles clipped, so that one long evaluation still
+  // reports progress. It may throw (a cancel); `out` is then unspecified.
   std::function<void()> step_done;
 };
 
