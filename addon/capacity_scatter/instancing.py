@@ -459,11 +459,11 @@ def modifier_tree(obj):
 def count_instances(obj, depsgraph):
     """Number of object instances the evaluated point object generates (an instanced
     collection that itself instances a collection adds each of its objects)."""
-    n = 0
-    for inst in depsgraph.object_instances:
-        if inst.is_instance and inst.parent is not None and inst.parent.original == obj:
-            n += 1
-    return n
+    # Compared with the evaluated object itself: going through each instance's ``.original``
+    # costs more than the iteration does (bench/addon_overhead.py).
+    evaluated = obj.evaluated_get(depsgraph)
+    return sum(1 for inst in depsgraph.object_instances
+               if inst.is_instance and inst.parent == evaluated)
 
 
 class ResultState:
