@@ -2,7 +2,8 @@
 """Command-line scatter in background Blender.
 
     blender -c capacity_scatter --blend scene.blend --object Terrain --count 5000 \\
-        --density vgroup:Clearing --group Rock_small:3000:1 --group Rock_big::4 --seed 3 \\
+        --density vgroup:Clearing --feature-size 1 --group Rock_small:3000:1 --group Rock_big::4 \\
+        --seed 3 \\
         --output out.blend                        (4.2+, the add-on enabled: a command it registers)
     blender -b scene.blend -P <addon>/capacity_scatter/cli.py -- --object Terrain ... \\
         --output out.blend                        (any version; the add-on need not be enabled)
@@ -90,6 +91,10 @@ def build_parser(prog="blender -b scene.blend -P cli.py --"):
                    help="color channel for --density color:NAME (default VALUE = max RGB)")
     p.add_argument("--exponent", type=float, default=1.0, help="density contrast exponent")
     p.add_argument("--invert", action="store_true", help="use 1 - painted value")
+    p.add_argument("--feature-size", type=float, default=0.0, metavar="S",
+                   help="the panel's Adaptive factor: the density times the adaptive density "
+                        "from the local feature size, (lfs_min / lfs)^(2 S), S in [0, 2] "
+                        "(default 0 = off; 1 = the paper's 1 / lfs^2)")
     p.add_argument("--group", action="append", default=[], metavar="INSTANCE[:COUNT[:CAP]]",
                    help="a capacity group (repeatable)")
     p.add_argument("--scale", type=float, nargs=2, default=None, metavar=("MIN", "MAX"),
@@ -205,6 +210,7 @@ def main(argv=None, prog=None):
         points = cs.scatter(obj, count=args.count, density=density, groups=groups,
                             seed=args.seed, density_channel=args.channel,
                             density_exponent=args.exponent, density_invert=args.invert,
+                            density_feature_size=args.feature_size,
                             tolerance=args.tolerance, max_rounds=args.max_rounds,
                             display=args.display, surfaces=surfaces)
     except cs.ScatterError as ex:
