@@ -10,6 +10,7 @@
 #include "cli_util.h"
 #include "commands.h"
 #include "density_source.h"
+#include "feature_source.h"
 #include "mask_source.h"
 #include "output_paths.h"
 #include "ply_io.h"
@@ -20,7 +21,8 @@ namespace {
 
 const char* kUsage =
     "usage: capscatter sample MESH -n N [--groups THETA:COUNT,...] [--density SPEC]\n"
-    "                         [--lfs-strength S] [--seed S]\n"
+    "                         [--lfs-strength S] [--feature-angle DEG] [--feature-edges FILE]\n"
+    "                         [--feature-boundary] [--seed S]\n"
     "                         [--threads T] [--tolerance E] [--no-randomness] [--init PREV.ply]\n"
     "                         -o OUT.ply [--stats OUT.json]\n"
     "\n"
@@ -167,6 +169,7 @@ int cmd_sample(int argc, char** argv) {
     std::string output, stats_path, init_path, groups_text;
     DensitySource density;
     MaskSource masks;
+    FeatureSource features;
     int64_t n = -1, seed = 0, max_rounds = -1;
     int threads = 0;
     double tolerance = -1;
@@ -179,6 +182,18 @@ int cmd_sample(int argc, char** argv) {
                   "Default: one group of capacity 1 (or the groups of --init).",
                   groups_text),
         density_flag(density), lfs_strength_flag(density),
+        real_flag({"--feature-angle"}, "DEG",
+                  "feature curves (paper section 5): the edges whose two triangles' normals\n"
+                  "differ by more than DEG degrees, in [0, 180]. Samples whose cells a curve\n"
+                  "crosses are kept on it; each corner (curve end, junction of 3+ curves,\n"
+                  "turn by more than 60 degrees) holds one sample",
+                  0, 180, false, features.angle),
+        text_flag({"--feature-edges"}, "FILE",
+                  "feature curves from a text file: one mesh edge 'A B' (0-based vertex\n"
+                  "indices, the mesh file's vertex order) per line, '#' comments; with\n"
+                  "--feature-angle the union",
+                  features.edges_path),
+        switch_flag({"--feature-boundary"}, "the open-boundary edges are feature curves too", features.boundary, true),
         int_flag({"--seed"}, "S", "random seed (default 0); same seed, same output bytes", 0, INT32_MAX, seed),
         threads_flag(threads),
         real_flag({"--tolerance"}, "E", "max relative capacity error |m_i - t_i| / t_i (default 1e-4)", 0, 1, true,
@@ -223,7 +238,7 @@ int cmd_sample(int argc, char** argv) {
     }
     if (positional.size() != 1) throw UsageError("expected exactly one MESH (try --help)");
     if (output.empty()) throw UsageError("missing -o OUT.ply");
-    NamedPaths inputs = {{"mesh", positional[0]}, {"--init", init_path}};
+    NamedPaths inputs = {{"mesh", positional[0]}, {"--init", init_path}, {"--feature-edges", features.edges_path}};
     for (const std::string& zone : masks.zone_paths()) inputs.push_back({"zone", zone});
     refuse_overwriting(inputs, {{"-o", output}, {"--stats", stats_path}});
 
@@ -266,13 +281,18 @@ int cmd_sample(int argc, char** argv) {
     opt.randomness = randomness ? 1 : 0;
     if (max_rounds >= 0) opt.max_rounds = static_cast<int32_t>(max_rounds);
     if (reset_weights) opt.warm_start_weights = 0;
+    if (!features.edges_path.empty() && !located)
+      throw UsageError("--feature-edges names vertices of the mesh file, but the masks refined the mesh: "
+                       "give the curves by --feature-angle (or sample without the refining masks)");
+    const std::vector<int32_t> feature_pairs = feature_edge_pairs(features, mesh.mesh);
     capscatter_result* result = nullptr;
-    const int status = capscatter_sample_located(
+    const int status = capscatter_sample_features(
         mesh.mesh, static_cast<int32_t>(counts.size()), counts.data(), theta.data(),
         warm.xyz.empty() ? nullptr : warm.xyz.data(), warm.weight.empty() ? nullptr : warm.weight.data(),
         warm.group.empty() ? nullptr : warm.group.data(),
         warm.face.empty() || !located ? nullptr : warm.face.data(),
-        warm.uv.empty() || !located ? nullptr : warm.uv.data(), &opt, &result);
+        warm.uv.empty() || !located ? nullptr : warm.uv.data(), feature_pairs.empty() ? nullptr : feature_pairs.data(),
+        static_cast<int32_t>(feature_pairs.size() / 2), &opt, &result);
     if (status != CAPSCATTER_OK) {
       const std::string message = capscatter_last_error();
       if (message.compare(0, 10, "warm-start") == 0) throw std::runtime_error("--init '" + init_path + "': " + message);

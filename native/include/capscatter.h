@@ -178,6 +178,26 @@ CAPSCATTER_API int capscatter_sample_located(const capscatter_mesh* mesh, int32_
                                              const capscatter_sampler_options* options,
                                              capscatter_result** out_result);
 
+/* capscatter_sample_located with feature curves (paper section 5, "Feature Preserving"):
+ * n_feature_edges >= 0 mesh edges as vertex index pairs feature_edges [2*n_feature_edges] (NULL
+ * when 0), e.g. from capscatter_feature_edges. Each pair must be an edge of a triangle of the mesh
+ * (else INVALID_ARGUMENT naming it); order and duplicates do not matter; edges with no mass on
+ * either side are left out. During the optimization, the samples whose restricted power cells
+ * the curves cross (over at least half a local spacing, or that lie within 0.3 local spacings of
+ * a curve) are projected onto the curves; every corner (a vertex ending a curve, joining three
+ * or more, or where a curve turns by more than 60 degrees) holds one sample, the nearest one at
+ * the start, for the whole run (more corners than samples is INVALID_ARGUMENT). Capacities are
+ * exact to the tolerance as without features. The init_* arrays are those of
+ * capscatter_sample_located (all NULL for a cold start). */
+CAPSCATTER_API int capscatter_sample_features(const capscatter_mesh* mesh, int32_t n_groups,
+                                              const int32_t* group_counts, const double* group_capacity,
+                                              const double* init_positions, const double* init_weights,
+                                              const int32_t* init_groups, const int32_t* init_faces,
+                                              const double* init_barycentric, const int32_t* feature_edges,
+                                              int32_t n_feature_edges,
+                                              const capscatter_sampler_options* options,
+                                              capscatter_result** out_result);
+
 CAPSCATTER_API void capscatter_result_free(capscatter_result* result);
 CAPSCATTER_API int32_t capscatter_result_count(const capscatter_result* result);
 /* Copy the samples out; any pointer may be NULL.
@@ -193,6 +213,16 @@ CAPSCATTER_API int capscatter_result_samples(const capscatter_result* result, do
  * *needed (may be NULL) receives the full size including the NUL. */
 CAPSCATTER_API int capscatter_result_stats_json(const capscatter_result* result, char* buffer,
                                                 size_t buffer_size, size_t* needed);
+
+/* Feature edges of the mesh for capscatter_sample_features: the edges whose two
+ * triangles' normals differ by more than angle_degrees (in [0, 180]; negative: none by angle;
+ * the triangles' orientation is taken into account), every non-manifold edge when the angle is
+ * given, and, when boundary is non-zero, the open-boundary edges (one triangle). Degenerate
+ * triangles count for nothing.
+ * Call with edges == NULL to get the count in *n_edges; then with edges [2 * *n_edges] int32:
+ * pairs (a, b) with a < b, sorted. A too small *n_edges on input is INVALID_ARGUMENT. */
+CAPSCATTER_API int capscatter_feature_edges(const capscatter_mesh* mesh, double angle_degrees,
+                                            int32_t boundary, int64_t* n_edges, int32_t* edges);
 
 /* ---------------------------------------------------------------------------------------------
  * Adaptive density from the local feature size (the paper's "adaptive" density, 1 / lfs^2).

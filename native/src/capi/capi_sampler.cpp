@@ -38,6 +38,16 @@ void check_sampler_options(const capscatter_sampler_options& o) {
          "max_rounds must be -1 (automatic) or in [0, 10000], not " + std::to_string(o.max_rounds));
 }
 
+// The feature edge pairs [2 n] (validated against the mesh by the sampler).
+std::vector<MeshEdge> read_feature_edges(const int32_t* pairs, int32_t n) {
+  if (n < 0) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "n_feature_edges must be >= 0, not " + std::to_string(n));
+  if (n > 0 && !pairs)
+    fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "feature_edges is NULL but n_feature_edges is " + std::to_string(n));
+  std::vector<MeshEdge> edges(n);
+  for (int32_t k = 0; k < n; ++k) edges[k] = {pairs[2 * k], pairs[2 * k + 1]};
+  return edges;
+}
+
 }  // namespace
 
 extern "C" {
@@ -72,6 +82,16 @@ int capscatter_sample_located(const capscatter_mesh* mesh, int32_t n_groups, con
                               const double* init_weights, const int32_t* init_groups,
                               const int32_t* init_faces, const double* init_barycentric,
                               const capscatter_sampler_options* options, capscatter_result** out_result) {
+  return capscatter_sample_features(mesh, n_groups, group_counts, group_capacity, init_positions, init_weights,
+                                    init_groups, init_faces, init_barycentric, nullptr, 0, options, out_result);
+}
+
+int capscatter_sample_features(const capscatter_mesh* mesh, int32_t n_groups, const int32_t* group_counts,
+                               const double* group_capacity, const double* init_positions,
+                               const double* init_weights, const int32_t* init_groups,
+                               const int32_t* init_faces, const double* init_barycentric,
+                               const int32_t* feature_edges, int32_t n_feature_edges,
+                               const capscatter_sampler_options* options, capscatter_result** out_result) {
   // A run's evaluations keep their large buffers cached for the next one (buffer.h); the run is
   // over when this returns, whatever its status: hand the memory back.
   struct ReleaseOnReturn {
@@ -108,6 +128,7 @@ int capscatter_sample_located(const capscatter_mesh* mesh, int32_t n_groups, con
     } else if (init_faces || init_barycentric) {
       fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "init_faces/init_barycentric given without init_positions");
     }
+    in.feature_edges = read_feature_edges(feature_edges, n_feature_edges);
     SamplerOptions so;
     so.threads = o.threads;
     so.seed = o.seed;

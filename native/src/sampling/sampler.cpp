@@ -36,6 +36,11 @@
 //    final Newton absorbs the moves (no extra evaluation). Pairs across a sheet thinner than
 //    the spacing can stay closer: there 3D distance is not surface distance.
 //  * Warm start: see SamplerRun::warm_rounds. Randomness is not re-applied.
+//  * Feature curves (paper 5, "Feature Preserving"; sampling/feature_constraint.h): corners are
+//    pinned after the initialisation; every round projects the samples whose cells the curves
+//    cross onto them right after its Lloyd move; one more evaluation before the final solve
+//    puts back the samples the randomness improvement moved off the curves (or whose cells it
+//    made cross them), and the final solve then makes the capacities exact for those positions.
 //  * Determinism: all random draws happen sequentially from seeded streams; parallel parts
 //    (RPD, projection, Lloyd) write per-site outputs only.
 //  The measurements behind these choices are in bench/README.md ("Design measurements").
@@ -46,6 +51,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <memory>
 #include <numeric>
 #include <thread>
 
@@ -56,6 +62,7 @@
 #include "base/union_find.h"
 #include "diagram/power_triangulation.h"
 #include "diagram/restricted_power_diagram.h"
+#include "sampling/feature_constraint.h"
 #include "sampling/randomness.h"
 #include "solver/combined_round.h"
 #include "solver/position_relaxation.h"
@@ -87,6 +94,7 @@ constexpr double kWarmKeepLayout = 0.1;       // warm start: weights only below 
 constexpr double kWarmMaxOffset = 1.0;        // warm start: spacings a sample may lie off the surface
 constexpr double kWarmErrorThreshold = 1e-2;  // warm start: else relax cells off by more than this
 constexpr int kWarmRounds = 3;
+constexpr int kSettleSteps = 2;               // feature curves: Lloyd steps along them at the end
 
 // Connected components of the massive triangles (sharing a vertex) with per-component mass CDF.
 struct MeshComponents {
@@ -242,6 +250,7 @@ struct RunStats {
   int newton_iterations = 0, rounds = 0, component_merges = 0;
   int round_resets = 0;            // combined rounds that emptied a cell
   int32_t regular = 0, perturbed = 0, separated = 0, warm_relaxed = 0;
+  int32_t feature_samples = 0, feature_corners = 0;
   double valence6_before_randomness = -1;
   double t_init = 0, t_weights = 0, t_positions = 0, t_random = 0, t_solve = 0, t_rpd_newton = 0;
 };
@@ -253,6 +262,7 @@ struct Plan {
   bool warm = false;
   int max_rounds = 0;
   double round_move_stop = 0;  // rounds stop below this RMS move / spacing
+  FeatureGraph features;       // the feature curves (empty: none)
 };
 
 void validate_groups(const SurfaceMesh& mesh, const SamplerInput& input, Plan& plan) {
@@ -350,6 +360,7 @@ Plan validate(const SurfaceMesh& mesh, const SamplerInput& input, const SamplerO
   validate_groups(mesh, input, plan);
   validate_options(opt, plan);
   validate_warm_start(mesh, input, plan);
+  plan.features = make_feature_graph(mesh, input.feature_edges);
   return plan;
 }
 
@@ -371,6 +382,7 @@ class SamplerRun {
     ropt_.triangulation_cache = &triangulation_cache_;
     ropt_.want_moment_derivative = true;  // combined rounds predict barycenters
     ropt_.step_done = [this] { report(); };
+    if (!plan.features.empty()) features_ = std::make_unique<FeatureConstraint>(projector_, plan.features);
   }
 
   SamplerResult run() {
@@ -378,12 +390,14 @@ class SamplerRun {
     if (plan_.warm) initialise_warm();
     else initialise_cold();
     set_targets();
+    if (features_) features_->pin_corners(points_);
     stats_.t_init += since(t0);
     stats_.init_evaluations = stats_.evaluations;
     if (plan_.warm) warm_rounds();
     else if (!opt_.warm_start_weights) paper_rounds();
     else if (plan_.max_rounds > 0) combined_rounds();
     if (opt_.randomness && !plan_.warm) randomness();
+    if (features_) settle_features();
     final_solve();
     SamplerResult res = result(since(t_start_));
     if (opt_.progress && opt_.progress("done", 1.0))
@@ -528,7 +542,9 @@ class SamplerRun {
       note_regularity();
       phase_ = "positions";
       const auto tp = Clock::now();
+      const PositionConstraint constrain = feature_constraint();
       const LloydStepStats s = lloyd_step(projector_, rpd_, opt_.threads, points_);
+      if (constrain) constrain(points_);
       rpd_ = RpdResult();  // sites moved: the diagram must be recomputed
       stats_.t_positions += since(tp);
       report();
@@ -541,7 +557,8 @@ class SamplerRun {
   LloydStepStats combined_round_at(double trust, const std::vector<uint8_t>* mask) {
     phase_ = "positions";
     const auto tp = Clock::now();
-    const LloydStepStats step = combined_round(projector_, rpd_, targets_, trust, opt_.threads, mask, points_, weights_);
+    const LloydStepStats step =
+        combined_round(projector_, rpd_, targets_, trust, opt_.threads, mask, points_, weights_, feature_constraint());
     rpd_ = RpdResult();  // sites moved: the diagram must be recomputed
     stats_.t_positions += since(tp);
     ++stats_.rounds;
@@ -640,6 +657,50 @@ class SamplerRun {
     return ring;
   }
 
+  // With feature curves, at the evaluated state (rpd_ current): the move that puts the samples
+  // whose cells the curves cross onto them and the pinned ones onto their corners (applied after
+  // a Lloyd move, to the moved samples). Without: none.
+  PositionConstraint feature_constraint() {
+    if (!features_) return {};
+    auto flags = std::make_shared<std::vector<uint8_t>>(features_->crossed_cells(rpd_, points_, weights_, local_spacings()));
+    FeatureConstraint* features = features_.get();
+    return [features, flags](std::vector<SurfacePoint>& points) { features->constrain(*flags, points); };
+  }
+
+  // Feature curves: kSettleSteps evaluations of the layout the rounds and the randomness
+  // improvement left, each followed by a Lloyd step of the samples whose cells the curves cross,
+  // constrained to the curves (paper 5), for the final solve. The other samples keep their
+  // randomness; the curves' samples get back the even spacing along them that the randomness
+  // improvement and the samples it brought onto the curves disturbed.
+  void settle_features() {
+    phase_ = "features";
+    for (int step = 0; step < kSettleSteps; ++step) {
+      evaluate();
+      const std::vector<uint8_t> flags = features_->crossed_cells(rpd_, points_, weights_, local_spacings());
+      for (int32_t i = 0; i < n_; ++i)
+        if (flags[i]) points_[i] = projector_.project_near(rpd_.centroid(i, points_[i].position), points_[i]);
+      features_->constrain(flags, points_);
+      rpd_ = RpdResult();  // sites moved
+    }
+    stats_.feature_samples = 0;
+    for (int32_t i = 0; i < n_; ++i) stats_.feature_samples += features_->on_curve(i);
+    stats_.feature_corners = features_->corner_count();
+  }
+
+  // Local spacing [n] of each sample: that of a hexagonal packing of cells of area t_i / rho(x_i).
+  std::vector<double> local_spacings() const {
+    std::vector<double> out(n_);
+    for (int32_t i = 0; i < n_; ++i) {
+      double area = targets_[i] * mesh_.total_area / mesh_.total_mass;
+      if (!mesh_.uniform_density) {
+        const double rho = density_at(mesh_, points_[i].face, points_[i].u, points_[i].v);
+        if (rho > 0) area = targets_[i] / rho;
+      }
+      out[i] = std::sqrt(2.0 * area / std::sqrt(3.0));
+    }
+    return out;
+  }
+
   // Paper 4.4 and the separation (see the notes): regular regions, detected on the last round's
   // diagram (the final Lloyd move is small), are perturbed before the final weight solve,
   // which then serves both (Algorithm 1, lines 11-12).
@@ -651,18 +712,18 @@ class SamplerRun {
       note_regularity();
     }
     std::vector<double> sigma(n_), sep(n_), target(n_);
+    const std::vector<double> spacing = local_spacings();
     for (int32_t i = 0; i < n_; ++i) {
-      // Local spacing of a hexagonal packing of cells of area t_i / rho(x_i).
-      double area = targets_[i] * mesh_.total_area / mesh_.total_mass;
-      if (!mesh_.uniform_density) {
-        const double rho = density_at(mesh_, points_[i].face, points_[i].u, points_[i].v);
-        if (rho > 0) area = targets_[i] / rho;
-      }
-      const double local = std::sqrt(2.0 * area / std::sqrt(3.0));
+      const double local = spacing[i];
       sigma[i] = kNoiseSigma * local;
       sep[i] = kNoiseSeparation * local;
       target[i] = kSeparationTarget * local;
     }
+    // Samples on feature curves keep the curve's own spacing (the final settle_features would
+    // put them back on the curve, but not back in order along it).
+    if (features_)
+      for (int32_t i = 0; i < n_; ++i)
+        if (features_->on_curve(i)) regular_flags_[i] = 0;
     Rng rng(derive_seed(opt_.seed, 0xa11ce5ull));
     stats_.perturbed = perturb_samples(projector_, regular_flags_, sigma, sep, rng, points_).moved;
     report();
@@ -740,6 +801,7 @@ class SamplerRun {
         .integer("perturbed_samples", stats_.perturbed)
         .integer("separated_moves", stats_.separated)
         .integer("warm_relaxed_samples", stats_.warm_relaxed);
+    if (features_) js.integer("feature_samples", stats_.feature_samples).integer("feature_corners", stats_.feature_corners);
     return js.str();
   }
 
@@ -762,6 +824,7 @@ class SamplerRun {
   RpdResult rpd_;                        // the last evaluation (n == 0: none, or stale)
   std::vector<uint8_t> regular_flags_;   // regular regions seen by the last round
   Rng fix_rng_;                          // moves duplicate sites apart (newton)
+  std::unique_ptr<FeatureConstraint> features_;  // feature curves (null: none)
   RunStats stats_;
 };
 

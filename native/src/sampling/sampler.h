@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "base/vec3.h"
+#include "geometry/feature_graph.h"
 #include "geometry/surface_mesh.h"
 #include "geometry/surface_projection.h"
 
@@ -48,6 +49,10 @@ struct SamplerInput {
   // diagonal) is placed there without a closest-point search; any other one is projected.
   std::vector<int32_t> init_faces;      // [n] or empty
   std::vector<double> init_uv;          // [2n] or empty
+  // Feature curves (mesh edges as vertex pairs, feature_graph.h; empty: none): samples whose
+  // cells they cross are kept on them, and every corner holds a sample
+  // (sampling/feature_constraint.h).
+  std::vector<MeshEdge> feature_edges;
 };
 
 struct SamplerResult {
@@ -63,7 +68,8 @@ struct SamplerResult {
   // (weights_rpd, weights_linear_solve), positions, randomness, total},
   // max/rms_rel_capacity_error, empty_cells, hidden_sites, valence_histogram[16] (15 = ">= 15"),
   // valence6_share_before_randomness, valence6_share, regular_samples, perturbed_samples,
-  // separated_moves (separation moves, sampler.cpp), warm_relaxed_samples.
+    // separated_moves (separation moves, sampler.cpp), warm_relaxed_samples, and with feature
+  // curves feature_samples (samples on them, corners included) and feature_corners.
   std::string stats_json;
 };
 

@@ -110,7 +110,7 @@ std::vector<double> diagram_keeping_weights(const RpdResult& rpd, const Coupling
 LloydStepStats combined_round(const SurfaceProjector& projector, const RpdResult& rpd,
                               const std::vector<double>& targets, double trust, int threads,
                               const std::vector<uint8_t>* mask, std::vector<SurfacePoint>& points,
-                              std::vector<double>& weights) {
+                              std::vector<double>& weights, const PositionConstraint& constrain) {
   if (rpd.coupling_moment.size() != rpd.adj_index.size())
     fail(CAPSCATTER_ERROR_INTERNAL, "combined round on an evaluation without coupling moments");
   const CouplingLaplacian laplacian(rpd);  // one assembly for the round's two solves
@@ -120,6 +120,7 @@ LloydStepStats combined_round(const SurfaceProjector& projector, const RpdResult
   predict_cells(rpd, dw, threads, mass, moment);
   const std::vector<Vec3> before = positions_of(points);
   const LloydStepStats move = lloyd_step(projector, mass, moment, threads, points, mask);
+  if (constrain) constrain(points);
   const std::vector<double> keep = diagram_keeping_weights(rpd, laplacian, before, points);
   for (size_t i = 0; i < weights.size(); ++i) weights[i] += dw[i] + keep[i];
   return move;

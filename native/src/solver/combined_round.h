@@ -16,6 +16,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "diagram/restricted_power_diagram.h"
@@ -44,12 +45,17 @@ std::vector<double> diagram_keeping_weights(const RpdResult& rpd, const Coupling
                                             const std::vector<Vec3>& before,
                                             const std::vector<SurfacePoint>& after);
 
+// Optional: moves the sites after the Lloyd step onto where they are allowed (e.g. onto feature
+// curves, sampling/feature_constraint.h), before the diagram-keeping change is computed.
+using PositionConstraint = std::function<void(std::vector<SurfacePoint>& points)>;
+
 // One combined round at the evaluated state `rpd` (with coupling moments): moves the sites
-// (those flagged in `mask`, if given) to their predicted barycenters and adds the trusted
-// Newton step and the diagram-keeping change to `weights`. Returns the Lloyd move statistics.
+// (those flagged in `mask`, if given) to their predicted barycenters, then through `constrain`
+// (if given), and adds the trusted Newton step and the diagram-keeping change to `weights`.
+// Returns the Lloyd move statistics (of the unconstrained step).
 LloydStepStats combined_round(const SurfaceProjector& projector, const RpdResult& rpd,
                               const std::vector<double>& targets, double trust, int threads,
                               const std::vector<uint8_t>* mask, std::vector<SurfacePoint>& points,
-                              std::vector<double>& weights);
+                              std::vector<double>& weights, const PositionConstraint& constrain = {});
 
 }  // namespace capscatter

@@ -1,0 +1,70 @@
+// feature_constraint.h — feature-preserving sampling (Zhang et al. 2016, section 5 "Feature
+// Preserving"): "during the optimization, the points whose restricted power cells are clipped
+// with feature curves are projected back to the feature skeletons".
+//
+// The sampler (sampler.cpp) calls this after every move of the samples in Algorithm 1's rounds,
+// after the randomness improvement and before the final weight solve, so the weights are solved
+// for the constrained positions as usual and the capacities stay exact.
+//  * A cell is crossed by a feature curve when some point of a feature edge is closer, in power
+//    distance, to its site than to any other (the 3D power cell meets the edge; the edge lies on
+//    S, so the restricted cell does). Each edge is walked exactly through the cells it crosses:
+//    along a segment the power distances of two sites differ by a linear function, so the exit
+//    from the current cell is the first root among the regular-triangulation neighbours.
+//    Only a cell holding a chord of the curves of at least kFeatureChord local spacings is
+//    projected: a neighbour whose cell the curve grazes (a gap between the samples on the curve,
+//    or a random start) would otherwise join the curve too, and a sample on a curve stays on
+//    it (its cell keeps crossing the curve), so every grazed cell would crowd it for good.
+//  * Corners (feature_graph.h) are handled by pinning: each corner takes the nearest sample
+//    not taken yet (corners in increasing vertex order), which then stays on its corner for the
+//    whole run, so every curve end and junction carries a sample. Corners closer together than
+//    the spacing therefore crowd their neighbourhood; more corners than samples is an error.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "diagram/restricted_power_diagram.h"
+#include "geometry/feature_graph.h"
+#include "geometry/feature_skeleton.h"
+
+namespace capscatter {
+
+// A crossed cell's sample goes onto the curve when the curves' chord through the cell is at least
+// kFeatureChord local spacings, or when the sample lies within kFeatureReach local spacings of
+// a curve (a sample that near would crowd it).
+constexpr double kFeatureChord = 0.5;
+constexpr double kFeatureReach = 0.3;
+
+class FeatureConstraint {
+ public:
+  // graph: not empty; it and the projector's mesh outlive this.
+  FeatureConstraint(const SurfaceProjector& projector, const FeatureGraph& graph);
+
+  // Pins the corners to samples of `points` and moves those there (see above). Once per run.
+  // Throws INVALID_ARGUMENT when the graph has more corners than there are samples.
+  void pin_corners(std::vector<SurfacePoint>& points);
+
+  // Flags [n]: 1 for the sites whose cells the feature edges cross as kFeatureChord and
+  // kFeatureReach say (spacing[i]: the local spacing of sample i), for the diagram `rpd` of
+  // `points` with `weights` (empty: 0). Needs rpd's regular-triangulation adjacency.
+  std::vector<uint8_t> crossed_cells(const RpdResult& rpd, const std::vector<SurfacePoint>& points,
+                                     const std::vector<double>& weights, const std::vector<double>& spacing) const;
+
+  // The flagged samples onto their closest skeleton point, the pinned ones onto their corners;
+  // remembers which samples are on the curves now (on_curve).
+  void constrain(const std::vector<uint8_t>& flags, std::vector<SurfacePoint>& points);
+
+  // Whether sample i was put on a curve or corner by the last constrain().
+  bool on_curve(int32_t i) const { return (size_t)i < on_curve_.size() && on_curve_[i]; }
+
+  int32_t corner_count() const { return (int32_t)pinned_.size(); }
+
+ private:
+  const SurfaceMesh& mesh_;
+  const FeatureGraph& graph_;
+  FeatureSkeleton skeleton_;
+  std::vector<int32_t> pinned_;  // [corners] the sample on each corner
+  std::vector<uint8_t> on_curve_;  // [n] see on_curve
+};
+
+}  // namespace capscatter

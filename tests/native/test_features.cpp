@@ -1,0 +1,227 @@
+// test_features.cpp — feature edges by angle, the feature graph and its checks, the skeleton
+// projection, feature-preserving sampling (feature_constraint.h) and their C ABI.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "base/error.h"
+#include "capscatter.h"
+#include "geometry/feature_graph.h"
+#include "geometry/feature_skeleton.h"
+#include "sampling/sampler.h"
+#include "test_meshes.h"
+
+using namespace capscatter;
+using namespace capscatter_test;
+
+namespace {
+
+// Cube [0,1]^3, each face an n x n grid of 2 n^2 triangles, outward oriented, vertices shared.
+Arrays grid_cube(int n) {
+  Arrays a;
+  std::map<std::array<int, 3>, int32_t> index;
+  auto vertex = [&](std::array<int, 3> g) {
+    auto it = index.find(g);
+    if (it != index.end()) return it->second;
+    const int32_t id = a.nv();
+    for (int k = 0; k < 3; ++k) a.V.push_back(double(g[k]) / n);
+    index[g] = id;
+    return id;
+  };
+  for (int axis = 0; axis < 3; ++axis)
+    for (int side = 0; side < 2; ++side) {
+      const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+          auto at = [&](int di, int dj) {
+            std::array<int, 3> g{};
+            g[axis] = side * n;
+            g[u] = i + di;
+            g[v] = j + dj;
+            return vertex(g);
+          };
+          const int32_t p = at(0, 0), q = at(1, 0), r = at(1, 1), s = at(0, 1);
+          if (side) a.F.insert(a.F.end(), {p, q, r, p, r, s});
+          else a.F.insert(a.F.end(), {p, r, q, p, s, r});
+        }
+    }
+  return a;
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.status(), CAPSCATTER_ERROR_INVALID_ARGUMENT);
+    return e.what();
+  }
+  ADD_FAILURE() << "no error";
+  return "";
+}
+
+// Distance of p to the nearest cube edge (the cube's 12 edges).
+double cube_edge_distance(const Vec3& p) {
+  double best = 1e300;
+  for (int axis = 0; axis < 3; ++axis) {
+    const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+    for (double a : {0.0, 1.0})
+      for (double b : {0.0, 1.0}) best = std::min(best, std::hypot(p[u] - a, p[v] - b));
+  }
+  return best;
+}
+
+}  // namespace
+
+TEST(FeatureEdges, CubeEdgesByAngleOnly) {
+  const SurfaceMesh m = build(grid_cube(3));
+  // 12 cube edges of 3 mesh edges each; the flat diagonals and grid lines are not features.
+  EXPECT_EQ(detect_feature_edges(m, 60, false).size(), 36u);
+  EXPECT_EQ(detect_feature_edges(m, 89, true).size(), 36u);  // closed: no boundary
+  EXPECT_EQ(detect_feature_edges(m, 91, false).size(), 0u);
+  EXPECT_EQ(detect_feature_edges(m, -1, true).size(), 0u);
+  const std::vector<MeshEdge> e = detect_feature_edges(m, 60, false);
+  EXPECT_TRUE(std::is_sorted(e.begin(), e.end()));
+  for (const MeshEdge& x : e) EXPECT_LT(x[0], x[1]);
+}
+
+TEST(FeatureEdges, OrientationOfEachTriangleIsTakenIntoAccount) {
+  // A flat grid with every other triangle flipped: no fold anywhere, so no edge by angle.
+  Arrays a = grid_square(4);
+  for (int32_t f = 0; f < a.nt(); f += 2) std::swap(a.F[3 * f + 1], a.F[3 * f + 2]);
+  const SurfaceMesh m = build(a);
+  EXPECT_EQ(detect_feature_edges(m, 10, false).size(), 0u);
+  EXPECT_EQ(detect_feature_edges(m, -1, true).size(), 16u);  // 4 sides of 4 edges
+}
+
+TEST(FeatureEdges, AngleOutsideItsDomainIsAnError) {
+  const SurfaceMesh m = build(grid_square(2));
+  EXPECT_NE(error_of([&] { detect_feature_edges(m, 181, false); }).find("[0, 180]"), std::string::npos);
+  error_of([&] { detect_feature_edges(m, std::nan(""), false); });
+}
+
+TEST(FeatureGraph, BadEdgesAreNamed) {
+  const SurfaceMesh m = build(grid_square(2));  // 9 vertices
+  EXPECT_NE(error_of([&] { make_feature_graph(m, {{0, 1}, {0, 9}}); }).find("feature edge 1 (0, 9)"), std::string::npos);
+  EXPECT_NE(error_of([&] { make_feature_graph(m, {{3, 3}}); }).find("itself"), std::string::npos);
+  EXPECT_NE(error_of([&] { make_feature_graph(m, {{0, 8}}); }).find("not an edge"), std::string::npos);
+  EXPECT_NE(error_of([&] { make_feature_graph(m, {{-1, 2}}); }).find("outside"), std::string::npos);
+}
+
+TEST(FeatureGraph, CornersOfACubeAndOfAnOpenCurve) {
+  const SurfaceMesh cube = build(grid_cube(2));
+  const FeatureGraph g = make_feature_graph(cube, detect_feature_edges(cube, 60, false));
+  ASSERT_EQ(g.corners.size(), 8u);  // three curves meet at every cube vertex
+  for (int32_t v : g.corners)
+    for (int k = 0; k < 3; ++k) EXPECT_TRUE(cube.vertices[v][k] == 0 || cube.vertices[v][k] == 1);
+  // The boundary of a square: a closed curve turning by 90 degrees at the 4 corners.
+  const SurfaceMesh sq = build(grid_square(3));
+  const FeatureGraph b = make_feature_graph(sq, detect_feature_edges(sq, -1, true));
+  EXPECT_EQ(b.corners.size(), 4u);
+  // One straight open chain (reversed and repeated pairs are the same edges): 2 ends.
+  const FeatureGraph c = make_feature_graph(sq, {{0, 1}, {2, 1}, {1, 0}});
+  EXPECT_EQ(c.edges.size(), 2u);
+  EXPECT_EQ(c.corners, (std::vector<int32_t>{0, 2}));
+}
+
+TEST(FeatureGraph, EdgesWithoutMassAreLeftOut) {
+  const Arrays a = grid_square(2);
+  std::vector<double> rho(a.nv(), 1.0);
+  rho[0] = rho[1] = rho[3] = rho[4] = 0;  // the corner square (0, 1, 4, 3) has no mass
+  const SurfaceMesh m = build(a, &rho);
+  const FeatureGraph g = make_feature_graph(m, {{0, 1}, {1, 2}});
+  ASSERT_EQ(g.edges.size(), 1u);
+  EXPECT_EQ(g.edges[0], (MeshEdge{1, 2}));
+}
+
+TEST(FeatureSkeleton, ClosestPointsLieOnTheEdgesAndOnTheSurface) {
+  const SurfaceMesh m = build(grid_cube(2));
+  const FeatureGraph g = make_feature_graph(m, detect_feature_edges(m, 60, false));
+  const SurfaceProjector projector(m);
+  const FeatureSkeleton skeleton(projector, g);
+  for (const Vec3& q : {Vec3(0.3, -0.2, -0.1), Vec3(0.5, 0.5, 1.4), Vec3(1.2, 0.7, 0.5)}) {
+    const SurfacePoint p = skeleton.project(q);
+    EXPECT_LT(cube_edge_distance(p.position), 1e-15);
+    const auto& t = m.faces[p.face];
+    const Vec3 back = (1 - p.u - p.v) * m.vertices[t[0]] + p.u * m.vertices[t[1]] + p.v * m.vertices[t[2]];
+    EXPECT_EQ(norm(back - p.position), 0.0);
+  }
+  EXPECT_NEAR(norm(skeleton.project(Vec3(0.3, -0.2, -0.1)).position - Vec3(0.3, 0, 0)), 0, 1e-15);
+}
+
+// Feature-preserving sampling on a cube with its 12 edges: exact capacities, no empty cell, the
+// corners hold samples, the samples near an edge are on it, the same bytes for 1 and 2 threads.
+TEST(FeatureSampling, CubeEdgesKeepTheirSamples) {
+  const SurfaceMesh m = build(grid_cube(6));
+  SamplerInput in;
+  in.group_counts = {300};
+  in.feature_edges = detect_feature_edges(m, 60, false);
+  SamplerOptions o1, o2;
+  o1.threads = 1;
+  o2.threads = 2;
+  const SamplerResult a = run_sampler(m, in, o1), b = run_sampler(m, in, o2);
+  const double h = std::sqrt(2.0 * 6 / (std::sqrt(3.0) * 300));
+  int on_edges = 0, corners = 0;
+  for (size_t i = 0; i < a.points.size(); ++i) {
+    EXPECT_LE(std::abs(a.masses[i] / a.targets[i] - 1), 1e-4);
+    EXPECT_GT(a.masses[i], 0);
+    const double d = cube_edge_distance(a.points[i].position);
+    EXPECT_TRUE(d < 1e-15 || d >= 0.3 * h) << "sample " << i << " at " << d / h << " spacings from an edge";
+    on_edges += d < 1e-15;
+    const Vec3& p = a.points[i].position;
+    corners += (p.x == 0 || p.x == 1) && (p.y == 0 || p.y == 1) && (p.z == 0 || p.z == 1);
+    EXPECT_EQ(p.x, b.points[i].position.x);
+    EXPECT_EQ(p.y, b.points[i].position.y);
+    EXPECT_EQ(p.z, b.points[i].position.z);
+    EXPECT_EQ(a.weights[i], b.weights[i]);
+  }
+  EXPECT_EQ(corners, 8);
+  // 12 unit edges at spacing about h: 12 / h samples give or take the corners' share.
+  EXPECT_GT(on_edges, 0.8 * 12 / h);
+  EXPECT_LT(on_edges, 1.25 * 12 / h + 8);
+  EXPECT_NE(a.stats_json.find("\"feature_corners\": 8"), std::string::npos) << a.stats_json;
+}
+
+TEST(FeatureSampling, MoreCornersThanSamplesIsAnError) {
+  const SurfaceMesh m = build(grid_cube(2));
+  SamplerInput in;
+  in.group_counts = {5};
+  in.feature_edges = detect_feature_edges(m, 60, false);
+  EXPECT_NE(error_of([&] { run_sampler(m, in, SamplerOptions()); }).find("8 corners"), std::string::npos);
+}
+
+// The C ABI: capscatter_feature_edges (count, then the pairs; a short buffer is an error), and
+// capscatter_sample_features refuses a bad pair, a negative count, a missing array with no
+// result.
+TEST(FeatureCapi, EdgesAndSamplerOptions) {
+  const Arrays a = grid_cube(2);
+  capscatter_mesh* mesh = nullptr;
+  ASSERT_EQ(capscatter_mesh_create(a.V.data(), a.nv(), a.F.data(), a.nt(), nullptr, &mesh), CAPSCATTER_OK);
+  int64_t count = 0;
+  ASSERT_EQ(capscatter_feature_edges(mesh, 60, 0, &count, nullptr), CAPSCATTER_OK);
+  EXPECT_EQ(count, 24);
+  std::vector<int32_t> pairs(2 * count, -1);
+  int64_t small = count - 1;
+  EXPECT_EQ(capscatter_feature_edges(mesh, 60, 0, &small, pairs.data()), CAPSCATTER_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(pairs[0], -1);  // nothing written
+  ASSERT_EQ(capscatter_feature_edges(mesh, 60, 0, &count, pairs.data()), CAPSCATTER_OK);
+  EXPECT_EQ(capscatter_feature_edges(mesh, 200, 0, &count, nullptr), CAPSCATTER_ERROR_INVALID_ARGUMENT);
+
+  const int32_t bad[] = {0, 1, 0, 4000};
+  const int32_t n[] = {40};
+  capscatter_result* r = reinterpret_cast<capscatter_result*>(1);
+  auto sample = [&](const int32_t* edges, int32_t count) {
+    return capscatter_sample_features(mesh, 1, n, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, edges,
+                                      count, nullptr, &r);
+  };
+  EXPECT_EQ(sample(bad, 2), CAPSCATTER_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(r, nullptr);
+  EXPECT_NE(std::string(capscatter_last_error()).find("feature edge 1"), std::string::npos);
+  EXPECT_EQ(sample(bad, -1), CAPSCATTER_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(sample(nullptr, 3), CAPSCATTER_ERROR_INVALID_ARGUMENT);
+  ASSERT_EQ(sample(pairs.data(), (int32_t)count), CAPSCATTER_OK);
+  capscatter_result_free(r);
+  capscatter_mesh_free(mesh);
+}

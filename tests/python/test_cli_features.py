@@ -1,0 +1,115 @@
+"""Feature-preserving sampling through the CLI (--feature-angle, --feature-edges,
+--feature-boundary; paper section 5): flag and file errors, the acceptance criteria on fandisk
+at 5000 samples with features at 60 degrees (feature_criteria.py), and on meshes the sampler was
+not tuned on (CGAL's joint and anchor, the generated CAD part): every cell within the tolerance,
+no empty cell, the same bytes for 1 and 2 threads, for feature and adaptive runs."""
+
+import json
+import os
+import sys
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import feature_criteria as fc  # noqa: E402
+import rpd_reference as ref  # noqa: E402
+from cad_model import cad_part  # noqa: E402
+from cli_common import cgal_mesh, load_library, run, write_off  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def meshes(tmp_path_factory):
+    d = tmp_path_factory.mktemp("meshes")
+    out = {name: cgal_mesh(d, name + ".off") for name in ("fandisk", "joint", "anchor")}
+    out["cad"] = str(d / "cad.off")
+    write_off(out["cad"], *cad_part())
+    return out
+
+
+def uniform_spacing(V, F, n):
+    return np.full(n, np.sqrt(2 * ref.mesh_area(V, F) / (np.sqrt(3) * n)))
+
+
+def test_flag_and_file_errors(tmp_path, meshes):
+    mesh = meshes["joint"]
+    out = tmp_path / "o.ply"
+    r = run("sample", mesh, "-n", 100, "--feature-angle", 200, "-o", out)
+    assert r.returncode != 0 and "--feature-angle must be in [0, 180]" in r.stderr
+    bad = tmp_path / "edges.txt"
+    bad.write_text("# a comment\n0 1\n2 x\n")
+    r = run("sample", mesh, "-n", 100, "--feature-edges", bad, "-o", out)
+    assert r.returncode != 0 and "line 3" in r.stderr and str(bad) in r.stderr, r.stderr
+    bad.write_text("0 1 2\n")
+    r = run("sample", mesh, "-n", 100, "--feature-edges", bad, "-o", out)
+    assert r.returncode != 0 and "more than two" in r.stderr
+    V, F = ref.read_off(mesh)
+    bad.write_text(f"{F[0][0]} {F[0][1]}\n{F[0][0]} {F[0][0]}\n")
+    r = run("sample", mesh, "-n", 100, "--feature-edges", bad, "-o", out)
+    assert r.returncode != 0 and "feature edge 1" in r.stderr and "itself" in r.stderr, r.stderr
+    bad.write_text(f"0 {len(V)}\n")
+    r = run("sample", mesh, "-n", 100, "--feature-edges", bad, "-o", out)
+    assert r.returncode != 0 and "outside" in r.stderr, r.stderr
+    assert not out.exists()
+
+
+def test_edge_file_and_angle_are_the_same_curves(tmp_path, lib, meshes):
+    """--feature-edges with the pairs capscatter_feature_edges finds gives the --feature-angle bytes."""
+    mesh = meshes["cad"]
+    V, F = ref.read_off(mesh)
+    E = fc.feature_edges(lib, V, F, 40)
+    edges = tmp_path / "edges.txt"
+    edges.write_text("".join(f"{b} {a}\n" for a, b in E[::-1]))  # any order, either direction
+    a, b = tmp_path / "a.ply", tmp_path / "b.ply"
+    run("sample", mesh, "-n", 600, "--feature-angle", 40, "-o", a, check=True)
+    run("sample", mesh, "-n", 600, "--feature-edges", edges, "-o", b, check=True)
+    assert a.read_bytes() == b.read_bytes()
+
+
+@pytest.fixture(scope="module")
+def lib():
+    return load_library()
+
+
+def test_fandisk_feature_criteria_at_5000(tmp_path, lib, meshes):
+    mesh = meshes["fandisk"]
+    out, stats = tmp_path / "f.ply", tmp_path / "f.json"
+    run("sample", mesh, "-n", 5000, "--feature-angle", 60, "-o", out, "--stats", stats, check=True)
+    V, F = ref.read_off(mesh)
+    s = ref.read_ply_points(out)
+    X = np.stack([s["x"], s["y"], s["z"]], 1)
+    m = fc.measure(V, F, fc.feature_edges(lib, V, F, 60), X, uniform_spacing(V, F, len(X)))
+    st = json.loads(stats.read_text())
+    assert st["max_rel_capacity_error"] <= 1e-4 and st["empty_cells"] == 0, st
+    assert m["on_curve_samples"] == st["feature_samples"], m
+    assert m["max_curve_distance"] <= 1e-15, m           # on the curves up to rounding
+    assert m["crowding_samples"] == 0, m                  # none off the curves within 0.3 spacings
+    # Spacing along the curves within [0.6, 1.6] spacings: all but the gaps next to corners
+    # (bench/README.md, "Feature-preserving sampling"), and those within [0.3, 2].
+    assert m["gaps_outside"] <= 0.01 * m["gaps"], m
+    assert all(at_corner for _, _, _, at_corner in m["outside"]), m
+    assert 0.3 <= m["gap_min"] and m["gap_max"] <= 2.0, m
+
+
+@pytest.mark.parametrize("name,angle,n,extra", [
+    ("joint", 60, 1500, []),
+    ("cad", 40, 1500, ["--density", "lfs"]),
+    ("anchor", -1, 1500, ["--density", "lfs"]),
+])
+def test_unseen_meshes_exact_nonempty_deterministic(tmp_path, lib, meshes, name, angle, n, extra):
+    mesh = meshes[name]
+    features = ["--feature-angle", angle] if angle >= 0 else []
+    a, b = tmp_path / "t1.ply", tmp_path / "t2.ply"
+    for out, threads in ((a, 1), (b, 2)):
+        run("sample", mesh, "-n", n, *features, *extra, "--threads", threads, "-o", out, check=True)
+    assert a.read_bytes() == b.read_bytes()
+    r = run("metrics", mesh, a, *extra, "--json")
+    assert r.returncode == 0, r.stderr
+    m = json.loads(r.stdout)
+    assert m["empty_cells"] == 0 and m["max_rel_capacity_error"] <= 1e-4, m
+    if features:
+        V, F = ref.read_off(mesh)
+        s = ref.read_ply_points(a)
+        X = np.stack([s["x"], s["y"], s["z"]], 1)
+        c = fc.measure(V, F, fc.feature_edges(lib, V, F, angle), X, uniform_spacing(V, F, len(X)))
+        assert c["max_curve_distance"] <= 1e-15 and c["on_curve_samples"] > 0, c
