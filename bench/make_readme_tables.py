@@ -206,6 +206,33 @@ def adaptive_table(ad):
     return lines
 
 
+def feature_table(fe):
+    """Feature-preserving runs (bench/feature_bench.py; criteria of tests/python/feature_criteria.py)."""
+    r0 = fe["records"][0]
+    lines = [f"Feature-preserving sampling (`bench/feature_bench.py`: `capscatter sample --feature-angle DEG`, "
+             f"n = {r0['n']}, seed {r0['seed']}; the CAD part is `tests/python/cad_model.py`'s box with a chamfered "
+             "boss). On the curves: the samples within 1e-9 diagonals of a feature edge, their largest distance "
+             "to it; crowding: other samples closer than 0.3 local spacings to a curve; gaps: between neighbours "
+             "along each curve, in local spacings (criterion [0.6, 1.6]; those outside, and how many of them "
+             "touch a corner's sample):", "",
+             "| mesh | angle | feature edges | corners | on the curves | max distance / diagonal | crowding "
+             "(closest off-curve) | gaps min - max | gaps outside (at corners) | capacity variance | worst cell "
+             "| empty | valence 6 | delta_min | run time | RPD evaluations | load before / after |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in fe["records"]:
+        c = r["criteria"]
+        at_corner = sum(1 for o in c["outside"] if o[3])
+        lines.append(f"| {r['mesh']} | {r['feature_angle']:g} | {r['feature_edges']} | {r['corners']} | "
+                     f"{c['on_curve_samples']} | {c['max_curve_distance']:.0e} | {c['crowding_samples']} "
+                     f"({c['closest_off_curve']:.2f}) | {c['gap_min']:.2f} - {c['gap_max']:.2f} | "
+                     f"{c['gaps_outside']} of {c['gaps']} ({at_corner}) | {r['capacity_variance']:.1e} | "
+                     f"{r['max_rel_capacity_error']:.1e} | {r['empty_cells']} | {r['valence6_percent']:.1f}% | "
+                     f"{r['delta_min']:.3f} | {fmt_time(r['wall_seconds'])} | {r['rpd_evaluations']} | "
+                     f"{r['load_1min_before']:.1f} / {r['load_1min_after']:.1f} |")
+    lines += ["", "(Shared machine: wall-clock times are noisy; the 1-minute load averages are given per run.)", ""]
+    return lines
+
+
 def phases_table(ph, ins):
     """Where one evaluation spends its time (bench/rpd_phases.py) and CGAL's insertion alone
     (bench/cgal_insertion.sh)."""
@@ -310,6 +337,14 @@ def block():
     adaptive = load("adaptive.json")
     if adaptive:
         lines += adaptive_table(adaptive)
+        if os.path.exists(os.path.join(bc.RESULTS, "adaptive.png")):
+            lines += ["![adaptive samples coloured by valence (bench/plot_features.py)](bench/results/adaptive.png)", ""]
+    features = load("features.json")
+    if features:
+        lines += feature_table(features)
+        if os.path.exists(os.path.join(bc.RESULTS, "features.png")):
+            lines += ["![feature-preserving samples coloured by valence, curves in black (bench/plot_features.py)]"
+                      "(bench/results/features.png)", ""]
     ad = load("addon.json")
     if ad:
         sec = ad["seconds"]
