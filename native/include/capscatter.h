@@ -58,7 +58,7 @@ CAPSCATTER_API int capscatter_abi_version(void);
 CAPSCATTER_API const char* capscatter_last_error(void);
 
 /* Progress callback: `phase` is a short static label ("init", "weights", "positions",
- * "randomness", "rpd"), `fraction` in [0, 1] is a rough overall estimate. Return non-zero to
+ * "randomness", "features" (capscatter_sample_features), "rpd"), `fraction` in [0, 1] is a rough overall estimate. Return non-zero to
  * cancel: the running call then returns CAPSCATTER_ERROR_CANCELLED and produces no result.
  * Called from the thread that made the call, never concurrently. */
 typedef int (*capscatter_progress_fn)(void* user_data, const char* phase, double fraction);

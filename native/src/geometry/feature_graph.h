@@ -31,8 +31,8 @@ struct FeatureGraph {
 
 // The edges of `mesh` whose two triangles' normals differ by more than `angle_degrees`
 // (in [0, 180]; the orientation of each triangle is taken into account, so a fold of an
-// inconsistently oriented pair is measured as a fold), every non-manifold edge (3+ triangles),
-// and, when `boundary`, the edges of exactly one triangle. Degenerate triangles count for
+// inconsistently oriented pair is measured as a fold), with an angle also every non-manifold
+// edge (3+ triangles), and, when `boundary`, the edges of exactly one triangle. Degenerate triangles count for
 // nothing. angle_degrees < 0: no edge by angle (then only the boundary, if asked for).
 // Output: (a, b) with a < b, sorted, unique. Throws INVALID_ARGUMENT for angle_degrees > 180 or NaN.
 std::vector<MeshEdge> detect_feature_edges(const SurfaceMesh& mesh, double angle_degrees, bool boundary);

@@ -38,9 +38,10 @@
 //  * Warm start: see SamplerRun::warm_rounds. Randomness is not re-applied.
 //  * Feature curves (paper 5, "Feature Preserving"; sampling/feature_constraint.h): corners are
 //    pinned after the initialisation; every round projects the samples whose cells the curves
-//    cross onto them right after its Lloyd move; one more evaluation before the final solve
-//    puts back the samples the randomness improvement moved off the curves (or whose cells it
-//    made cross them), and the final solve then makes the capacities exact for those positions.
+//    cross onto them right after its Lloyd move; before the final solve, two Lloyd steps of the
+//    samples whose cells the curves cross, constrained to the curves (settle_features), put back
+//    the samples the randomness improvement moved off or along them, and the final solve then
+//    makes the capacities exact for those positions.
 //  * Determinism: all random draws happen sequentially from seeded streams; parallel parts
 //    (RPD, projection, Lloyd) write per-site outputs only.
 //  The measurements behind these choices are in bench/README.md ("Design measurements").
