@@ -61,7 +61,7 @@ class SamplerOptions(ctypes.Structure):
 
 
 class MaskOptions(ctypes.Structure):
-    """capscatter_mask (native/include/capscatter_masks.h)."""
+    """capscatter_mask (native/include/capscatter.h)."""
     _fields_ = [("struct_size", ctypes.c_uint32), ("kind", ctypes.c_int32),
                 ("low", ctypes.c_double), ("high", ctypes.c_double),
                 ("falloff", ctypes.c_double), ("z_offset", ctypes.c_double)]

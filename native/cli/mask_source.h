@@ -14,7 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "capscatter_masks.h"
+#include "capscatter.h"
+
 #include "cli_flags.h"
 #include "mesh_io.h"
 

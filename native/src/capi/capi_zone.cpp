@@ -5,7 +5,6 @@
 
 #include "capi/capi_guard.h"
 #include "capi/capi_handles.h"
-#include "capscatter_masks.h"
 #include "geometry/corner_split.h"
 #include "geometry/density_masks.h"
 #include "geometry/distance_field.h"
