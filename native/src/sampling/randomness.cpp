@@ -130,7 +130,7 @@ void tangent_frame(const SurfaceMesh& mesh, const SurfacePoint& p, Vec3& t1, Vec
 PerturbStats perturb_samples(const SurfaceProjector& projector, const std::vector<uint8_t>& flags,
                              const std::vector<double>& sigma,
                              const std::vector<double>& min_separation, Rng& rng,
-                             std::vector<SurfacePoint>& points) {
+                             std::vector<SurfacePoint>& points, const std::function<void()>& step_done) {
   PerturbStats stats;
   const int32_t n = (int32_t)points.size();
   double cell = 0;
@@ -139,7 +139,7 @@ PerturbStats perturb_samples(const SurfaceProjector& projector, const std::vecto
   const SurfaceMesh& mesh = projector.mesh();
   for (int32_t i = 0; i < n; ++i) {
     if (!flags[i]) continue;
-    ++stats.flagged;
+    if (++stats.flagged % kRandomnessReportSamples == 0 && step_done) step_done();
     // Tangent frame of the containing triangle: the offset lies in its plane, so the
     // re-projection onto S moves the sample only by the curvature correction.
     Vec3 t1, t2;
@@ -160,7 +160,7 @@ PerturbStats perturb_samples(const SurfaceProjector& projector, const std::vecto
 
 PerturbStats separate_close_samples(const SurfaceProjector& projector, const std::vector<double>& sigma,
                                     const std::vector<double>& min_separation, int passes, Rng& rng,
-                                    std::vector<SurfacePoint>& points) {
+                                    std::vector<SurfacePoint>& points, const std::function<void()>& step_done) {
   constexpr int kAttempts = 4;
   PerturbStats stats;
   const int32_t n = (int32_t)points.size();
@@ -175,6 +175,7 @@ PerturbStats separate_close_samples(const SurfaceProjector& projector, const std
       const double r = min_separation[i], d2 = grid.nearest2_within(points[i].position, r, i);
       if (d2 < r * r) close.emplace_back(std::sqrt(d2) / r, i);
     }
+    if (step_done) step_done();
     if (close.empty()) break;
     std::sort(close.begin(), close.end());
     if (trace_enabled())
@@ -182,7 +183,7 @@ PerturbStats separate_close_samples(const SurfaceProjector& projector, const std
                    pass, close.size(), close[0].first);
     for (const auto& c : close) {
       const int32_t i = c.second;
-      ++stats.flagged;
+      if (++stats.flagged % kRandomnessReportSamples == 0 && step_done) step_done();
       // Its nearest distance now (an earlier move may have changed it).
       const double r = min_separation[i];
       double best = grid.nearest2_within(points[i].position, r, i);  // squared

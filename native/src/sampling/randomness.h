@@ -14,6 +14,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <random>
 #include <vector>
 
@@ -45,6 +46,10 @@ uint64_t derive_seed(uint64_t seed, uint64_t stream);
 // Returns a 0/1 flag per site; `regular_count` receives the number of regular centres.
 std::vector<uint8_t> detect_regular_regions(const RpdResult& rpd, int32_t* regular_count);
 
+// Samples visited between two calls of the optional `step_done` of the moves below (which may
+// throw, a cancel): the passes over 100K samples take seconds.
+constexpr int32_t kRandomnessReportSamples = 4096;
+
 struct PerturbStats {
   int32_t flagged = 0;   // samples selected for a move
   int32_t moved = 0;     // moves accepted
@@ -53,11 +58,11 @@ struct PerturbStats {
 // Gaussian tangent offsets of standard deviation sigma[i] for the flagged samples (in index
 // order, deterministic), re-projected onto the surface; a move that brings sample i closer than
 // min_separation[i] to another sample is retried (up to 4 draws) and otherwise dropped.
-// Updates points in place.
+// Updates points in place; step_done (optional) every kRandomnessReportSamples flagged samples.
 PerturbStats perturb_samples(const SurfaceProjector& projector, const std::vector<uint8_t>& flags,
                              const std::vector<double>& sigma,
                              const std::vector<double>& min_separation, Rng& rng,
-                             std::vector<SurfacePoint>& points);
+                             std::vector<SurfacePoint>& points, const std::function<void()>& step_done = {});
 
 // Separation (our addition to paper 4.4): a sample closer than min_separation[i] to another one
 // (a relaxation that stopped early, or two sides of a part thinner than the spacing) gets a
@@ -66,9 +71,10 @@ PerturbStats perturb_samples(const SurfaceProjector& projector, const std::vecto
 // other sample if that is farther than where it is. Each of up to `passes` passes visits
 // the samples still too close, in order of increasing nearest-neighbour distance (ties by
 // index); no pair distance ever decreases below the old minimum, so delta_min can only grow.
-// Updates points in place; `flagged` counts visits, `moved` accepted moves.
+// Updates points in place; `flagged` counts visits, `moved` accepted moves. step_done (optional)
+// after the search of each pass and every kRandomnessReportSamples visits.
 PerturbStats separate_close_samples(const SurfaceProjector& projector, const std::vector<double>& sigma,
                                     const std::vector<double>& min_separation, int passes, Rng& rng,
-                                    std::vector<SurfacePoint>& points);
+                                    std::vector<SurfacePoint>& points, const std::function<void()>& step_done = {});
 
 }  // namespace capscatter

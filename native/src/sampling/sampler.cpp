@@ -559,7 +559,8 @@ class SamplerRun {
     phase_ = "positions";
     const auto tp = Clock::now();
     const LloydStepStats step =
-        combined_round(projector_, rpd_, targets_, trust, opt_.threads, mask, points_, weights_, feature_constraint());
+        combined_round(projector_, rpd_, targets_, trust, opt_.threads, mask, points_, weights_, feature_constraint(),
+                       ropt_.step_done);
     rpd_ = RpdResult();  // sites moved: the diagram must be recomputed
     stats_.t_positions += since(tp);
     ++stats_.rounds;
@@ -726,11 +727,12 @@ class SamplerRun {
       for (int32_t i = 0; i < n_; ++i)
         if (features_->on_curve(i)) regular_flags_[i] = 0;
     Rng rng(derive_seed(opt_.seed, 0xa11ce5ull));
-    stats_.perturbed = perturb_samples(projector_, regular_flags_, sigma, sep, rng, points_).moved;
+    stats_.perturbed = perturb_samples(projector_, regular_flags_, sigma, sep, rng, points_, ropt_.step_done).moved;
     report();
     Rng separation_rng(derive_seed(opt_.seed, 0x5e9a7a7eull));
     stats_.separated =
-        separate_close_samples(projector_, sigma, target, kSeparationPasses, separation_rng, points_).moved;
+        separate_close_samples(projector_, sigma, target, kSeparationPasses, separation_rng, points_, ropt_.step_done)
+            .moved;
     if (stats_.perturbed > 0 || stats_.separated > 0) rpd_ = RpdResult();  // sites moved
     stats_.t_random += since(tr);
   }

@@ -110,10 +110,11 @@ std::vector<double> diagram_keeping_weights(const RpdResult& rpd, const Coupling
 LloydStepStats combined_round(const SurfaceProjector& projector, const RpdResult& rpd,
                               const std::vector<double>& targets, double trust, int threads,
                               const std::vector<uint8_t>* mask, std::vector<SurfacePoint>& points,
-                              std::vector<double>& weights, const PositionConstraint& constrain) {
+                              std::vector<double>& weights, const PositionConstraint& constrain,
+                              const std::function<void()>& step_done) {
   if (rpd.coupling_moment.size() != rpd.adj_index.size())
     fail(CAPSCATTER_ERROR_INTERNAL, "combined round on an evaluation without coupling moments");
-  const CouplingLaplacian laplacian(rpd);  // one assembly for the round's two solves
+  const CouplingLaplacian laplacian(rpd, nullptr, step_done);  // one assembly for the round's two solves
   const std::vector<double> dw = trusted_newton_direction(rpd, laplacian, targets, points, trust);
   Buffer<double> mass;
   Buffer<Vec3> moment;

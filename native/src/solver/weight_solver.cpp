@@ -24,7 +24,8 @@
 //    smallest target or current mass.
 #include "solver/weight_solver.h"
 
-#include <Eigen/IterativeLinearSolvers>
+#include "solver/conjugate_gradient.h"
+
 #include <Eigen/Sparse>
 #include <algorithm>
 #include <chrono>
@@ -153,19 +154,15 @@ Eigen::SparseMatrix<double> assemble_laplacian(const RpdResult& rpd, const std::
 // `forcing` (for Newton steps, inexact Newton: a loose solve far from the solution, a tight one
 // near it, keeps the fast local convergence at a fraction of the CG iterations).
 void cg_solve(const Eigen::SparseMatrix<double>& L, const Eigen::VectorXd& rhs, Eigen::VectorXd& x,
-              double forcing, int max_iterations) {
+              double forcing, int max_iterations, const std::function<void()>& step_done) {
   const int n = static_cast<int>(L.rows());
-  Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper,
-                           Eigen::DiagonalPreconditioner<double>>
-      cg;
-  cg.setTolerance(forcing);
-  cg.setMaxIterations(max_iterations > 0 ? max_iterations : std::max(200, 4 * (int)std::sqrt((double)n) * 10));
-  cg.compute(L);
   TraceTimer timer;
-  x = cg.solve(rhs);
+  const CgStats cg = conjugate_gradient(
+      L, rhs, x, forcing, max_iterations > 0 ? max_iterations : std::max(200, 4 * (int)std::sqrt((double)n) * 10),
+      step_done);
   if (trace_enabled()) {
     char label[64];
-    std::snprintf(label, sizeof label, "cg: %d iterations to %.2g", static_cast<int>(cg.iterations()), forcing);
+    std::snprintf(label, sizeof label, "cg: %d iterations to %.2g", cg.iterations, forcing);
     timer.lap(label);
   }
 }
@@ -173,12 +170,16 @@ void cg_solve(const Eigen::SparseMatrix<double>& L, const Eigen::VectorXd& rhs, 
 }  // namespace
 
 struct CouplingLaplacian::Impl {
+  std::function<void()> step_done;
   std::vector<int32_t> comp, count;
   std::vector<uint8_t> grounded;  // [components]
   Eigen::SparseMatrix<double> L;
 };
 
-CouplingLaplacian::CouplingLaplacian(const RpdResult& rpd, const std::vector<uint8_t>* held) : impl_(new Impl) {
+CouplingLaplacian::CouplingLaplacian(const RpdResult& rpd, const std::vector<uint8_t>* held,
+                                     std::function<void()> step_done)
+    : impl_(new Impl) {
+  impl_->step_done = std::move(step_done);
   const int32_t ncomp = coupling_components(rpd, held, impl_->comp);
   impl_->count.assign(ncomp, 0);
   for (int32_t c : impl_->comp) ++impl_->count[c];
@@ -215,7 +216,7 @@ void CouplingLaplacian::solve(const std::vector<double>& rhs, std::vector<double
   const std::vector<double> projected = project(rhs);
   const int32_t n = static_cast<int32_t>(projected.size());
   Eigen::VectorXd b = Eigen::Map<const Eigen::VectorXd>(projected.data(), n), y(n);
-  cg_solve(impl_->L, b, y, tolerance, max_iterations);
+  cg_solve(impl_->L, b, y, tolerance, max_iterations, impl_->step_done);
   x.assign(y.data(), y.data() + n);
 }
 
@@ -398,7 +399,7 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
     capacity_errors(rpd, targets, &stats.max_rel_error, nullptr, held);
     if (stats.max_rel_error <= options.tolerance) { stats.converged = true; return stats; }
     if (stats.iterations >= options.max_iterations) return stats;
-    const CouplingLaplacian laplacian(rpd, held);
+    const CouplingLaplacian laplacian(rpd, held, options.step_done);
     const GradientSplit g = split_gradient(rpd, targets, laplacian, held);
     const double threshold = 0.5 * std::min(min_target, smallest_free_mass(rpd, held));
     bool accepted;

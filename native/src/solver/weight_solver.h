@@ -28,7 +28,7 @@ struct WeightSolverOptions {
   int threads = 0;
   PowerTriangulationCache* triangulation_cache = nullptr;  // see RpdOptions
   bool want_moment_derivative = false;  // the returned evaluation carries coupling moments
-  std::function<void()> step_done;      // see RpdOptions; also called after each linear solve
+  std::function<void()> step_done;      // see RpdOptions; also called inside and after each linear solve
   // Optional [n]: 1 = a held site (a tile's halo): its weight is kept and its mass is free
   // (it has no target). The free sites' masses are then solved with the held weights as
   // boundary values: the coupling block of the free sites is the Laplacian with the couplings
@@ -62,7 +62,10 @@ class CouplingLaplacian {
   // multiple of the identity; a free site's couplings to held sites stay on its diagonal. A
   // component of free sites coupled to a held site is "grounded": its block is nonsingular and
   // project() keeps its mean. Held sites are (grounded) components of their own.
-  explicit CouplingLaplacian(const RpdResult& rpd, const std::vector<uint8_t>* held = nullptr);
+  // step_done (optional): called inside every solve() between blocks of CG iterations
+  // (solver/conjugate_gradient.h); it may throw (a cancel).
+  explicit CouplingLaplacian(const RpdResult& rpd, const std::vector<uint8_t>* held = nullptr,
+                             std::function<void()> step_done = {});
   bool grounded(int32_t component) const;
   ~CouplingLaplacian();
   CouplingLaplacian(const CouplingLaplacian&) = delete;
