@@ -40,11 +40,7 @@ def _resolve_instance(value, label):
     if value is None:
         raise ScatterError("%s has no object or collection to instance" % label)
     if isinstance(value, str):
-        found = bpy.data.objects.get(value) or bpy.data.collections.get(value)
-        if found is None:
-            raise ScatterError("%s: instance '%s' is neither an object nor a collection in this "
-                               "file" % (label, value))
-        value = found
+        value = mask_api.object_or_collection(value, label + ": instance")
     if isinstance(value, bpy.types.Object):
         value.name  # raises ReferenceError once the object has been removed
         return value

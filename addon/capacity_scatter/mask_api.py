@@ -10,6 +10,16 @@ from . import masks
 from .parameters import ScatterError
 
 
+def object_or_collection(name, what):
+    """The object, else the collection, of this file named ``name`` (raises ScatterError
+    "<what> '<name>' is neither ..." when there is neither)."""
+    found = bpy.data.objects.get(name) or bpy.data.collections.get(name)
+    if found is None:
+        raise ScatterError("%s '%s' is neither an object nor a collection in this file"
+                           % (what, name))
+    return found
+
+
 def resolve_objects(value, label):
     """Objects from an object, a collection, a name, or a list of those (raises ScatterError
     for a name not in the file or anything else)."""
@@ -17,11 +27,7 @@ def resolve_objects(value, label):
     out = []
     for v in items:
         if isinstance(v, str):
-            found = bpy.data.objects.get(v) or bpy.data.collections.get(v)
-            if found is None:
-                raise ScatterError("%s: '%s' is neither an object nor a collection in this "
-                                   "file" % (label, v))
-            v = found
+            v = object_or_collection(v, label + ":")
         if isinstance(v, bpy.types.Collection):
             out.extend(v.all_objects)
         elif isinstance(v, bpy.types.Object):

@@ -7,7 +7,6 @@ Prints JOB_RESULT <json>; exits 0 when every check holds (1 otherwise, 3 on time
 prints an operator's reports on stdout only when called from Python or when it finishes;
 the modal run's error report is read from the Info editor."""
 
-import json
 import os
 import sys
 import threading
@@ -15,6 +14,7 @@ import threading
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 from conftest import clear_data, scatter_scene  # noqa: E402
+from timer_session import Session  # noqa: E402
 
 import bpy  # noqa: E402
 
@@ -25,8 +25,9 @@ clear_data()
 plane, _ = scatter_scene(3000)
 st = plane.capacity_scatter
 st.tolerance = 1e-3
-state = {"step": 0, "ticks": 0, "cleanups": 0}
+state = {"step": 0, "cleanups": 0}
 checks = {}
+session = Session("JOB_RESULT", max_ticks=3000, fields=lambda: dict(checks=checks))
 
 Op = cs.operators.CAPSCATTER_OT_scatter
 _cleanup = Op._cleanup
@@ -77,29 +78,10 @@ def _workers():
 
 
 def _finish():
-    ok = all(checks.values())
-    print("JOB_RESULT " + json.dumps(dict(ok=ok, checks=checks)))
-    sys.stdout.flush()
-    os._exit(0 if ok else 1)
-
-
-def tick():
-    try:
-        return _tick()
-    except Exception:
-        import traceback
-        traceback.print_exc()
-        print("JOB_RESULT " + json.dumps(dict(ok=False, exception=True, checks=checks)))
-        sys.stdout.flush()
-        os._exit(1)
+    session.finish(all(checks.values()))
 
 
 def _tick():
-    state["ticks"] += 1
-    if state["ticks"] > 3000:
-        print("JOB_RESULT " + json.dumps(dict(ok=False, timeout=True, checks=checks)))
-        sys.stdout.flush()
-        os._exit(3)
     step = state["step"]
     if step == 0:
         checks["first_runs"] = _invoke() == ["RUNNING_MODAL"]
@@ -129,7 +111,6 @@ def _tick():
         expect = [n for n in state["objects"] if n != "Ground"]
         checks["nothing_created"] = sorted(o.name for o in bpy.data.objects) == expect
         _finish()
-    return 0.05
 
 
-bpy.app.timers.register(tick, first_interval=0.5)
+session.start(_tick)

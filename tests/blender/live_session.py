@@ -5,13 +5,13 @@ event loop -- the timer Live registers, the depsgraph handler, weight paint mode
      whose samples lie less in the lighter disc, with the same ids.
 Prints LIVE_RESULT <json>; exits 0 when every check holds (1 otherwise, 3 on timeout)."""
 
-import json
 import os
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 from conftest import clear_data, grid_object  # noqa: E402
+from timer_session import Session  # noqa: E402
 
 import bpy  # noqa: E402
 import numpy as np  # noqa: E402
@@ -24,8 +24,9 @@ ground = grid_object("Ground", 24, 24, -1, 1, -1, 1)
 vg = ground.vertex_groups.new(name="dens")
 vg.add(list(range(len(ground.data.vertices))), 1.0, "REPLACE")
 cs.scatter(ground, count=300, density=("VERTEX_GROUP", "dens"), tolerance=1e-3, seed=1)
-state = {"step": 0, "ticks": 0}
+state = {"step": 0}
 checks = {}
+session = Session("LIVE_RESULT", max_ticks=1200, fields=lambda: dict(checks=checks))
 
 
 def _result_points():
@@ -36,28 +37,11 @@ def _inside(points):
     return int((np.linalg.norm(points["local"][:, :2] - [0.5, 0.5], axis=1) < 0.35).sum())
 
 
-def _finish(**extra):
-    ok = all(checks.values()) and not extra
-    print("LIVE_RESULT " + json.dumps(dict(ok=ok, checks=checks, **extra)))
-    sys.stdout.flush()
-    os._exit(0 if ok else 1)
-
-
-def tick():
-    try:
-        return _tick()
-    except Exception:
-        import traceback
-        traceback.print_exc()
-        _finish(exception=True)
+def _finish():
+    session.finish(all(checks.values()))
 
 
 def _tick():
-    state["ticks"] += 1
-    if state["ticks"] > 1200:
-        print("LIVE_RESULT " + json.dumps(dict(ok=False, timeout=True, checks=checks)))
-        sys.stdout.flush()
-        os._exit(3)
     if state["step"] == 0:
         bpy.context.view_layer.objects.active = ground
         ground.select_set(True)
@@ -79,7 +63,6 @@ def _tick():
             checks["same_ids"] = sorted(after["id"].tolist()) == sorted(before["id"].tolist())
             checks["still_painting"] = bpy.context.mode == "PAINT_WEIGHT"
             _finish()
-    return 0.05
 
 
-bpy.app.timers.register(tick, first_interval=0.5)
+session.start(_tick)

@@ -2,13 +2,13 @@
 with real window events -- a full run, then a run cancelled with a simulated Esc -- and exits
 0 if the result is right and the cancelled run changed nothing (1 otherwise, 3 on timeout)."""
 
-import json
 import os
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from conftest import ADDON_DIR, clear_data, scatter_scene, snapshot  # noqa: E402
+from conftest import clear_data, scatter_scene, snapshot  # noqa: E402
+from timer_session import Session  # noqa: E402
 
 import bpy  # noqa: E402
 
@@ -19,7 +19,8 @@ clear_data()
 plane, _ = scatter_scene(500)
 st = plane.capacity_scatter
 log = []
-state = {"step": 0, "ticks": 0, "cleanups": 0}
+state = {"step": 0, "cleanups": 0}
+session = Session("MODAL_RESULT", max_ticks=1200, fields=lambda: dict(log=log))
 
 _cleanup = cs.operators.CAPSCATTER_OT_scatter._cleanup
 
@@ -42,28 +43,17 @@ def _override():
     return dict(window=win, area=area, region=region, object=plane, active_object=plane)
 
 
-def _finish(ok, **extra):
-    print("MODAL_RESULT " + json.dumps(dict(ok=ok, log=log, **extra)))
-    sys.stdout.flush()
-    os._exit(0 if ok else 1)
-
-
-def tick():
-    state["ticks"] += 1
-    if state["ticks"] > 1200:
-        print("MODAL_RESULT " + json.dumps(dict(ok=False, timeout=True, log=log)))
-        sys.stdout.flush()
-        os._exit(3)
+def _tick():
     step = state["step"]
     if step == 0:
         with bpy.context.temp_override(**_override()):
             ret = bpy.ops.capacity_scatter.scatter("INVOKE_DEFAULT")
         if ret != {"RUNNING_MODAL"}:
-            _finish(False, invoke=list(ret))
+            session.finish(False, invoke=list(ret))
         state["step"] = 1
     elif step == 1 and state["cleanups"] == 1:
         if st.result is None or len(st.result.data.vertices) != 500:
-            _finish(False, reason="first run gave no 500-sample result")
+            session.finish(False, reason="first run gave no 500-sample result")
         state["snapshot"] = snapshot()
         st.count = 20000
         with bpy.context.temp_override(**_override()):
@@ -77,8 +67,7 @@ def tick():
     elif step == 3 and state["cleanups"] == 2:
         st.count = 500   # the only change made by this script, not by the operator
         same = snapshot() == state["snapshot"]
-        _finish(same and log[-1]["cancelled"], unchanged=same)
-    return 0.05
+        session.finish(same and log[-1]["cancelled"], unchanged=same)
 
 
 def cs_job_running():
@@ -86,4 +75,4 @@ def cs_job_running():
     return any(t.name == "capacity_scatter" for t in __import__("threading").enumerate())
 
 
-bpy.app.timers.register(tick, first_interval=0.5)
+session.start(_tick)
