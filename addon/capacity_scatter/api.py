@@ -17,7 +17,9 @@ import numpy as np
 from . import density as _density
 from . import footprint, instancing, mask_api, native, ownership, result_info
 from .surfaces import SurfaceSet, merge_warm_starts, split_by_part
-from .parameters import SamplerSettings, ScatterCancelled, ScatterError  # noqa: F401
+from .parameters import (SamplerSettings, ScatterCancelled, ScatterError,  # noqa: F401
+                         ViewportSettings)
+from .viewport import display_ranks
 from .scatter_spec import (GroupSpec, adapt_warm_start, density_spec, footprints,  # noqa: F401
                            group_capacities, group_specs_from_dicts, resolve_counts,
                            sample_ids)
@@ -68,17 +70,19 @@ class ScatterJob:
     settings), surfaces (every surface object of the scatter, the owner first), surface
     (surfaces.SurfaceSet of their evaluated meshes), specs (GroupSpec list), counts (per
     group), settings (SamplerSettings), density (DensitySpec the surfaces were read with),
-    display, collections (per surface, where its new result is linked), targets (per surface,
-    the result object to replace, or None), stale (results of surfaces the scatter no longer
-    has: removed on apply), warm (dict(positions, weights, groups, ids, and optionally faces
-    and barycentric: the samples' triangles and (u, v)) to start from, or None).
+    display, viewport (ViewportSettings), collections (per surface, where its new result is
+    linked), targets (per surface, the result object to replace, or None), stale (results of
+    surfaces the scatter no longer has: removed on apply), warm (dict(positions, weights,
+    groups, ids, and optionally faces and barycentric: the samples' triangles and (u, v)) to
+    start from, or None).
     State: phase/fraction (progress), cancel_requested (set by any thread), done, then result
     or error/cancelled; timings (seconds per phase, for the benchmark).
     A caller that runs the job holds the source with ``claim`` until ``release``, so a second
     job on the same source is refused while the first runs."""
 
     def __init__(self, *, source, surfaces, surface, specs, counts, capacities, settings,
-                 density, display, collections, targets, stale=(), warm=None, timings=None):
+                 density, display, collections, targets, viewport=None, stale=(), warm=None,
+                 timings=None):
         self.source = source
         self.source_name = source.name
         self.surfaces = list(surfaces)
@@ -90,6 +94,7 @@ class ScatterJob:
         self.settings = settings
         self.density = density
         self.display = display
+        self.viewport = viewport if viewport is not None else ViewportSettings()
         self.collections = list(collections)
         self.targets = list(targets)
         self.stale = list(stale)
@@ -237,7 +242,7 @@ class ScatterJob:
             return "%s_scatter" % self.source.name
         return "%s_scatter_%s" % (self.source.name, self.surfaces[k].name)
 
-    def _apply_part(self, k, sel, ids, foot, created, replaced):
+    def _apply_part(self, k, sel, ids, foot, ranks, created, replaced):
         """Create (or replace) the result of surface k holding the samples ``sel``."""
         r = self.result
         surf = self.surface
@@ -246,7 +251,7 @@ class ScatterJob:
         mesh = instancing.new_point_mesh(
             base, surf.local_points(r.positions[sel], k), surf.local_normals(r.normals[sel], k),
             r.groups[sel], r.capacities[sel], r.masses[sel], r.weights[sel], ids[sel],
-            foot[sel])
+            foot[sel], ranks[sel])
         created.append(("meshes", mesh))
         t1 = time.perf_counter()
         ng = instancing.new_node_tree("CapacityScatter %s" % base, self.specs, self.display,
@@ -278,16 +283,23 @@ class ScatterJob:
         r = self.result
         t0 = time.perf_counter()
         ids, foot = self._arrays()
+        ranks = display_ranks(ids, r.groups, self.settings.seed)   # over all the surfaces
         selections = split_by_part(self.surface, r.faces)
         created, replaced, made = [], [], []
         self.timings.update(write_points=time.perf_counter() - t0, node_tree=0.0, link=0.0)
         try:
             for k, sel in enumerate(selections):
-                made.append(self._apply_part(k, sel, ids, foot, created, replaced))
+                made.append(self._apply_part(k, sel, ids, foot, ranks, created, replaced))
             t3 = time.perf_counter()
             for (obj, _), sel in zip(made, selections):
                 self._check_instances(obj, r.groups[sel])
             t4 = time.perf_counter()
+            if self.viewport.filters:   # checked unfiltered: every sample shows an instance
+                for k, (obj, _) in enumerate(made):
+                    instancing.build_node_tree(
+                        instancing.modifier_tree(obj), self.specs, self.display,
+                        self.settings.seed, self.surface.parts[k].matrix, self.viewport,
+                        bpy.context.scene)
             for state in replaced:
                 state.free()
             for obj, base in made:
@@ -440,13 +452,17 @@ def _read_surfaces(surfaces, depsgraph, density, count):
 
 
 def prepare(obj, *, depsgraph, counts_total, specs, settings, density, display="FULL",
-            warm=False, collection=None, surfaces=(), surface_collection=None):
+            viewport=None, warm=False, collection=None, surfaces=(), surface_collection=None):
     """Validate everything and read the surfaces (``obj``, the other ``surfaces`` and the mesh
     objects of ``surface_collection``: scatter_surfaces) into a ScatterJob. ``settings`` is a
-    SamplerSettings, ``density`` a DensitySpec. Raises ScatterError; changes nothing."""
+    SamplerSettings, ``density`` a DensitySpec, ``viewport`` a ViewportSettings (None: show
+    everything). Raises ScatterError; changes nothing."""
     surfaces = scatter_surfaces(obj, surfaces, surface_collection)
     if display not in instancing.DISPLAY_MODES:
         raise ScatterError("display must be one of %s" % ", ".join(instancing.DISPLAY_MODES))
+    if viewport is not None and viewport.culling != "NONE" and depsgraph.scene.camera is None:
+        raise ScatterError("camera culling needs a scene camera, and scene '%s' has none"
+                           % depsgraph.scene.name)
     try:
         footprint.fill_footprints(specs, depsgraph)
     except footprint.FootprintError as ex:
@@ -479,8 +495,9 @@ def prepare(obj, *, depsgraph, counts_total, specs, settings, density, display="
         timings["warm_start"] = time.perf_counter() - t0
     return ScatterJob(source=obj, surfaces=surfaces, surface=surface, specs=specs,
                       counts=counts, capacities=capacities, settings=settings,
-                      density=density, display=display, collections=collections,
-                      targets=targets, stale=stale, warm=warm_start, timings=timings)
+                      density=density, display=display, viewport=viewport,
+                      collections=collections, targets=targets, stale=stale, warm=warm_start,
+                      timings=timings)
 
 
 # ------------------------------------------------------------------------------------------
@@ -534,6 +551,9 @@ def _store_settings(st, obj, job):
         st.max_rounds = o.max_rounds
     st.randomness = o.randomness
     st.display = job.display
+    st.display_percentage = job.viewport.percentage
+    st.camera_culling = job.viewport.culling
+    st.camera_margin = job.viewport.margin
     st.groups.clear()
     for s, c in ([] if points_only else zip(job.specs, job.counts)):
         g = st.groups.add()
@@ -573,7 +593,8 @@ def scatter(obj, count=None, density=None, groups=None, seed=0, *, density_chann
             density_exponent=1.0, density_invert=False, density_feature_size=0.0,
             masks=None, exclude=None, exclude_distance=None, exclude_tolerance=None,
             tolerance=None, max_rounds=None,
-            randomness=None, threads=0, display="FULL", collection=None, progress=None,
+            randomness=None, threads=0, display="FULL", display_percentage=100.0,
+            camera_culling="NONE", camera_margin=None, collection=None, progress=None,
             cancel_event=None, depsgraph=None, surfaces=None):
     """Scatter capacity-constrained blue-noise samples on ``obj`` and instance the groups.
 
@@ -593,6 +614,9 @@ def scatter(obj, count=None, density=None, groups=None, seed=0, *, density_chann
               share=float, align_to_normal=bool, random_spin=0..1, scale=(min, max),
               scale_to_footprint=bool, name=str); None: one group, points only
     seed, tolerance, max_rounds, threads: see parameters.py (None: the default)
+    display   FULL, BOUNDS (bounding boxes in the viewport) or POINTS (points in the viewport)
+    display_percentage, camera_culling, camera_margin: what the viewport (and, with culling
+              ALWAYS, renders) shows, see parameters.py and viewport.py
     progress  optional callable(phase, fraction) -> True to cancel
     cancel_event  optional threading.Event: set it (from another thread) to cancel
     surfaces  other mesh objects scattered with obj as one surface: a list of objects, a
@@ -610,12 +634,14 @@ def scatter(obj, count=None, density=None, groups=None, seed=0, *, density_chann
                                                         exclude_tolerance)
     dens = density_spec(density, density_channel, density_exponent, density_invert,
                         density_feature_size, mask_list, exclusion)
+    view = ViewportSettings(display_percentage, camera_culling, camera_margin)
     if depsgraph is None:
         depsgraph = bpy.context.evaluated_depsgraph_get()
     objects, surface_collection = _surface_arguments(surfaces)
     job = prepare(obj, depsgraph=depsgraph, counts_total=count, specs=specs,
-                  settings=settings, density=dens, display=display, collection=collection,
-                  surfaces=objects, surface_collection=surface_collection)
+                  settings=settings, density=dens, display=display, viewport=view,
+                  collection=collection, surfaces=objects,
+                  surface_collection=surface_collection)
     if cancel_event is not None:
         user_progress = progress
 

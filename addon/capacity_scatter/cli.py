@@ -108,6 +108,14 @@ def build_parser(prog="blender -b scene.blend -P cli.py --"):
                    help="max relative capacity error (library default 1e-4)")
     p.add_argument("--max-rounds", type=int, default=None)
     p.add_argument("--display", default="FULL", choices=["FULL", "BOUNDS", "POINTS"])
+    p.add_argument("--display-percentage", type=float, default=100.0,
+                   help="share of the instances the viewport shows, in percent")
+    p.add_argument("--camera-culling", default="NONE", choices=["NONE", "VIEWPORT", "ALWAYS"],
+                   help="hide instances outside the scene camera's view (VIEWPORT: in the "
+                        "viewport only, ALWAYS: in renders too)")
+    p.add_argument("--camera-margin", type=float, default=None,
+                   help="how far beyond the camera's view culling keeps instances, a fraction "
+                        "of the view's size (default 0.1)")
     p.add_argument("--output", required=True, help="the .blend file to write")
     return p
 
@@ -212,7 +220,9 @@ def main(argv=None, prog=None):
                             density_exponent=args.exponent, density_invert=args.invert,
                             density_feature_size=args.feature_size,
                             tolerance=args.tolerance, max_rounds=args.max_rounds,
-                            display=args.display, surfaces=surfaces)
+                            display=args.display, display_percentage=args.display_percentage,
+                            camera_culling=args.camera_culling,
+                            camera_margin=args.camera_margin, surfaces=surfaces)
     except cs.ScatterError as ex:
         fail(str(ex))
     try:

@@ -17,6 +17,7 @@ Point attributes (POINT domain):
   id            INT           stable id (kept by Re-scatter; drives the random spin/scale)
   footprint     FLOAT         sqrt(cell area / mean cell area of the group), cell area =
                               capacity / density at the sample (1 when density is uniform)
+  display_rank  FLOAT         the sample's rank for the display percentage (viewport.py)
 """
 
 import math
@@ -25,11 +26,12 @@ import bpy
 import numpy as np
 from mathutils import Matrix
 
-from . import versions
+from . import versions, viewport
 from .transform import world_positions
 
 MODIFIER_NAME = "Capacity Scatter"
-ATTRIBUTES = ("sample_normal", "group", "capacity", "mass", "weight", "id", "footprint")
+ATTRIBUTES = ("sample_normal", "group", "capacity", "mass", "weight", "id", "footprint",
+              "display_rank")
 DISPLAY_MODES = ("FULL", "BOUNDS", "POINTS")
 
 
@@ -48,7 +50,7 @@ def _set_attr(mesh, name, data_type, values, prop):
 
 
 def new_point_mesh(name, positions, normals, groups, capacities, masses, weights, ids,
-                   footprint):
+                   footprint, display_rank):
     """A vertex-only mesh holding the samples (positions and normals in local space)."""
     n = len(positions)
     mesh = bpy.data.meshes.new(name)
@@ -65,6 +67,8 @@ def new_point_mesh(name, positions, normals, groups, capacities, masses, weights
         _set_attr(mesh, "id", "INT", np.ascontiguousarray(ids, np.int32), "value")
         _set_attr(mesh, "footprint", "FLOAT", np.ascontiguousarray(footprint, np.float32),
                   "value")
+        _set_attr(mesh, "display_rank", "FLOAT",
+                  np.ascontiguousarray(display_rank, np.float32), "value")
         mesh.update()
     except Exception:
         bpy.data.meshes.remove(mesh)
@@ -313,9 +317,11 @@ def _rotation(b, g, k, seed, y, up):
     return rot
 
 
-def build_node_tree(ng, groups, display="FULL", seed=0, matrix=None):
+def build_node_tree(ng, groups, display="FULL", seed=0, matrix=None, view=None, scene=None):
     """(Re)build the instancing node tree for a list of scatter_spec.GroupSpec, for a point
-    object whose world matrix is ``matrix`` (None: the identity)."""
+    object whose world matrix is ``matrix`` (None: the identity). ``view``: the
+    parameters.ViewportSettings (None: show everything), culling by the camera of ``scene``
+    (its lens, sensor and resolution are read now; the camera's moves are followed live)."""
     if display not in DISPLAY_MODES:
         raise ValueError("display must be one of %s" % (DISPLAY_MODES,))
     ng.nodes.clear()
@@ -323,6 +329,9 @@ def build_node_tree(ng, groups, display="FULL", seed=0, matrix=None):
     gin = b.node("NodeGroupInput", -1200, 0)
     gout = b.node("NodeGroupOutput", 900, 0)
     points = gin.outputs[0]
+    if view is not None and view.filters:
+        camera = scene.camera if scene is not None else None
+        points = _viewport_filter(b, points, view, camera, scene, -2400, 600)
     viewport_bounds = display == "BOUNDS"
     join = b.node("GeometryNodeJoinGeometry", 450, 0)
     frame = frame_compensation(matrix) if matrix is not None else None
@@ -404,11 +413,133 @@ def build_node_tree(ng, groups, display="FULL", seed=0, matrix=None):
     return ng
 
 
-def new_node_tree(name, groups, display="FULL", seed=0, matrix=None):
+# ------------------------------------------------------------------------------------------
+# Viewport filter: display percentage and camera culling (viewport.py has the rules)
+# ------------------------------------------------------------------------------------------
+
+def _rotate(b, vector, rotation, invert, x, y):
+    """Output socket of ``vector`` rotated by (the inverse of) an Object Info rotation: an
+    Euler vector before 4.2, a rotation socket from 4.2."""
+    if versions.has_rotation_sockets():
+        if invert:
+            inv = b.node("FunctionNodeInvertRotation", x - 150, y)
+            b.link(rotation, _sock(inv.inputs, "Rotation"))
+            rotation = _sock(inv.outputs, "Rotation")
+        n = b.node("FunctionNodeRotateVector", x, y)
+        b.link(vector, _sock(n.inputs, "Vector"))
+        b.link(rotation, _sock(n.inputs, "Rotation"))
+    else:
+        n = b.node("ShaderNodeVectorRotate", x, y, rotation_type="EULER_XYZ", invert=invert)
+        b.link(vector, _sock(n.inputs, "Vector"))
+        b.link(rotation, _sock(n.inputs, "Rotation"))
+    return _sock(n.outputs, "Vector")
+
+
+def _vector_math(b, operation, a, c, x, y):
+    n = b.node("ShaderNodeVectorMath", x, y, operation=operation)
+    b.link(a, n.inputs[0])
+    b.link(c, n.inputs[1])
+    return n.outputs[0]
+
+
+def _math(b, operation, x, y, *inputs):
+    """A Math node; each input is a socket or a number."""
+    n = b.node("ShaderNodeMath", x, y, operation=operation)
+    for k, v in enumerate(inputs):
+        if isinstance(v, (int, float)):
+            n.inputs[k].default_value = v
+        else:
+            b.link(v, n.inputs[k])
+    return n.outputs[0]
+
+
+def _boolean(b, operation, x, y, *inputs):
+    n = b.node("FunctionNodeBooleanMath", x, y, operation=operation)
+    for k, v in enumerate(inputs):
+        b.link(v, n.inputs[k])
+    return n.outputs[0]
+
+
+def _compare(b, operation, a, c, x, y):
+    n = b.node("FunctionNodeCompare", x, y, data_type="FLOAT", operation=operation)
+    for sock, v in ((_sock(n.inputs, "A"), a), (_sock(n.inputs, "B"), c)):
+        if isinstance(v, (int, float)):
+            sock.default_value = v
+        else:
+            b.link(v, sock)
+    return _sock(n.outputs, "Result")
+
+
+def _camera_space(b, camera, x, y):
+    """Output socket of each point's position in ``camera``'s space: the point object's and
+    the camera's world transforms are read live (Object Info), so moving either is followed."""
+    me = b.node("GeometryNodeObjectInfo", x, y + 150, transform_space="ORIGINAL")
+    b.link(_sock(b.node("GeometryNodeSelfObject", x - 200, y + 150).outputs, "Self Object"),
+           _sock(me.inputs, "Object"))
+    cam = b.node("GeometryNodeObjectInfo", x, y - 150, transform_space="ORIGINAL")
+    cam.inputs["Object"].default_value = camera
+    v = _vector_math(b, "MULTIPLY", _sock(b.node("GeometryNodeInputPosition", x, y).outputs,
+                                          "Position"), _sock(me.outputs, "Scale"), x + 200, y)
+    v = _rotate(b, v, _sock(me.outputs, "Rotation"), False, x + 400, y)
+    v = _vector_math(b, "ADD", v, _sock(me.outputs, "Location"), x + 600, y)
+    v = _vector_math(b, "SUBTRACT", v, _sock(cam.outputs, "Location"), x + 800, y)
+    v = _rotate(b, v, _sock(cam.outputs, "Rotation"), True, x + 1100, y)
+    return _vector_math(b, "DIVIDE", v, _sock(cam.outputs, "Scale"), x + 1300, y)
+
+
+def _outside_view(b, camera, scene, margin, x, y):
+    """Output socket: True for the points outside the camera's view widened by ``margin``."""
+    perspective = camera.data.type == "PERSP"
+    u0, v0, uh, vh = viewport.view_bounds(
+        [tuple(c) for c in camera.data.view_frame(scene=scene)], perspective, margin)
+    xyz = b.node("ShaderNodeSeparateXYZ", x + 1500, y)
+    b.link(_camera_space(b, camera, x, y), xyz.inputs[0])
+    px, py, pz = (_sock(xyz.outputs, a) for a in "XYZ")
+    s = _math(b, "MULTIPLY", x + 1700, y - 200, pz, -1.0) if perspective else 1.0
+    inside = []
+    for k, (p, c, h) in enumerate(((px, u0, uh), (py, v0, vh))):
+        yk = y + 200 - 200 * k
+        off = _math(b, "ABSOLUTE", x + 2000, yk, _math(b, "MULTIPLY_ADD", x + 1850, yk, s, -c, p)
+                    if perspective else _math(b, "SUBTRACT", x + 1850, yk, p, c))
+        inside.append(_compare(b, "LESS_EQUAL", off,
+                               _math(b, "MULTIPLY", x + 2000, yk - 100, s, h) if perspective
+                               else h, x + 2150, yk))
+    if not perspective:
+        inside.append(_compare(b, "LESS_THAN", pz, 0.0, x + 2150, y - 200))
+    both = inside[0]
+    for more in inside[1:]:
+        both = _boolean(b, "AND", x + 2300, y, both, more)
+    return _boolean(b, "NOT", x + 2450, y, both)
+
+
+def _viewport_filter(b, points, view, camera, scene, x, y):
+    """``points`` without those the viewport settings ``view`` (parameters.ViewportSettings)
+    hide: beyond the display percentage (viewport only; by the stored display_rank) and, when
+    culling and ``camera`` is given, outside its view (viewport, or everywhere)."""
+    is_viewport = _sock(b.node("GeometryNodeIsViewport", x, y + 300).outputs, "Is Viewport")
+    hide = None
+    if view.percentage < 100.0:
+        beyond = _compare(b, "GREATER_EQUAL", b.named("display_rank", "FLOAT", x, y + 150),
+                          float(viewport.threshold(view.percentage)), x + 200, y + 150)
+        hide = _boolean(b, "AND", x + 400, y + 150, is_viewport, beyond)
+    if view.culling != "NONE" and camera is not None:
+        out = _outside_view(b, camera, scene, view.margin, x - 2600, y - 300)
+        if view.culling == "VIEWPORT":
+            out = _boolean(b, "AND", x + 400, y - 150, is_viewport, out)
+        hide = out if hide is None else _boolean(b, "OR", x + 600, y, hide, out)
+    if hide is None:
+        return points
+    delete = b.node("GeometryNodeDeleteGeometry", x + 800, y, domain="POINT", mode="ALL")
+    b.link(points, _sock(delete.inputs, "Geometry"))
+    b.link(hide, _sock(delete.inputs, "Selection"))
+    return _sock(delete.outputs, "Geometry")
+
+
+def new_node_tree(name, groups, display="FULL", seed=0, matrix=None, view=None, scene=None):
     ng = bpy.data.node_groups.new(name, "GeometryNodeTree")
     try:
         _new_interface(ng)
-        build_node_tree(ng, groups, display, seed, matrix)
+        build_node_tree(ng, groups, display, seed, matrix, view, scene)
     except Exception:
         bpy.data.node_groups.remove(ng)
         raise

@@ -8,7 +8,7 @@ from bpy.props import BoolProperty, EnumProperty
 
 from . import api, instancing, mask_settings, result_info
 from .ownership import is_result, owned_results, surface_object
-from .properties import group_specs
+from .properties import group_specs, rebuild_node_tree, viewport_settings
 
 
 def _specs_from_settings(st):
@@ -31,7 +31,7 @@ def job_from_settings(context, obj, warm):
                                      max_rounds=None if st.max_rounds_auto else st.max_rounds,
                                      randomness=st.randomness),
         density=mask_settings.density_from_settings(st),
-        display=st.display, warm=warm,
+        display=st.display, viewport=viewport_settings(st), warm=warm,
         surfaces=[s.object for s in st.surfaces if s.object is not None],
         surface_collection=st.surface_collection)
 
@@ -218,10 +218,7 @@ class CAPSCATTER_OT_make_real(_NeedsResult, bpy.types.Operator):
 
     def execute(self, context):
         obj, results = _results_of(context)
-        st = obj.capacity_scatter
-        display = st.display
-        if display != "FULL":
-            st.display = "FULL"
+        rebuild_node_tree(obj, context.scene, unfiltered=True)   # every instance, in full
         depsgraph = context.evaluated_depsgraph_get()
         depsgraph.update()
         made, names = 0, []
@@ -235,8 +232,6 @@ class CAPSCATTER_OT_make_real(_NeedsResult, bpy.types.Operator):
         for res in results:
             api.remove_result(res)
         _forget_results(obj)
-        if display != "FULL":
-            st.display = display
         self.report({"INFO"}, "Made %d objects real in collection%s %s"
                     % (made, "s" if len(names) > 1 else "", ", ".join(names)))
         return {"FINISHED"}

@@ -243,6 +243,24 @@ class CAPSCATTER_PT_run(_ScatterPanel, bpy.types.Panel):
                    else "%d on %d surfaces" % (n, len(results)))
 
 
+class CAPSCATTER_PT_viewport(_ScatterPanel, bpy.types.Panel):
+    bl_label = "Viewport"
+    bl_parent_id = "CAPSCATTER_PT_scatter"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.split_layout()
+        st = surface_object(context).capacity_scatter
+        col = layout.column()
+        col.prop(st, "display_percentage")
+        col.prop(st, "camera_culling", text="Culling")
+        sub = col.column()
+        sub.active = st.camera_culling != "NONE"
+        sub.prop(st, "camera_margin")
+        if st.camera_culling != "NONE" and context.scene.camera is None:
+            col.label(text="No scene camera", icon="ERROR")
+
+
 def _wrap(text, width):
     """Lines of at most ``width`` characters (longer words, such as paths, are broken)."""
     words, lines, line = [], [], ""
@@ -261,6 +279,7 @@ def _wrap(text, width):
 
 classes = (CAPSCATTER_PT_scatter, CAPSCATTER_PT_surfaces, CAPSCATTER_PT_density,
            CAPSCATTER_PT_groups,
-           CAPSCATTER_PT_placement, CAPSCATTER_PT_quality, CAPSCATTER_PT_run)
+           CAPSCATTER_PT_placement, CAPSCATTER_PT_quality, CAPSCATTER_PT_run,
+           CAPSCATTER_PT_viewport)
 
 register, unregister = bpy.utils.register_classes_factory(classes)

@@ -165,6 +165,22 @@ DENSITY_FEATURE_SIZE = Parameter(
                 "thin or curved, density x (smallest feature size / feature size) ^ (2 x this). "
                 "0 = off, 1 = the paper's 1 / lfs^2")
 
+# Viewport: what the viewport shows of a result (viewport.py); renders only when asked.
+DISPLAY_PERCENTAGE = Parameter(
+    "display_percentage", float, 0.0, 100.0, default=100.0,
+    description="Share of the instances the viewport shows, in percent (renders show them all); "
+                "the same instances for the same seed")
+CAMERA_MARGIN = Parameter(
+    "camera_margin", float, 0.0, None, default=0.1,
+    description="How far beyond the camera's view camera culling keeps instances, as a fraction "
+                "of the view's width and height on each side")
+CAMERA_CULLING = (
+    ("NONE", "Off", "Show the instances outside the camera's view"),
+    ("VIEWPORT", "Viewport", "Hide the instances outside the scene camera's view in the "
+                             "viewport (renders show them all)"),
+    ("ALWAYS", "Viewport & Render", "Hide the instances outside the scene camera's view in the "
+                                    "viewport and in renders"))
+
 SAMPLER_OPTIONS = (SEED, TOLERANCE, MAX_ROUNDS, THREADS)
 RANDOMNESS_DEFAULT = True   # the randomness improvement (paper 4.4), as the library's default
 
@@ -184,3 +200,24 @@ class SamplerSettings:
             raise ScatterError("randomness must be True or False, not %r" % (randomness,))
         self.randomness = bool(randomness)
         self.threads = THREADS.check(threads)
+
+
+class ViewportSettings:
+    """The checked viewport options of a result: display percentage, camera culling (one of
+    CAMERA_CULLING's names) and its margin (None: the default)."""
+
+    __slots__ = ("percentage", "culling", "margin")
+
+    def __init__(self, percentage=100.0, culling="NONE", margin=None):
+        self.percentage = DISPLAY_PERCENTAGE.check(percentage)
+        names = [c[0] for c in CAMERA_CULLING]
+        if culling not in names:
+            raise ScatterError("camera_culling must be one of %s, not %r"
+                               % (", ".join(names), culling))
+        self.culling = culling
+        self.margin = CAMERA_MARGIN.check(CAMERA_MARGIN.default if margin is None else margin)
+
+    @property
+    def filters(self):
+        """True when the settings hide anything."""
+        return self.percentage < 100.0 or self.culling != "NONE"

@@ -35,20 +35,33 @@ def _refresh_instancing(self, context):
     if _suspended[0]:
         return
     obj = _settings_owner(self)
-    if obj is None:
-        return
+    if obj is not None:
+        rebuild_node_tree(obj, context.scene if context is not None else bpy.context.scene)
+
+
+def viewport_settings(settings):
+    """The ViewportSettings of an object's settings."""
+    return P.ViewportSettings(settings.display_percentage, settings.camera_culling,
+                              settings.camera_margin)
+
+
+def rebuild_node_tree(obj, scene, unfiltered=False):
+    """Rebuild the node tree of each of obj's results from obj's settings; ``unfiltered``:
+    every instance shown in full (Make Real reads them from the viewport)."""
     from . import instancing
     from .ownership import owned_results
     settings = obj.capacity_scatter
     groups = [group_spec(g) for g in settings.groups]
+    display = "FULL" if unfiltered else settings.display
+    view = None if unfiltered else viewport_settings(settings)
     for result in owned_results(obj):
         ng = instancing.modifier_tree(result)
         if ng is None:
             continue
         try:
-            instancing.build_node_tree(ng, groups, settings.display, settings.seed,
-                                       instancing.world_matrix(result))
-        except (KeyError, ValueError, RuntimeError) as ex:
+            instancing.build_node_tree(ng, groups, display, settings.seed,
+                                       instancing.world_matrix(result), view=view, scene=scene)
+        except (KeyError, ValueError, RuntimeError, P.ScatterError) as ex:
             print("Capacity Scatter: could not rebuild the node tree:", ex)
 
 
@@ -212,6 +225,16 @@ class CAPSCATTER_PG_settings(PropertyGroup):
                ("BOUNDS", "Bounds", "Show bounding boxes in the viewport (render is full)"),
                ("POINTS", "Points", "Show only the points in the viewport (render is full)")],
         default="FULL", update=_refresh_instancing)
+    display_percentage: FloatProperty(
+        name="Display", description=P.DISPLAY_PERCENTAGE.description,
+        default=P.DISPLAY_PERCENTAGE.default, subtype="PERCENTAGE", update=_refresh_instancing,
+        **P.DISPLAY_PERCENTAGE.blender_limits())
+    camera_culling: EnumProperty(name="Camera Culling", items=P.CAMERA_CULLING, default="NONE",
+                                 update=_refresh_instancing)
+    camera_margin: FloatProperty(
+        name="Margin", description=P.CAMERA_MARGIN.description, default=P.CAMERA_MARGIN.default,
+        soft_max=1.0, subtype="FACTOR", update=_refresh_instancing,
+        **P.CAMERA_MARGIN.blender_limits())
     live: BoolProperty(
         name="Live", description="Re-scatter in the background after each change of the "
         "density (a paint stroke, a density setting), starting from the current result so the "
