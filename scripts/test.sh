@@ -15,29 +15,39 @@ mkdir -p "$CAPSCATTER_BUILD"
 "$root/scripts/build.sh" || exit 1
 
 status=0
+# The time each stage took, printed when the next one starts, and the whole run's at the end.
+stage_start=$SECONDS
+stage() {
+  echo "[time] $((SECONDS - stage_start)) s"
+  stage_start=$SECONDS
+  if [ -n "${1:-}" ]; then echo "=== $1"; fi
+}
+echo "[time] install and build: $SECONDS s"
 echo "=== native tests (ctest)"
 (cd "$CAPSCATTER_BUILD" && ctest --output-on-failure -j2) || status=1
 
-echo "=== CLI and reference tests (pytest)"
+stage "CLI and reference tests (pytest)"
 /usr/bin/python3 -m pytest -q "$root/tests/python" || status=1
 
+stage  # the script prints its own heading
 "$root/scripts/test_hostile.sh" || status=1  # sanitizer build and native tests, fuzz targets
 
-echo "=== add-on logic without Blender (pytest)"
+stage "add-on logic without Blender (pytest)"
 /usr/bin/python3 -m pytest -q "$root/tests/addon" || status=1
 
-echo "=== tiled runner on Dask (pytest in build/tiles-venv)"
+stage "tiled runner on Dask (pytest in build/tiles-venv)"
 if tiles_python="$("$root/scripts/tiles_venv.sh")"; then
   "$tiles_python" -m pytest -q -p no:cacheprovider "$root/tests/tiles" || status=1
 else
   status=1
 fi
 
-echo "=== packaged native code (pytest: NEEDED allow-list, loads in a bare chroot)"
+stage "packaged native code (pytest: NEEDED allow-list, loads in a bare chroot)"
 /usr/bin/python3 -m pytest -q "$root/tests/packaging" || status=1
 
-echo "=== Blender add-on tests (pytest in each Blender of tests/blender/run.sh --list)"
+stage "Blender add-on tests (pytest in each Blender of tests/blender/run.sh --list)"
 "$root/tests/blender/run.sh" || status=1
 
+echo "[time] $((SECONDS - stage_start)) s; whole run $SECONDS s"
 if [ $status -eq 0 ]; then echo "=== all test suites passed"; else echo "=== SOME TESTS FAILED"; fi
 exit $status
