@@ -390,6 +390,44 @@ TEST(Rpd, TriangulationCacheGivesTheSameBits) {
   EXPECT_EQ(cache.repairs, 2);
 }
 
+// A repair by flips reports between its steps (step_done), and a cancel during it leaves a
+// cache that is never reused: the next evaluation rebuilds, with a fresh evaluation's bits.
+TEST(Rpd, RepairReportsAndACancelInItForgetsTheTriangulation) {
+  const SurfaceMesh m = build(icosphere(3));
+  const auto x = random_surface_points(m, 600, 17);
+  const std::vector<double> w0 = random_weights(x.size(), 1e-3, 2);
+  std::vector<double> small = w0;
+  for (size_t i = 0; i < x.size(); ++i) small[i] += 2e-4 * double((i * 7919) % 13) / 13.0;
+  PowerTriangulationCache cache;
+  RpdOptions o;
+  o.want_hessian = false;
+  o.triangulation_cache = &cache;
+  RpdResult r;
+  evaluate_rpd(m, x, w0, o, r);
+  int calls = 0;
+  o.step_done = [&] { ++calls; };
+  evaluate_rpd(m, x, small, o, r);
+  ASSERT_EQ(cache.repairs, 1);
+  EXPECT_GE(calls, 3 + 2) << "three inside the repair, then after the triangulation and the clipping";
+  evaluate_rpd(m, x, w0, RpdOptions{}, r);  // back to w0 without the cache
+  PowerTriangulationCache fresh_cache;
+  o.triangulation_cache = &fresh_cache;
+  o.step_done = nullptr;
+  evaluate_rpd(m, x, w0, o, r);
+  calls = 0;
+  o.step_done = [&] {
+    if (++calls == 2) fail(CAPSCATTER_ERROR_CANCELLED, "cancelled");
+  };
+  EXPECT_THROW(evaluate_rpd(m, x, small, o, r), Error);
+  EXPECT_EQ(calls, 2);
+  o.step_done = nullptr;
+  evaluate_rpd(m, x, small, o, r);
+  EXPECT_EQ(fresh_cache.builds, 2) << "a repair cut short by a cancel is never reused";
+  const RpdResult fresh = rpd(m, x, small);
+  ASSERT_EQ(r.adj_index, fresh.adj_index);
+  EXPECT_EQ(0, std::memcmp(r.mass.data(), fresh.mass.data(), fresh.mass.size() * sizeof(double)));
+}
+
 // Large inputs use CGAL's parallel insertion on many threads (its order depends on thread
 // timing; 8 threads here, oversubscribed on a smaller machine): the rows, and so every output,
 // must be those of one thread; also with duplicates (inserted sequentially) and on a lattice

@@ -326,6 +326,7 @@ void triangulate(const Buffer<std::pair<WPoint, SiteId>>& input, const CGAL::Bbo
   TraceTimer timer;
   insert_in_batches(input, box, threads, between_batches, rt);
   timer.lap("rpd: CGAL insertion");
+  if (between_batches) between_batches();  // the adjacency below is a step of its own
 
   Buffer<int32_t> alive;
   alive.reserve(n);
@@ -573,10 +574,11 @@ bool flip_to_regular(Rt& rt, const std::vector<std::pair<typename Rt::Cell_handl
 
 // Is the cached triangulation, with `weights` written into it, the regular triangulation of
 // the weighted sites, possibly after a repair by flips? (See the notes; the sites are known to be
-// the cached ones.) On true, pt's rows are up to date.
+// the cached ones.) On true, pt's rows are up to date. between_batches (optional) runs between
+// the steps of a repair and may throw, leaving tr half repaired (the caller then forgets it).
 template <class Rt>
 bool certify_or_repair(Triangulation<Rt>& tr, PowerTriangulation& pt, const std::vector<double>& weights,
-                       int threads, bool& repaired) {
+                       int threads, const std::function<void()>& between_batches, bool& repaired) {
   repaired = false;
   const int32_t n = pt.n;
   for (int32_t i = 0; i < n; ++i) {
@@ -588,9 +590,12 @@ bool certify_or_repair(Triangulation<Rt>& tr, PowerTriangulation& pt, const std:
   if (!find_irregular_facets(tr, threads, max_bad, bad)) return false;
   if (bad.empty()) return true;
   if (n < 6) return false;  // CGAL's flips need a few vertices; rebuilding costs nothing here
+  if (between_batches) between_batches();
   if (!flip_to_regular(tr.rt, bad, kMaxFlipsPerRepairFacet * static_cast<int64_t>(bad.size()))) return false;
+  if (between_batches) between_batches();
   number_cells(tr);
   if (!find_irregular_facets(tr, threads, 0, bad) || !bad.empty()) return false;
+  if (between_batches) between_batches();
   Buffer<int32_t> alive(pt.morton_order.begin(), pt.morton_order.end());  // every site is a vertex
   std::fill(pt.adj_offset.begin(), pt.adj_offset.end(), 0);
   pt.adj_index.clear();
@@ -599,10 +604,15 @@ bool certify_or_repair(Triangulation<Rt>& tr, PowerTriangulation& pt, const std:
   return true;
 }
 
-bool certify_or_repair(State& st, const std::vector<double>& weights, int threads, bool& repaired) {
+// Not reusable while it runs: a throw from between_batches leaves a triangulation that is
+// neither the old one nor certified.
+bool certify_or_repair(State& st, const std::vector<double>& weights, int threads,
+                       const std::function<void()>& between_batches, bool& repaired) {
   if (!st.reusable) return false;
-  return st.parallel ? certify_or_repair(*st.parallel, st.pt, weights, threads, repaired)
-                     : certify_or_repair(*st.sequential, st.pt, weights, threads, repaired);
+  st.reusable = false;
+  st.reusable = st.parallel ? certify_or_repair(*st.parallel, st.pt, weights, threads, between_batches, repaired)
+                            : certify_or_repair(*st.sequential, st.pt, weights, threads, between_batches, repaired);
+  return st.reusable;
 }
 
 bool same_sites(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
@@ -619,7 +629,7 @@ const PowerTriangulation& build_power_triangulation(const std::vector<Vec3>& sit
   State& st = *cache.state;
   TraceTimer timer;
   bool repaired = false;
-  if (same_sites(st.sites, sites) && certify_or_repair(st, weights, threads, repaired)) {
+  if (same_sites(st.sites, sites) && certify_or_repair(st, weights, threads, between_batches, repaired)) {
     ++cache.reuses;
     if (repaired) ++cache.repairs;
     timer.lap(repaired ? "rpd: triangulation repaired by flips (certified regular)"

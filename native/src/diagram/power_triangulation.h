@@ -51,9 +51,10 @@ class PowerTriangulationCache {
 // result lives in `cache` until its next call. Deterministic: a pure function of the input,
 // whatever `threads` and whether the cache's old triangulation answered.
 // `between_batches` (optional) is called on the calling thread between two fixed batches of
-// sites inserted into CGAL's triangulation (at most a few thousand sites apart), so that a long
-// insertion still reports progress. It may throw (a cancel): the cache then keeps nothing it
-// would reuse, and its next call builds a triangulation from scratch.
+// sites inserted into CGAL's triangulation (at most a few thousand sites apart) and after the
+// last one, and between the steps of a repair by flips, so that a long build or repair still
+// reports progress. It may throw (a cancel): the cache then keeps nothing it would reuse, and
+// its next call builds a triangulation from scratch.
 const PowerTriangulation& build_power_triangulation(const std::vector<Vec3>& sites,
                                                     const std::vector<double>& weights, int threads,
                                                     PowerTriangulationCache& cache,
