@@ -153,6 +153,14 @@ def _declare(lib):
     lib.capscatter_sample_located.argtypes = [_vp, ctypes.c_int32, _ip, _dp, _dp, _dp, _ip, _ip,
                                               _dp, ctypes.POINTER(SamplerOptions),
                                               ctypes.POINTER(_vp)]
+    lib.capscatter_sample_features.restype = ctypes.c_int
+    lib.capscatter_sample_features.argtypes = [_vp, ctypes.c_int32, _ip, _dp, _dp, _dp, _ip, _ip,
+                                               _dp, _ip, ctypes.c_int32,
+                                               ctypes.POINTER(SamplerOptions),
+                                               ctypes.POINTER(_vp)]
+    lib.capscatter_feature_edges.restype = ctypes.c_int
+    lib.capscatter_feature_edges.argtypes = [_vp, ctypes.c_double, ctypes.c_int32,
+                                             ctypes.POINTER(ctypes.c_int64), _ip]
     lib.capscatter_result_free.restype = None
     lib.capscatter_result_free.argtypes = [_vp]
     lib.capscatter_result_count.restype = ctypes.c_int32
@@ -329,23 +337,41 @@ class Mesh:
                                                            _ptr(rho, ctypes.c_double)))
         return rho
 
-    def exclude(self, zone, distance, tolerance, threads=0):
+    def exclude(self, zone, distance, tolerance, threads=0, parents=False):
         """This mesh refined near ``zone`` with zero density within ``distance`` of it
-        (capscatter_exclusion_refine): (vertices, triangles, density) arrays."""
+        (capscatter_exclusion_refine): (vertices, triangles, density) arrays, and with
+        ``parents`` also (parent_face, corner_uv) (see _derived)."""
         out = _vp()
         _check(self._lib, self._lib.capscatter_exclusion_refine(
             self._handle, zone._handle, float(distance), float(tolerance), int(threads),
             ctypes.byref(out)))
-        return self._derived(out)
+        return self._derived(out, parents)
 
-    def split_corners(self, corner_values):
+    def split_corners(self, corner_values, parents=False):
         """(vertices, triangles, density) carrying per-corner values (n_triangles x 3)
-        exactly (capscatter_split_corners)."""
+        exactly (capscatter_split_corners), and with ``parents`` also (parent_face,
+        corner_uv) (see _derived)."""
         c = np.ascontiguousarray(corner_values, dtype=np.float64).reshape(-1)
         out = _vp()
         _check(self._lib, self._lib.capscatter_split_corners(
             self._handle, _ptr(c, ctypes.c_double), ctypes.byref(out)))
-        return self._derived(out)
+        return self._derived(out, parents)
+
+    def feature_edges(self, angle=None, boundary=False):
+        """The edges whose two triangles' normals differ by more than ``angle`` degrees (None:
+        none by angle) and, with ``boundary``, the open-boundary edges
+        (capscatter_feature_edges): k x 2 int32, (a, b) with a < b, sorted."""
+        lib = self._lib
+        a = -1.0 if angle is None else float(angle)
+        count = ctypes.c_int64()
+        _check(lib, lib.capscatter_feature_edges(self._handle, a, 1 if boundary else 0,
+                                                 ctypes.byref(count), None))
+        edges = np.empty((count.value, 2), np.int32)
+        if count.value:
+            _check(lib, lib.capscatter_feature_edges(self._handle, a, 1 if boundary else 0,
+                                                     ctypes.byref(count),
+                                                     _ptr(edges, ctypes.c_int32)))
+        return edges
 
     def mask(self, kind, low=0.0, high=0.0, falloff=0.0, z_offset=0.0, zone=None, threads=0):
         """A density mask at every triangle corner (capscatter_mask_evaluate): n_triangles x 3."""
@@ -360,7 +386,10 @@ class Mesh:
             int(threads), _ptr(out, ctypes.c_double)))
         return out
 
-    def _derived(self, out):
+    def _derived(self, out, parents=False):
+        """The arrays of a derived mesh (vertices, triangles, density), freeing it; with
+        ``parents`` also each triangle's parent_face [n] and its corners' corner_uv [n, 3, 2]
+        there (capscatter_refined_parents)."""
         lib = self._lib
         try:
             nv, nt = ctypes.c_int32(), ctypes.c_int32()
@@ -371,9 +400,14 @@ class Mesh:
             _check(lib, lib.capscatter_refined_arrays(out, _ptr(v, ctypes.c_double),
                                                       _ptr(t, ctypes.c_int32),
                                                       _ptr(d, ctypes.c_double)))
+            if parents:
+                face = np.empty(nt.value, np.int32)
+                uv = np.empty((nt.value, 3, 2), np.float64)
+                _check(lib, lib.capscatter_refined_parents(out, _ptr(face, ctypes.c_int32),
+                                                           _ptr(uv, ctypes.c_double)))
         finally:
             lib.capscatter_refined_free(out)
-        return v, t, d
+        return (v, t, d, face, uv) if parents else (v, t, d)
 
     def rpd_hessian(self, sites, weights=None, threads=0):
         """Couplings c_ij of the Newton Hessian (capscatter_rpd_hessian): pairs [p, 2] (i < j,
@@ -497,10 +531,13 @@ def window_solve(mesh, sites, weights, targets, held, tolerance=None, lloyd_roun
 
 def sample(mesh, group_counts, group_capacity=None, init_positions=None, init_weights=None,
            init_groups=None, seed=0, tolerance=None, max_rounds=None, randomness=None,
-           threads=0, progress=None, init_faces=None, init_barycentric=None):
+           threads=0, progress=None, init_faces=None, init_barycentric=None,
+           feature_edges=None):
     """Run capscatter_sample, or capscatter_sample_located when the initial samples come with
     their triangles ``init_faces`` and (u, v) ``init_barycentric`` (a warm start placed without
-    a search). ``progress(phase, fraction) -> bool`` returns True to cancel.
+    a search), or capscatter_sample_features (the same, with feature curves) when
+    ``feature_edges`` (k x 2 mesh vertex pairs) is given. ``progress(phase, fraction) -> bool``
+    returns True to cancel.
 
     Raises NativeError (status 4 on cancel). Exceptions raised by ``progress`` cancel the run
     and are re-raised here."""
@@ -525,7 +562,16 @@ def sample(mesh, group_counts, group_capacity=None, init_positions=None, init_we
     handle = _vp()
     args = (mesh._handle, len(counts), _ptr(counts, ctypes.c_int32), _ptr(caps, ctypes.c_double),
             _ptr(ipos, ctypes.c_double), _ptr(iw, ctypes.c_double), _ptr(ig, ctypes.c_int32))
-    if init_faces is not None:
+    if feature_edges is not None:
+        fe = np.ascontiguousarray(feature_edges, np.int32).reshape(-1, 2)
+        located = init_faces is not None
+        ifaces = np.ascontiguousarray(init_faces, np.int32) if located else None
+        ibary = np.ascontiguousarray(init_barycentric, np.float64) if located else None
+        status = lib.capscatter_sample_features(
+            *args, _ptr(ifaces, ctypes.c_int32), _ptr(ibary, ctypes.c_double),
+            _ptr(fe, ctypes.c_int32) if len(fe) else None, len(fe), ctypes.byref(opts),
+            ctypes.byref(handle))
+    elif init_faces is not None:
         ifaces = np.ascontiguousarray(init_faces, np.int32)
         ibary = np.ascontiguousarray(init_barycentric, np.float64)
         status = lib.capscatter_sample_located(

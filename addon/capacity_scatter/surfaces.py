@@ -22,7 +22,8 @@ class SurfaceSet:
     is the owner's. Attributes: vertices, triangles, density (None when every part is
     uniform), area, matrix (the owner's, as for one surface), part_translation (k: origin of
     part k's frame in the owner's frame), tri_start (k: index of part k's first triangle; one
-    more entry, the total)."""
+    more entry, the total), feature_edges (the parts' feature curves as pairs of the merged
+    vertices, k x 2; None when no part has any: features.py)."""
 
     def __init__(self, parts):
         if not parts:
@@ -44,6 +45,13 @@ class SurfaceSet:
                 np.ones(len(p.vertices)) if p.density is None else p.density
                 for p in self.parts])
         self.area = float(sum(p.area for p in self.parts))
+        edges = [getattr(p, "feature_edges", None) for p in self.parts]
+        if all(e is None for e in edges):
+            self.feature_edges = None
+        else:
+            self.feature_edges = np.concatenate([
+                np.zeros((0, 2), np.int32) if e is None else np.asarray(e).reshape(-1, 2) + vs
+                for e, vs in zip(edges, vstart)]).astype(np.int32)
         self.n_vertices = len(self.vertices)
         self.n_triangles = len(self.triangles)
 

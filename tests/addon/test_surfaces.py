@@ -82,3 +82,15 @@ def test_warm_starts_of_the_parts_are_merged_in_the_owners_frame(merged):
     assert merge_warm_starts(merged, [None, None]) is None
     only = merge_warm_starts(merged, [None, stored[1]])
     assert np.allclose(only["positions"], [[4.0, 2.0, 1.0]])
+
+
+def test_feature_edges_are_offset_to_the_merged_vertices():
+    a, b = part(np.eye(4)), part(matrix(t=(5.0, 0.0, 0.0)))
+    assert SurfaceSet([a, b]).feature_edges is None
+    a.feature_edges = np.array([[0, 1], [1, 2]], np.int32)
+    merged = SurfaceSet([a, b])
+    assert merged.feature_edges.tolist() == [[0, 1], [1, 2]]
+    b.feature_edges = np.array([[2, 3]], np.int32)
+    merged = SurfaceSet([a, b])
+    assert merged.feature_edges.tolist() == [[0, 1], [1, 2], [6, 7]]
+    assert merged.feature_edges.dtype == np.int32
