@@ -18,14 +18,14 @@ bl_info = {
 
 if "bpy" in locals():
     import importlib
-    for _m in (versions, native, parameters, scatter_spec, masks, density, surfaces,
-               instancing, ownership, mask_properties, properties, footprint, result_info,
+    for _m in (versions, native, parameters, features, scatter_spec, masks, density,
+               surfaces, instancing, ownership, mask_properties, properties, footprint, result_info,
                mask_settings, mask_api, api, density_preview, operators, live, ui_lists,
                panels, mask_panels, cli):
         importlib.reload(_m)
 else:
-    from . import (versions, native, parameters, scatter_spec, masks, density, surfaces,
-                   instancing, ownership, mask_properties, properties, footprint, result_info,
+    from . import (versions, native, parameters, features, scatter_spec, masks, density,
+                   surfaces, instancing, ownership, mask_properties, properties, footprint, result_info,
                    mask_settings, mask_api, api, density_preview, operators, live, ui_lists,
                    panels, mask_panels, cli)
 

@@ -15,6 +15,7 @@ import bpy
 import numpy as np
 
 from . import density as _density
+from . import features as _features
 from . import footprint, instancing, mask_api, native, ownership, result_info
 from .surfaces import SurfaceSet, merge_warm_starts, split_by_part
 from .parameters import (SamplerSettings, ScatterCancelled, ScatterError,  # noqa: F401
@@ -70,6 +71,7 @@ class ScatterJob:
     settings), surfaces (every surface object of the scatter, the owner first), surface
     (surfaces.SurfaceSet of their evaluated meshes), specs (GroupSpec list), counts (per
     group), settings (SamplerSettings), density (DensitySpec the surfaces were read with),
+    features (features.FeatureSpec the surfaces' feature curves were found by, or None),
     display, viewport (ViewportSettings), collections (per surface, where its new result is
     linked), targets (per surface, the result object to replace, or None), stale (results of
     surfaces the scatter no longer has: removed on apply), warm (dict(positions, weights,
@@ -82,7 +84,7 @@ class ScatterJob:
 
     def __init__(self, *, source, surfaces, surface, specs, counts, capacities, settings,
                  density, display, collections, targets, viewport=None, stale=(), warm=None,
-                 timings=None):
+                 timings=None, features=None):
         self.source = source
         self.source_name = source.name
         self.surfaces = list(surfaces)
@@ -93,6 +95,7 @@ class ScatterJob:
         self.capacities = capacities
         self.settings = settings
         self.density = density
+        self.features = features
         self.display = display
         self.viewport = viewport if viewport is not None else ViewportSettings()
         self.collections = list(collections)
@@ -152,7 +155,7 @@ class ScatterJob:
                     init_groups=w.get("groups"), init_faces=w.get("faces"),
                     init_barycentric=w.get("barycentric"), seed=o.seed, tolerance=o.tolerance,
                     max_rounds=o.max_rounds, randomness=o.randomness, threads=o.threads,
-                    progress=cb)
+                    progress=cb, feature_edges=self.surface.feature_edges)
             finally:
                 mesh.close()
         except native.NativeError as ex:
@@ -431,11 +434,13 @@ def current_results(owner, surfaces, scene):
     return targets, stale
 
 
-def _read_surfaces(surfaces, depsgraph, density, count):
+def _read_surfaces(surfaces, depsgraph, density, count, features=None):
     """The SurfaceSet of ``surfaces`` (``count``: the samples of the scatter, for an
-    exclusion's automatic tolerance). The adaptive density is relative to the smallest
-    feature of its surface, so it is refused with several surfaces (their densities would not
-    compare)."""
+    exclusion's automatic tolerance) with the feature curves ``features`` (FeatureSpec or
+    None) asks for. The adaptive density is relative to the smallest feature of its surface,
+    so it is refused with several surfaces (their densities would not compare). Feature curves
+    are found on each surface and kept as they are (where two surfaces touch, each one's
+    boundary is its own); asking for them and finding none is an error."""
     if len(surfaces) > 1 and density.feature_size > 0.0:
         raise ScatterError("the adaptive density (feature size) works on one surface, not %d: "
                            "set it to 0 or scatter the surfaces one by one" % len(surfaces))
@@ -444,19 +449,25 @@ def _read_surfaces(surfaces, depsgraph, density, count):
                                        density.channel, density.exponent, density.invert,
                                        density.feature_size, uv_map=density.uv_map,
                                        mask_specs=density.masks, exclusion=density.exclusion,
-                                       count=count)
+                                       count=count, features=features)
                  for o in surfaces]
     except _density.InputError as ex:
         raise ScatterError(str(ex)) from None
-    return SurfaceSet(parts)
+    surface = SurfaceSet(parts)
+    if features is not None and len(surface.feature_edges) == 0:
+        raise ScatterError("Keep on Features: no edge of %s is %s" % (
+            ", ".join("'%s'" % o.name for o in surfaces), features.words()))
+    return surface
 
 
 def prepare(obj, *, depsgraph, counts_total, specs, settings, density, display="FULL",
-            viewport=None, warm=False, collection=None, surfaces=(), surface_collection=None):
+            viewport=None, warm=False, collection=None, surfaces=(), surface_collection=None,
+            features=None):
     """Validate everything and read the surfaces (``obj``, the other ``surfaces`` and the mesh
     objects of ``surface_collection``: scatter_surfaces) into a ScatterJob. ``settings`` is a
     SamplerSettings, ``density`` a DensitySpec, ``viewport`` a ViewportSettings (None: show
-    everything). Raises ScatterError; changes nothing."""
+    everything), ``features`` a features.FeatureSpec (samples kept on those feature curves) or
+    None. Raises ScatterError; changes nothing."""
     surfaces = scatter_surfaces(obj, surfaces, surface_collection)
     if display not in instancing.DISPLAY_MODES:
         raise ScatterError("display must be one of %s" % ", ".join(instancing.DISPLAY_MODES))
@@ -484,7 +495,7 @@ def prepare(obj, *, depsgraph, counts_total, specs, settings, density, display="
     estimate = resolve_counts(counts_total, specs, footprint.surfaces_area(surfaces, depsgraph))
     timings = {}
     t0 = time.perf_counter()
-    surface = _read_surfaces(surfaces, depsgraph, density, sum(estimate))
+    surface = _read_surfaces(surfaces, depsgraph, density, sum(estimate), features)
     timings["read"] = time.perf_counter() - t0
     counts = resolve_counts(counts_total, specs, surface.area)
     capacities = group_capacities(specs)
@@ -497,7 +508,7 @@ def prepare(obj, *, depsgraph, counts_total, specs, settings, density, display="
                       counts=counts, capacities=capacities, settings=settings,
                       density=density, display=display, viewport=viewport,
                       collections=collections, targets=targets, stale=stale, warm=warm_start,
-                      timings=timings)
+                      timings=timings, features=features)
 
 
 # ------------------------------------------------------------------------------------------
@@ -543,6 +554,7 @@ def _store_settings(st, obj, job):
     st.density_exponent = d.exponent
     st.density_feature_size = d.feature_size
     st.density_invert = d.invert
+    store_features(st, job.features)
     o = job.settings
     st.seed = o.seed
     st.tolerance = o.tolerance
@@ -578,6 +590,18 @@ def _store_settings(st, obj, job):
     link_results(job)
 
 
+def store_features(st, spec):
+    """Write a features.FeatureSpec (None: off) into the panel's Sharp Features settings."""
+    st.use_features = spec is not None
+    if spec is None:
+        return
+    st.feature_sharp = spec.sharp
+    st.feature_by_angle = spec.angle is not None
+    if spec.angle is not None:
+        st.feature_angle = spec.angle
+    st.feature_boundary = spec.boundary
+
+
 def link_results(job):
     """Make the job's results its owner's own: the owner's result, and one per other
     surface."""
@@ -592,6 +616,7 @@ def link_results(job):
 def scatter(obj, count=None, density=None, groups=None, seed=0, *, density_channel="VALUE",
             density_exponent=1.0, density_invert=False, density_feature_size=0.0,
             masks=None, exclude=None, exclude_distance=None, exclude_tolerance=None,
+            feature_sharp=False, feature_angle=None, feature_boundary=False,
             tolerance=None, max_rounds=None,
             randomness=None, threads=0, display="FULL", display_percentage=100.0,
             camera_culling="NONE", camera_margin=None, collection=None, progress=None,
@@ -610,6 +635,10 @@ def scatter(obj, count=None, density=None, groups=None, seed=0, *, density_chann
               (masks.py); they multiply the density
     exclude   objects, a collection or names: no sample within ``exclude_distance`` of their
               evaluated meshes (exact; ``exclude_tolerance``: masks.EXCLUSION_TOLERANCE)
+    feature_sharp, feature_angle, feature_boundary  keep samples on feature curves: the edges
+              marked Sharp, those whose faces' normals differ by more than feature_angle degrees
+              (features.FEATURE_ANGLE; None: not by angle), the open boundary; every corner of
+              a curve holds a sample (features.py). All off: no feature curves
     groups    list of dict(instance=object|collection|name, count=int, capacity=float,
               share=float, align_to_normal=bool, random_spin=0..1, scale=(min, max),
               scale_to_footprint=bool, name=str); None: one group, points only
@@ -635,13 +664,14 @@ def scatter(obj, count=None, density=None, groups=None, seed=0, *, density_chann
     dens = density_spec(density, density_channel, density_exponent, density_invert,
                         density_feature_size, mask_list, exclusion)
     view = ViewportSettings(display_percentage, camera_culling, camera_margin)
+    features = _features.feature_spec(feature_sharp, feature_angle, feature_boundary)
     if depsgraph is None:
         depsgraph = bpy.context.evaluated_depsgraph_get()
     objects, surface_collection = _surface_arguments(surfaces)
     job = prepare(obj, depsgraph=depsgraph, counts_total=count, specs=specs,
                   settings=settings, density=dens, display=display, viewport=view,
                   collection=collection, surfaces=objects,
-                  surface_collection=surface_collection)
+                  surface_collection=surface_collection, features=features)
     if cancel_event is not None:
         user_progress = progress
 

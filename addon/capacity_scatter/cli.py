@@ -3,7 +3,7 @@
 
     blender -c capacity_scatter --blend scene.blend --object Terrain --count 5000 \\
         --density vgroup:Clearing --feature-size 1 --group Rock_small:3000:1 --group Rock_big::4 \\
-        --seed 3 \\
+        --feature-sharp --seed 3 \\
         --output out.blend                        (4.2+, the add-on enabled: a command it registers)
     blender -b scene.blend -P <addon>/capacity_scatter/cli.py -- --object Terrain ... \\
         --output out.blend                        (any version; the add-on need not be enabled)
@@ -95,6 +95,14 @@ def build_parser(prog="blender -b scene.blend -P cli.py --"):
                    help="the panel's Adaptive factor: the density times the adaptive density "
                         "from the local feature size, (lfs_min / lfs)^(2 S), S in [0, 2] "
                         "(default 0 = off; 1 = the paper's 1 / lfs^2)")
+    p.add_argument("--feature-sharp", action="store_true",
+                   help="keep samples on the edges marked Sharp (feature curves; every corner "
+                        "of a curve holds a sample)")
+    p.add_argument("--feature-angle", type=float, default=None, metavar="DEG",
+                   help="keep samples on the edges whose faces' normals differ by more than "
+                        "DEG degrees, in [0, 180]")
+    p.add_argument("--feature-boundary", action="store_true",
+                   help="keep samples on the open boundary's edges")
     p.add_argument("--group", action="append", default=[], metavar="INSTANCE[:COUNT[:CAP]]",
                    help="a capacity group (repeatable)")
     p.add_argument("--scale", type=float, nargs=2, default=None, metavar=("MIN", "MAX"),
@@ -219,6 +227,8 @@ def main(argv=None, prog=None):
                             seed=args.seed, density_channel=args.channel,
                             density_exponent=args.exponent, density_invert=args.invert,
                             density_feature_size=args.feature_size,
+                            feature_sharp=args.feature_sharp, feature_angle=args.feature_angle,
+                            feature_boundary=args.feature_boundary,
                             tolerance=args.tolerance, max_rounds=args.max_rounds,
                             display=args.display, display_percentage=args.display_percentage,
                             camera_culling=args.camera_culling,

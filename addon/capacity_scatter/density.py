@@ -12,6 +12,7 @@ import contextlib
 import bpy
 import numpy as np
 
+from . import features as _features
 from . import masks, native, transform
 
 CHANNELS = ("VALUE", "R", "G", "B", "A")
@@ -25,10 +26,12 @@ class SurfaceData:
     """Triangle soup of the evaluated mesh in the object's frame, plus per-vertex density (or
     None). ``matrix`` is the object's 4x4 world matrix (float64); its linear part M maps local
     to frame coordinates, its translation frame to world coordinates. Triangles are wound so
-    that their normals point to the mesh's outside also under a mirroring (det M < 0) matrix."""
+    that their normals point to the mesh's outside also under a mirroring (det M < 0) matrix.
+    ``feature_edges``: the feature curves as (a, b) pairs of these vertices (k x 2), or None
+    when the scatter keeps no samples on features."""
 
     __slots__ = ("vertices", "triangles", "density", "area", "n_vertices", "n_triangles",
-                 "matrix")
+                 "matrix", "feature_edges")
 
     def frame_points(self, local):
         """Frame coordinates of local-space points (n x 3)."""
@@ -180,10 +183,27 @@ def _check_invertible(obj, m):
 SOURCES = ("NONE", "VERTEX_GROUP", "COLOR", "ATTRIBUTE", "IMAGE")
 
 
-def _read_evaluated(obj, obj_eval, source, name, channel, uv_map):
-    """Vertex coordinates (local, float32), loop-triangle indices, raw density values (None,
-    per vertex (nv,) or per triangle corner (nt, 3)) and the world matrix of an evaluated
-    object."""
+def sharp_edges(mesh):
+    """The (a, b) vertex pairs of the edges marked Sharp: Blender 4.1 and newer store the mark
+    as the boolean EDGE attribute ``sharp_edge`` (absent when no edge is sharp), older ones as
+    ``MeshEdge.use_edge_sharp``."""
+    ne = len(mesh.edges)
+    flags = np.zeros(ne, bool)
+    attr = mesh.attributes.get("sharp_edge")
+    if attr is not None and attr.domain == "EDGE" and attr.data_type == "BOOLEAN":
+        attr.data.foreach_get("value", flags)
+    elif ne and hasattr(mesh.edges[0], "use_edge_sharp"):
+        mesh.edges.foreach_get("use_edge_sharp", flags)
+    pairs = np.empty(ne * 2, np.int32)
+    mesh.edges.foreach_get("vertices", pairs)
+    return pairs.reshape(ne, 2)[flags]
+
+
+def _read_evaluated(obj, obj_eval, source, name, channel, uv_map, sharp=False):
+    """Vertex coordinates (local, float32), loop-triangle indices (they index the mesh's
+    vertices, as its edges do), raw density values (None, per vertex (nv,) or per triangle
+    corner (nt, 3)), the world matrix of an evaluated object, and with ``sharp`` its edges
+    marked Sharp (sharp_edges; else None)."""
     mesh = obj_eval.to_mesh()
     try:
         if mesh is None or len(mesh.vertices) == 0:
@@ -211,9 +231,10 @@ def _read_evaluated(obj, obj_eval, source, name, channel, uv_map):
             raw = _attribute_values(obj, mesh, name, channel, source == "COLOR", loops, faces)
         elif source == "IMAGE":
             raw = _image_values(obj, mesh, name, uv_map, channel, loops)
+        marked = sharp_edges(mesh) if sharp else None
     finally:
         obj_eval.to_mesh_clear()
-    return co, tris, raw, obj_eval.matrix_world.copy()
+    return co, tris, raw, obj_eval.matrix_world.copy(), marked
 
 
 _SOURCE_WORDS = {"VERTEX_GROUP": "vertex group", "COLOR": "color attribute",
@@ -307,7 +328,7 @@ def _as_corners(values, t):
 
 def read_surface(obj, depsgraph, source="NONE", name="", channel="VALUE", exponent=1.0,
                  invert=False, feature_size=0.0, *, uv_map="", mask_specs=(), exclusion=None,
-                 count=1):
+                 count=1, features=None):
     """Evaluated mesh of ``obj`` (modifiers applied) in the object's frame, with density.
 
     source: 'NONE', 'VERTEX_GROUP', 'COLOR' (name: a color attribute), 'ATTRIBUTE' (any float
@@ -315,9 +336,10 @@ def read_surface(obj, depsgraph, source="NONE", name="", channel="VALUE", expone
     the corners through ``uv_map``, '' = the active UV map); feature_size > 0 multiplies the
     density by the library's adaptive density of that strength; mask_specs (masks.MaskSpec)
     multiply it too; exclusion (masks.ExclusionSpec or None) zeroes it near objects (its
-    automatic tolerance from ``count``). The returned mesh is the one to sample: vertices
-    split where corner values differ and triangles refined near an exclusion zone. Raises
-    InputError on bad input."""
+    automatic tolerance from ``count``); features (features.FeatureSpec or None) gives its
+    feature curves (feature_edges). The returned mesh is the one to sample: vertices split
+    where corner values differ and triangles refined near an exclusion zone, the feature
+    curves carried over to it. Raises InputError on bad input."""
     if obj is None:
         raise InputError("no object given")
     if obj.type != "MESH":
@@ -335,7 +357,9 @@ def read_surface(obj, depsgraph, source="NONE", name="", channel="VALUE", expone
     if exclusion is not None:
         _check_zone_objects(obj, exclusion.objects, "exclusion")
     with evaluated_object(obj, depsgraph) as obj_eval:
-        co, tris, raw, matrix = _read_evaluated(obj, obj_eval, source, name, channel, uv_map)
+        co, tris, raw, matrix, marked = _read_evaluated(obj, obj_eval, source, name, channel,
+                                                        uv_map, features is not None
+                                                        and features.sharp)
     nv, nt = len(co) // 3, len(tris) // 3
     m = np.array(matrix, dtype=np.float64)
     v = transform.frame_positions(co.reshape(nv, 3), m)
@@ -353,6 +377,7 @@ def read_surface(obj, depsgraph, source="NONE", name="", channel="VALUE", expone
         raise InputError("object '%s' has zero surface area" % obj.name)
     _check_invertible(obj, m)
     origin = m[:3, 3]
+    edges = None if features is None else _feature_edges(obj, v, t, marked, features)
     factors = []
     if raw is not None:
         factors.append(shape_density(raw, exponent, invert))
@@ -368,9 +393,16 @@ def read_surface(obj, depsgraph, source="NONE", name="", channel="VALUE", expone
         for f in factors:
             corner = corner * _as_corners(f, t)
         _check_mass(obj, tri_area, t, corner, "with its masks" if mask_specs else "")
+        parent_t = t
         v, t, density = _with_geometry(v, t, lambda mesh: mesh.split_corners(corner))
+        if edges is not None:
+            edges = _features.derived_edges(edges, parent_t, t,
+                                            *_features.identity_parents(len(t)))
+            _check_unsplit(obj, v, edges, "the density differs between the faces there (a "
+                           "face or corner attribute, an image or the slope mask)")
     if exclusion is not None:
-        v, t, density = _exclude(obj, v, t, density, exclusion, origin, depsgraph, area, count)
+        v, t, density, edges = _exclude(obj, v, t, density, exclusion, origin, depsgraph,
+                                        area, count, edges)
     s = SurfaceData()
     s.vertices = v
     s.triangles = t
@@ -379,7 +411,34 @@ def read_surface(obj, depsgraph, source="NONE", name="", channel="VALUE", expone
     s.n_vertices = len(v)
     s.n_triangles = len(t)
     s.matrix = m
+    s.feature_edges = edges
     return s
+
+
+def _check_unsplit(obj, v, edges, why):
+    try:
+        _features.check_unsplit(v, edges, obj.name, why)
+    except _features.ScatterError as ex:
+        raise InputError(str(ex)) from None
+
+
+def _feature_edges(obj, v, t, marked, spec):
+    """The feature curves of the surface (v, t) for ``spec`` (features.FeatureSpec): the edges
+    ``marked`` Sharp that are sides of its triangles, with those the library finds by angle and
+    on the boundary (capscatter_feature_edges), as unique (a, b) pairs."""
+    found = [np.zeros((0, 2), np.int32)]
+    if marked is not None:
+        found.append(_features.face_edges(marked, t, len(v)))
+    if spec.angle is not None or spec.boundary:
+        try:
+            found.append(_with_geometry(v, t, lambda mesh: mesh.feature_edges(spec.angle,
+                                                                              spec.boundary)))
+        except native.NativeError as ex:
+            raise InputError("feature edges: %s" % ex) from None
+    edges = _features.unique_edges(np.concatenate(found), len(v))
+    _check_unsplit(obj, v, edges, "the mesh has duplicate vertices there (merge them by "
+                   "distance)")
+    return edges
 
 
 def _check_mass(obj, tri_area, t, values, what):
@@ -390,15 +449,18 @@ def _check_mass(obj, tri_area, t, values, what):
                          % (obj.name, " (%s)" % what if what else ""))
 
 
-def _exclude(obj, v, t, density, exclusion, origin, depsgraph, area, count):
+def _exclude(obj, v, t, density, exclusion, origin, depsgraph, area, count, edges=None):
+    """The surface refined near the exclusion zone with zero density within its distance:
+    (vertices, triangles, density, the feature ``edges`` carried over or None)."""
     tolerance = exclusion.tolerance
     if tolerance is None:
         tolerance = masks.automatic_tolerance(area, count)
     zone = _zone(exclusion.objects, depsgraph, "exclusion", origin, curves=False)
+    parent_t = t
     try:
         mesh = native.Mesh(v, t, density)
         try:
-            v, t, d = mesh.exclude(zone, exclusion.distance, tolerance)
+            v, t, d, face, uv = mesh.exclude(zone, exclusion.distance, tolerance, parents=True)
         finally:
             mesh.close()
     except native.NativeError as ex:
@@ -408,7 +470,9 @@ def _exclude(obj, v, t, density, exclusion, origin, depsgraph, area, count):
     a, b, c = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
     _check_mass(obj, 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1), t, d,
                 "within the exclusion distance")
-    return v, t, d
+    if edges is not None:
+        edges = _features.derived_edges(edges, parent_t, t, face, uv)
+    return v, t, d, edges
 
 
 def _feature_size(vertices, triangles, strength):

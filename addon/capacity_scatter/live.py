@@ -35,7 +35,8 @@ def _fingerprint(job):
     h = hashlib.blake2b(digest_size=16)
     h.update(result_info.inputs_signature(job.source.capacity_scatter).encode())
     s = job.surface
-    for a in (s.vertices, s.triangles, s.density if s.density is not None else np.ones(1)):
+    for a in (s.vertices, s.triangles, s.density if s.density is not None else np.ones(1),
+              s.feature_edges if s.feature_edges is not None else np.zeros(1)):
         h.update(np.ascontiguousarray(a).tobytes())
     return h.hexdigest()
 

@@ -6,7 +6,7 @@ import threading
 import bpy
 from bpy.props import BoolProperty, EnumProperty
 
-from . import api, instancing, mask_settings, result_info
+from . import api, features, instancing, mask_settings, result_info
 from .ownership import is_result, owned_results, surface_object
 from .properties import group_specs, rebuild_node_tree, viewport_settings
 
@@ -31,6 +31,7 @@ def job_from_settings(context, obj, warm):
                                      max_rounds=None if st.max_rounds_auto else st.max_rounds,
                                      randomness=st.randomness),
         density=mask_settings.density_from_settings(st),
+        features=features.spec_from_settings(st),
         display=st.display, viewport=viewport_settings(st), warm=warm,
         surfaces=[s.object for s in st.surfaces if s.object is not None],
         surface_collection=st.surface_collection)

@@ -101,6 +101,26 @@ class CAPSCATTER_PT_density(_ScatterPanel, bpy.types.Panel):
         draw_preview(col, obj, st)
 
 
+class CAPSCATTER_PT_features(_ScatterPanel, bpy.types.Panel):
+    bl_label = "Sharp Features"
+    bl_parent_id = "CAPSCATTER_PT_scatter"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.split_layout()
+        st = surface_object(context).capacity_scatter
+        col = layout.column()
+        col.column(heading="Keep on").prop(st, "use_features", text="Features")
+        sub = col.column(heading="Source")
+        sub.active = st.use_features
+        sub.prop(st, "feature_sharp")
+        sub.prop(st, "feature_by_angle")
+        angle = sub.column()
+        angle.active = st.use_features and st.feature_by_angle
+        angle.prop(st, "feature_angle")
+        sub.prop(st, "feature_boundary")
+
+
 class CAPSCATTER_PT_surfaces(_ScatterPanel, bpy.types.Panel):
     bl_label = "Surfaces"
     bl_parent_id = "CAPSCATTER_PT_scatter"
@@ -278,7 +298,7 @@ def _wrap(text, width):
 
 
 classes = (CAPSCATTER_PT_scatter, CAPSCATTER_PT_surfaces, CAPSCATTER_PT_density,
-           CAPSCATTER_PT_groups,
+           CAPSCATTER_PT_features, CAPSCATTER_PT_groups,
            CAPSCATTER_PT_placement, CAPSCATTER_PT_quality, CAPSCATTER_PT_run,
            CAPSCATTER_PT_viewport)
 

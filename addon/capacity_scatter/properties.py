@@ -6,6 +6,7 @@ from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProp
                        IntProperty, PointerProperty, StringProperty)
 from bpy.types import PropertyGroup
 
+from . import features as F
 from . import parameters as P
 from .mask_properties import CAPSCATTER_PG_masks, _refresh_preview
 from .scatter_spec import GroupSpec
@@ -198,6 +199,19 @@ class CAPSCATTER_PG_settings(PropertyGroup):
         name="Adaptive", description=P.DENSITY_FEATURE_SIZE.description,
         default=P.DENSITY_FEATURE_SIZE.default, **P.DENSITY_FEATURE_SIZE.blender_limits())
     masks: PointerProperty(type=CAPSCATTER_PG_masks)
+    use_features: BoolProperty(
+        name="Keep on Features", description="Keep the samples on the feature curves (sharp "
+        "edges) and one sample at each of their corners", default=False)
+    feature_sharp: BoolProperty(name="Marked Sharp", description="The edges marked Sharp "
+                                "(Edge > Mark Sharp) are feature curves", default=True)
+    feature_by_angle: BoolProperty(name="By Angle", description="The edges sharper than "
+                                   "Angle are feature curves", default=False)
+    feature_angle: FloatProperty(name="Angle", description=F.FEATURE_ANGLE.description,
+                                 default=F.FEATURE_ANGLE.default, precision=1,
+                                 **F.FEATURE_ANGLE.blender_limits())
+    feature_boundary: BoolProperty(name="Boundary", description="The edges of the open "
+                                   "boundary (edges of one face) are feature curves",
+                                   default=False)
     surfaces: CollectionProperty(type=CAPSCATTER_PG_surface)
     active_surface_index: IntProperty(default=0)
     surface_collection: PointerProperty(

@@ -12,7 +12,7 @@ import math
 import bpy
 import numpy as np
 
-from . import footprint, mask_settings
+from . import features, footprint, mask_settings
 from .ownership import owned_result, settings_surfaces
 from .parameters import ScatterError
 from .properties import group_specs
@@ -42,6 +42,9 @@ def inputs_signature(st):
     masks = mask_settings.signature(st)
     if masks:
         density = (density, masks)
+    curves = features.settings_signature(st)
+    if curves is not None:
+        density = (density, curves)
     rounds = None if st.max_rounds_auto else st.max_rounds
     surfaces = tuple((s.object.name, _stretch(s.object)) for s in st.surfaces
                      if s.object is not None)

@@ -79,6 +79,9 @@ def states(terrain):
     coll.objects.link(bpy.data.objects["Pebble"])
     st.groups[0].instance_type = "COLLECTION"
     st.groups[0].instance_collection = coll
+    st.use_features = True
+    st.feature_by_angle = True
+    st.feature_boundary = True
     yield "color_collection"
     bpy.context.view_layer.objects.active = st.result
     yield "result_active"
