@@ -1,7 +1,7 @@
 """panel_screenshots.py -- pictures of the add-on's sidebar panel at Blender's default sidebar
 width, for the README. Needs a window (Xvfb is fine):
 
-    xvfb-run -a -s "-screen 0 1400x1100x24" blender --factory-startup --enable-event-simulate \
+    xvfb-run -a -s "-screen 0 1400x1300x24" blender --factory-startup --enable-event-simulate \
         -P blend_examples/panel_screenshots.py -- [--out-dir blend_examples/previews]
 
 Builds a small terrain with two capacity groups, scatters it, then shows the panel in two
