@@ -2,7 +2,7 @@
 near the edges exactly on them, a sample at every corner and exact counts; By Angle at 30
 degrees finds the same curves (the same bytes, and `capscatter sample --feature-angle 30`'s
 bytes); the curves come from the evaluated mesh (an Array modifier's copy keeps its marks);
-several surfaces, the panel's settings, Re-scatter, the command line; a bad angle, no source,
+several surfaces, an exclusion's refinement, the panel's settings, Re-scatter, the command line; a bad angle, no source,
 nothing found and a split feature vertex are refused with the scene unchanged."""
 
 import bmesh
@@ -266,3 +266,32 @@ def test_command_line_features(tmp_path, monkeypatch, capsys):
                              "--output", str(never)])
     assert status == 2 and not never.exists()
     assert "feature_angle must be a number in [0, 180] (got 200.0)" in capsys.readouterr().err
+
+
+def test_curves_follow_the_exclusion_refinement(monkeypatch):
+    """An exclusion zone at the middle of one box edge refines the triangles there: the
+    curves handed to the sampler are the refined mesh's own edges by angle (the same pairs),
+    the samples near the edges still lie on them, and none comes within the distance."""
+    obj = box_object("Box")
+    zone = cube_object("Zone", size=0.02)
+    zone.location = (1.0, 1.0, 0.0)              # on the edge x = y = 1
+    bpy.context.view_layer.update()
+    seen = spy(monkeypatch)
+    r_excl = 0.3
+    cs.scatter(obj, count=COUNT, seed=SEED, tolerance=TOL, feature_sharp=True,
+               exclude=[zone], exclude_distance=r_excl)
+    run = seen[-1]
+    E = run["feature_edges"]
+    assert len(E) > 48 and len(run["triangles"]) > len(obj.data.polygons) * 2
+    refined = cs.native.Mesh(run["vertices"], run["triangles"])
+    try:
+        assert E.tolist() == refined.feature_edges(30.0).tolist()
+    finally:
+        refined.close()
+    X = run["result"].positions
+    assert np.linalg.norm(X - [1.0, 1.0, 0.0], axis=1).min() >= r_excl
+    A, B = box_edges()
+    d = segment_distance(X, A, B)
+    spacing = np.sqrt(2 * 24 / (np.sqrt(3) * len(X)))
+    near = d < 0.3 * spacing
+    assert near.sum() >= 8 and d[near].max() <= ON_CURVE * 2.0
