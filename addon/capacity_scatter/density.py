@@ -416,6 +416,7 @@ def read_surface(obj, depsgraph, source="NONE", name="", channel="VALUE", expone
 
 
 def _check_unsplit(obj, v, edges, why):
+    """features.check_unsplit, as an InputError."""
     try:
         _features.check_unsplit(v, edges, obj.name, why)
     except _features.ScatterError as ex:
