@@ -1,5 +1,6 @@
 // test_progress.cpp — reports (which may cancel) inside the long loops outside the RPD: the
-// conjugate gradients of the weight solver and of the combined rounds, and the randomness passes.
+// conjugate gradients of the weight solver and of the combined rounds, the steps of a combined
+// round, and the randomness passes.
 #include <gtest/gtest.h>
 
 #include <Eigen/IterativeLinearSolvers>
@@ -10,6 +11,7 @@
 #include "geometry/surface_mesh.h"
 #include "geometry/surface_projection.h"
 #include "sampling/randomness.h"
+#include "solver/combined_round.h"
 #include "solver/conjugate_gradient.h"
 #include "test_meshes.h"
 
@@ -141,4 +143,23 @@ TEST(Randomness, PerturbationReportsWithinItsPass) {
   const PerturbStats st = perturb_samples(proj, flags, sigma, sep, rng, pts, [&] { ++calls; });
   EXPECT_EQ(st.flagged, 20000);
   EXPECT_EQ(calls, 20000 / kRandomnessReportSamples);
+}
+
+// A combined round reports between its steps (the assembly, the Newton direction, the Lloyd
+// move), also when its CG solves are short.
+TEST(CombinedRound, ReportsBetweenItsSteps) {
+  const SurfaceMesh m = build(grid_square(10));
+  SurfaceProjector proj(m);
+  const auto sites = random_surface_points(m, 300, 1);
+  std::vector<SurfacePoint> points;
+  for (const Vec3& x : sites) points.push_back(proj.project(x));
+  RpdOptions o;
+  o.want_moment_derivative = true;
+  RpdResult r;
+  evaluate_rpd(m, sites, {}, o, r);
+  const std::vector<double> targets(sites.size(), m.total_mass / sites.size());
+  std::vector<double> weights(sites.size(), 0.0);
+  int calls = 0;
+  combined_round(proj, r, targets, 0.5, 1, nullptr, points, weights, {}, [&] { ++calls; });
+  EXPECT_GE(calls, 3);
 }

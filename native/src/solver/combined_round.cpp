@@ -115,13 +115,16 @@ LloydStepStats combined_round(const SurfaceProjector& projector, const RpdResult
   if (rpd.coupling_moment.size() != rpd.adj_index.size())
     fail(CAPSCATTER_ERROR_INTERNAL, "combined round on an evaluation without coupling moments");
   const CouplingLaplacian laplacian(rpd, nullptr, step_done);  // one assembly for the round's two solves
+  if (step_done) step_done();
   const std::vector<double> dw = trusted_newton_direction(rpd, laplacian, targets, points, trust);
+  if (step_done) step_done();
   Buffer<double> mass;
   Buffer<Vec3> moment;
   predict_cells(rpd, dw, threads, mass, moment);
   const std::vector<Vec3> before = positions_of(points);
   const LloydStepStats move = lloyd_step(projector, mass, moment, threads, points, mask);
   if (constrain) constrain(points);
+  if (step_done) step_done();
   const std::vector<double> keep = diagram_keeping_weights(rpd, laplacian, before, points);
   for (size_t i = 0; i < weights.size(); ++i) weights[i] += dw[i] + keep[i];
   return move;

@@ -52,7 +52,8 @@ using PositionConstraint = std::function<void(std::vector<SurfacePoint>& points)
 // One combined round at the evaluated state `rpd` (with coupling moments): moves the sites
 // (those flagged in `mask`, if given) to their predicted barycenters, then through `constrain`
 // (if given), and adds the trusted Newton step and the diagram-keeping change to `weights`.
-// step_done (optional) is called inside the two linear solves (CouplingLaplacian); it may throw.
+// step_done (optional) is called between its steps and inside the two linear solves
+// (CouplingLaplacian); it may throw.
 // Returns the Lloyd move statistics (of the unconstrained step).
 LloydStepStats combined_round(const SurfaceProjector& projector, const RpdResult& rpd,
                               const std::vector<double>& targets, double trust, int threads,
