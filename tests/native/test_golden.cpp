@@ -211,16 +211,16 @@ TEST(Golden, WarmStarts) {
   const SamplerInput cold = counts({150, 50}, {1, 2});
   const SamplerResult base = sample(mesh, cold, seeded(9), 1);
   EXPECT_EQ(hash_of(base), "9911a80eae247927");
-  expect_golden("2af43bf835606b42",
+  expect_golden("738b59ae7d6bb0d2",
                 [&](int t) { return hash_of(sample(mesh, warm_input(cold, base, false), seeded(9), t)); });
-  expect_golden("030d9626d7d64932",
+  expect_golden("690e759a09404ea0",
                 [&](int t) { return hash_of(sample(mesh_small, warm_input(cold, base, false), seeded(9), t)); });
-  expect_golden("9475b6926bf99875",
+  expect_golden("de7becc216a6ea50",
                 [&](int t) { return hash_of(sample(mesh_large, warm_input(cold, base, true), seeded(9), t)); });
   // Two samples at the same place: the weight solver's recovery separates them.
   SamplerInput duplicate = warm_input(cold, base, false);
   duplicate.init_positions[5] = duplicate.init_positions[6];
-  expect_golden("8b94d7a7202ca34a", [&](int t) { return hash_of(sample(mesh, duplicate, seeded(9), t)); });
+  expect_golden("a941b7d235fbfdfb", [&](int t) { return hash_of(sample(mesh, duplicate, seeded(9), t)); });
 }
 
 // No round at all: the randomness improvement looks at a diagram of its own.

@@ -160,6 +160,6 @@ TEST(CombinedRound, ReportsBetweenItsSteps) {
   const std::vector<double> targets(sites.size(), m.total_mass / sites.size());
   std::vector<double> weights(sites.size(), 0.0);
   int calls = 0;
-  combined_round(proj, r, targets, 0.5, 1, nullptr, points, weights, {}, [&] { ++calls; });
+  combined_round(proj, r, targets, 0.5, 1, nullptr, false, points, weights, {}, [&] { ++calls; });
   EXPECT_GE(calls, 3);
 }

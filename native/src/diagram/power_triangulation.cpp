@@ -45,6 +45,11 @@
 //    must pass the full certificate above, strictly, to be used; a stuck queue, a degenerate
 //    test, a hull facet or too many flips rebuild from scratch instead. A certified result is
 //    the unique regular triangulation, hence the same rows, bit for bit, as a rebuild.
+//  - Moving a few sites (a warm start's local rounds). When at most kMaxMovedShare of the sites
+//    moved or changed weight since the cached triangulation, those are removed from it and
+//    inserted again as they are now (CGAL's removal and insertion keep a triangulation regular).
+//    The result is used only if every site is a vertex and it passes the full certificate
+//    above, strictly: then it is the unique regular triangulation, the same rows as a rebuild.
 #include "diagram/power_triangulation.h"
 
 #include <tbb/scalable_allocator.h>
@@ -107,6 +112,9 @@ constexpr int64_t kCellsPerChunk = 8192;
 constexpr double kMaxRepairFacetsPerCell = 0.1;
 constexpr int64_t kMaxFlipsPerRepairFacet = 16;
 constexpr int32_t kDeadCell = -2;  // cell info of a cell a 3-2 flip deletes (repair queue)
+// Sites moved in the cached triangulation (removed and inserted again) only up to this share of
+// them; beyond, CGAL's insertion from scratch is the faster way.
+constexpr double kMaxMovedShare = 0.05;
 
 // The number of threads `threads` stands for (0 = all cores of the caller's arena), >= 1.
 int thread_count(int threads) {
@@ -365,6 +373,33 @@ void triangulate(const Buffer<std::pair<WPoint, SiteId>>& input, const CGAL::Bbo
   for (size_t k = 0; k < edges.size(); ++k) pt.adj_index[k] = edges[k].second;  // already sorted
 }
 
+// pt's Morton frame and order of the sites (n >= 1) in their own bounding box [lo, hi]; returns
+// the (key, site) pairs sorted.
+Buffer<std::pair<uint64_t, int32_t>> set_morton_order(const std::vector<Vec3>& sites, PowerTriangulation& pt,
+                                                      Vec3& lo, Vec3& hi) {
+  const int32_t n = static_cast<int32_t>(sites.size());
+  lo = sites[0];
+  hi = sites[0];
+  for (const Vec3& s : sites)
+    for (int d = 0; d < 3; ++d) {
+      lo[d] = std::min(lo[d], s[d]);
+      hi[d] = std::max(hi[d], s[d]);
+    }
+  const double extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
+  pt.key_lo = lo;
+  pt.key_inv_extent = extent > 0 ? 1.0 / extent : 0.0;
+  Buffer<std::pair<uint64_t, int32_t>> keyed(n);
+  for (int32_t i = 0; i < n; ++i) keyed[i] = {morton_code(sites[i], lo, pt.key_inv_extent), i};
+  std::sort(keyed.begin(), keyed.end());
+  pt.morton_order.resize(n);
+  pt.morton_key.resize(n);
+  for (int32_t k = 0; k < n; ++k) {
+    pt.morton_key[k] = keyed[k].first;
+    pt.morton_order[k] = keyed[k].second;
+  }
+  return keyed;
+}
+
 // Returns whether CGAL's parallel insertion built it.
 bool build(const std::vector<Vec3>& sites, const std::vector<double>& weights, int threads,
            const std::function<void()>& between_batches, State& st) {
@@ -384,25 +419,8 @@ bool build(const std::vector<Vec3>& sites, const std::vector<double>& weights, i
     return false;
   }
 
-  // Morton order of the sites in their own bounding cube.
-  Vec3 lo = sites[0], hi = sites[0];
-  for (const Vec3& s : sites)
-    for (int d = 0; d < 3; ++d) {
-      lo[d] = std::min(lo[d], s[d]);
-      hi[d] = std::max(hi[d], s[d]);
-    }
-  const double extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
-  pt.key_lo = lo;
-  pt.key_inv_extent = extent > 0 ? 1.0 / extent : 0.0;
-  Buffer<std::pair<uint64_t, int32_t>> keyed(n);
-  for (int32_t i = 0; i < n; ++i) keyed[i] = {morton_code(sites[i], lo, pt.key_inv_extent), i};
-  std::sort(keyed.begin(), keyed.end());
-  pt.morton_order.resize(n);
-  pt.morton_key.resize(n);
-  for (int32_t k = 0; k < n; ++k) {
-    pt.morton_key[k] = keyed[k].first;
-    pt.morton_order[k] = keyed[k].second;
-  }
+  Vec3 lo, hi;
+  const Buffer<std::pair<uint64_t, int32_t>> keyed = set_morton_order(sites, pt, lo, hi);
 
   Buffer<std::pair<WPoint, SiteId>> input(n);
   for (int32_t i = 0; i < n; ++i) {
@@ -615,6 +633,59 @@ bool certify_or_repair(State& st, const std::vector<double>& weights, int thread
   return st.reusable;
 }
 
+// Moves the few changed sites of the cached sequential triangulation (see the notes): each site
+// whose position or weight changed is removed, then inserted again as it is now, and the
+// result must pass the full certificate, strictly, with every site a vertex. On true, st and its
+// rows are those of the new sites; on false the cache keeps nothing it would reuse.
+bool move_changed_sites(State& st, const std::vector<Vec3>& sites, const std::vector<double>& weights, int threads) {
+  const int32_t n = static_cast<int32_t>(sites.size());
+  if (!st.reusable || !st.sequential || static_cast<int32_t>(st.sites.size()) != n || n < 6) return false;
+  Triangulation<SequentialRt>& tr = *st.sequential;
+  SequentialRt& rt = tr.rt;
+  Buffer<int32_t> changed;
+  for (int32_t i = 0; i < n; ++i) {
+    const double w = weights.empty() ? 0.0 : weights[i];
+    const double old_w = tr.vertex_of[i]->point().weight();
+    if (std::memcmp(&sites[i], &st.sites[i], sizeof(Vec3)) != 0 || std::memcmp(&w, &old_w, sizeof w) != 0)
+      changed.push_back(i);
+  }
+  if (changed.empty() || static_cast<double>(changed.size()) > kMaxMovedShare * n) return false;
+  st.reusable = false;  // until the moved triangulation is certified
+  st.sites.clear();
+  for (int32_t i : changed) {
+    rt.remove(tr.vertex_of[i]);
+    tr.vertex_of[i] = SequentialRt::Vertex_handle();
+    if (rt.dimension() != 3) return false;
+  }
+  SequentialRt::Cell_handle hint;
+  for (int32_t i : changed) {
+    const WPoint p(K::Point_3(sites[i].x, sites[i].y, sites[i].z), weights.empty() ? 0.0 : weights[i]);
+    const SequentialRt::Vertex_handle v = rt.insert(p, hint);
+    if (v == SequentialRt::Vertex_handle() || v->info().id != -1) return false;  // hidden, or on another site
+    v->info().id = i;
+    tr.vertex_of[i] = v;
+    hint = v->cell();
+  }
+  if (static_cast<int32_t>(rt.number_of_vertices()) != n) return false;  // an insertion hid a site
+  for (int32_t i = 0; i < n; ++i) {
+    const SequentialRt::Vertex_handle v = tr.vertex_of[i];
+    v->set_point(WPoint(v->point().point(), weights.empty() ? 0.0 : weights[i]));
+  }
+  number_cells(tr);
+  std::vector<std::pair<SequentialRt::Cell_handle, int>> bad;
+  if (!find_irregular_facets(tr, threads, 0, bad) || !bad.empty()) return false;
+  PowerTriangulation& pt = st.pt;
+  Vec3 lo, hi;
+  set_morton_order(sites, pt, lo, hi);
+  Buffer<int32_t> alive(pt.morton_order.begin(), pt.morton_order.end());  // every site is a vertex
+  std::fill(pt.adj_offset.begin(), pt.adj_offset.end(), 0);
+  pt.adj_index.clear();
+  adjacency_from_cells(tr, alive, threads, pt);
+  st.sites = sites;
+  st.reusable = true;
+  return true;
+}
+
 bool same_sites(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
   return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)) == 0);
 }
@@ -634,6 +705,9 @@ const PowerTriangulation& build_power_triangulation(const std::vector<Vec3>& sit
     if (repaired) ++cache.repairs;
     timer.lap(repaired ? "rpd: triangulation repaired by flips (certified regular)"
                        : "rpd: triangulation reused (certified regular)");
+  } else if (move_changed_sites(st, sites, weights, threads)) {
+    ++cache.moves;
+    timer.lap("rpd: triangulation with a few sites moved (certified regular)");
   } else {
     ++cache.builds;
     if (build(sites, weights, threads, between_batches, st)) ++cache.parallel_builds;

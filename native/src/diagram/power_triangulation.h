@@ -29,8 +29,9 @@ struct PowerTriangulation {
 
 // Keeps the last triangulation built through it, so that a later call with the SAME sites and
 // new weights (every Newton step of the weight solver) can skip CGAL altogether when the old
-// triangulation is still the regular one (see power_triangulation.cpp). Not thread-safe: one
-// cache per sequence of evaluations. Memory: one triangulation (about 1 KB per site).
+// triangulation is still the regular one, and one where only a few sites moved or changed
+// weight (a local edit) moves just those in it (see power_triangulation.cpp). Not thread-safe:
+// one cache per sequence of evaluations. Memory: one triangulation (about 1 KB per site).
 class PowerTriangulationCache {
  public:
   PowerTriangulationCache();
@@ -42,6 +43,7 @@ class PowerTriangulationCache {
   int64_t parallel_builds = 0;  // ...of which by its parallel insertion
   int64_t reuses = 0;  // calls answered by a certified old triangulation...
   int64_t repairs = 0; // ...of which repaired by flips first
+  int64_t moves = 0;   // calls answered by the old triangulation with a few sites moved in it
 
   struct State;
   std::unique_ptr<State> state;

@@ -42,12 +42,26 @@
 //    writes its own records, which are reduced on one thread in chunk order as the clipping goes
 //    (parallel_chunks_ordered: a few chunks of records alive at once). The thread count never
 //    changes a bit of the output.
+//  * Local re-clipping (RpdClipCache). The records of a chunk are a function of the cells its
+//    triangles meet. The cell of site i, and the arithmetic of clipping by it (its neighbours in
+//    distance order, the security radius from their largest weight), depend only on x_i, w_i,
+//    its row of triangulation neighbours and their sites and weights. A site none of which
+//    changed since the cached evaluation ("clean") has the very same cell, clipped the very same
+//    way. If every site a triangle's flood visited is clean, their pieces still cover the
+//    triangle (they did, and the cells did not change), so no other cell can take area there,
+//    and the flood visits the same sites again, in an order that may depend on where it starts
+//    but with the same pieces and bisector edges: each site has one piece per triangle and each
+//    slot one edge, so the sums do not depend on that order either. Such a chunk's records are
+//    kept (their slots renumbered into the new rows); the others are clipped again; all are then
+//    reduced in chunk order, as in a pass from scratch: the same bits.
 #include "diagram/restricted_power_diagram.h"
 
 #include <tbb/enumerable_thread_specific.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <limits>
 #include <string>
 
@@ -344,6 +358,7 @@ PieceRecord integrate_piece(int32_t i, const Vec3& xi, const Polygon& poly, cons
 // What a bisector edge of cell i with neighbour j (slot) contributes.
 struct EdgeRecord {
   int32_t slot;
+  int32_t site;           // i (the row of the slot)
   double coupling;        // Hessian coupling c_ij (if wanted)
   double length;
   Vec3 coupling_moment;   // g_ij (if wanted)
@@ -355,7 +370,7 @@ struct EdgeRecord {
 // plane) and its moment (the same integral weighted by p).
 EdgeRecord integrate_bisector_edge(const ClipVertex& a, const ClipVertex& b, const Vec3& xi, const Vec3& d,
                                    const Vec3& normal, bool want_hessian, bool want_moment_derivative) {
-  EdgeRecord e{a.label, 0.0, norm(b.p - a.p), Vec3()};
+  EdgeRecord e{a.label, -1, 0.0, norm(b.p - a.p), Vec3()};
   if (!want_hessian) return e;
   const double proj = norm(d - dot(d, normal) * normal);
   if (!(proj > 0)) return e;
@@ -389,8 +404,9 @@ struct CellIntegrator {
     return true;
   }
   void edge(const Triangle& t, int32_t i, int32_t j, const ClipVertex& a, const ClipVertex& b) {
-    const EdgeRecord e =
+    EdgeRecord e =
         integrate_bisector_edge(a, b, sites[i], sites[j] - sites[i], t.normal, want_hessian, want_moment_derivative);
+    e.site = i;
     if (e.length > 0) out->edges.push_back(e);
   }
 };
@@ -462,7 +478,209 @@ void symmetrize_and_count_valences(const PowerTriangulation& pt, double min_leng
   }
 }
 
+// A site a chunk's floods visited, with the largest distance from it to a vertex of a triangle
+// it was clipped against there (the radius its security test starts from).
+struct Visit {
+  int32_t site;
+  double radius;
+};
+
+// Clips triangles [begin, end) of the mesh's spatial order into C (emptied first); `visited`
+// (optional) gets the sites the floods visited, sorted, each once with its largest radius.
+void clip_triangles(const SurfaceMesh& mesh, const PowerCells& cells, const OwnerSearch& owners,
+                    const RpdOptions& options, int64_t begin, int64_t end, FloodScratch& S, ChunkOutput& C,
+                    Buffer<Visit>* visited) {
+  C.pieces.clear();
+  C.edges.clear();
+  if (visited) visited->clear();
+  CellIntegrator integrator{cells.sites, options.want_energy, options.want_hessian,
+                            options.want_hessian && options.want_moment_derivative, &C};
+  const std::vector<int32_t>& order = mesh.spatial_order;
+  int32_t hint = -1;  // the owner of the previous triangle's centroid (spatial order: close by)
+  for (int64_t k = begin; k < end; ++k) {
+    const Triangle t = triangle_of(mesh, order[k]);
+    hint = owners.owner(t.centroid, hint);
+    flood_triangle(cells, t, hint, k + 1, S, integrator);
+    if (visited)
+      for (int32_t i : S.queue) {
+        double r2 = 0;
+        for (int v = 0; v < 3; ++v) r2 = std::max(r2, norm2(*t.vertex[v] - cells.sites[i]));
+        visited->push_back({i, std::sqrt(r2)});
+      }
+  }
+  if (visited) {
+    std::sort(visited->begin(), visited->end(), [](const Visit& a, const Visit& b) {
+      return a.site < b.site || (a.site == b.site && a.radius > b.radius);
+    });
+    visited->erase(std::unique(visited->begin(), visited->end(),
+                               [](const Visit& a, const Visit& b) { return a.site == b.site; }),
+                   visited->end());
+  }
+}
+
 }  // namespace
+
+// The last evaluation through an RpdClipCache (see the notes).
+struct RpdClipCache::State {
+  bool valid = false;                    // a complete pass without hidden sites is cached
+  const SurfaceMesh* mesh = nullptr;
+  bool want_energy = false, want_hessian = false, want_moment_derivative = false;
+  std::vector<Vec3> sites;
+  std::vector<double> weights;           // [n] (zeros when none were given)
+  Buffer<int32_t> adj_offset, adj_index; // the rows it was clipped with
+  std::vector<ChunkOutput> chunks;       // per chunk of kTrianglesPerChunk triangles
+  std::vector<Buffer<Visit>> visited;    // per chunk: the sites its floods visited, sorted
+  Buffer<double> radius;                 // [n] largest radius of each site over all chunks
+};
+
+namespace {
+
+bool same_bits(const void* a, const void* b, size_t size) { return std::memcmp(a, b, size) == 0; }
+
+// Can neighbour k (at x_k, weight w_k) cut a piece of site j (at x_j, weight w_j) whose
+// triangles lie within `radius` of x_j? Not if it lies beyond the security radius of
+// clip_triangle_by_cell for that piece, with a margin.
+bool may_cut(const Vec3& xj, double wj, double radius, const Vec3& xk, double wk) {
+  const double reach = radius + std::sqrt(radius * radius + std::max(0.0, wk - wj));
+  return norm(xk - xj) <= reach * (1 + 1e-9);
+}
+
+// Per site [n]: 0 if it is clean against the cached evaluation (see the notes): its position
+// and weight unchanged, and every neighbour that moved, changed weight, joined or left its row
+// unable to cut its pieces, before and after.
+Buffer<uint8_t> unclean_sites(const RpdClipCache::State& st, const std::vector<Vec3>& sites,
+                              const std::vector<double>& weights, const PowerTriangulation& pt, int threads) {
+  const int32_t n = static_cast<int32_t>(sites.size());
+  auto weight = [&](int32_t i) { return weights.empty() ? 0.0 : weights[i]; };
+  Buffer<uint8_t> moved(n), unclean(n);
+  for (int32_t i = 0; i < n; ++i) {
+    const double w = weight(i);
+    moved[i] = !same_bits(&sites[i], &st.sites[i], sizeof(Vec3)) || !same_bits(&w, &st.weights[i], sizeof w);
+  }
+  parallel_chunks(n, 4096, threads, [&](int64_t, int64_t begin, int64_t end) {
+    for (int64_t j = begin; j < end; ++j) {
+      if (moved[j]) {
+        unclean[j] = 1;
+        continue;
+      }
+      const Vec3& xj = sites[j];
+      const double wj = weight(static_cast<int32_t>(j)), radius = st.radius[j];
+      // The old and the new row, merged (both sorted).
+      int32_t a = st.adj_offset[j], ae = st.adj_offset[j + 1], b = pt.adj_offset[j], be = pt.adj_offset[j + 1];
+      bool u = false;
+      while (!u && (a < ae || b < be)) {
+        const int32_t ka = a < ae ? st.adj_index[a] : n, kb = b < be ? pt.adj_index[b] : n;
+        const int32_t k = std::min(ka, kb);
+        const bool in_old = ka == k, in_new = kb == k;
+        a += in_old;
+        b += in_new;
+        if (in_old && in_new && !moved[k]) continue;
+        u = (in_old && may_cut(xj, wj, radius, st.sites[k], st.weights[k])) ||
+            (in_new && may_cut(xj, wj, radius, sites[k], weight(k)));
+      }
+      unclean[j] = u;
+    }
+  });
+  return unclean;
+}
+
+// Can the cached records serve this evaluation? The same mesh and outputs (coupling moments
+// may be cached and not asked for: the reduction leaves them out), no site hidden.
+bool cache_usable(const RpdClipCache::State& st, const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
+                  const RpdOptions& options, const PowerTriangulation& pt, int64_t n_chunks) {
+  return st.valid && st.mesh == &mesh && st.sites.size() == sites.size() &&
+         static_cast<int64_t>(st.chunks.size()) == n_chunks && st.want_energy == options.want_energy &&
+         st.want_hessian == options.want_hessian &&
+         (st.want_moment_derivative || !(options.want_hessian && options.want_moment_derivative)) &&
+         std::none_of(pt.hidden.begin(), pt.hidden.end(), [](uint8_t h) { return h != 0; });
+}
+
+// Per chunk of triangles: 1 to clip it, 0 to keep its cached records (see the notes).
+std::vector<uint8_t> chunks_to_clip(const RpdClipCache::State& st, const SurfaceMesh& mesh,
+                                    const std::vector<Vec3>& sites, const std::vector<double>& weights,
+                                    const RpdOptions& options, const PowerTriangulation& pt, int64_t n_chunks) {
+  std::vector<uint8_t> clip(n_chunks, 1);
+  if (!cache_usable(st, mesh, sites, options, pt, n_chunks)) return clip;
+  const Buffer<uint8_t> unclean = unclean_sites(st, sites, weights, pt, options.threads);
+  for (int64_t c = 0; c < n_chunks; ++c)
+    clip[c] = std::any_of(st.visited[c].begin(), st.visited[c].end(),
+                          [&](const Visit& v) { return unclean[v.site] != 0; });
+  return clip;
+}
+
+// The clipping pass with a cache (see the notes): the chunks whose floods met a site that is not
+// clean, or all without a usable cached evaluation, are clipped into the cache, the others keep
+// their records with their slots renumbered; then every chunk is reduced in chunk order.
+void clip_through_cache(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
+                        const std::vector<double>& weights, const RpdOptions& options, const PowerCells& cells,
+                        const OwnerSearch& owners, RpdClipCache& cache, RpdResult& out) {
+  if (!cache.state) cache.state = std::make_unique<RpdClipCache::State>();
+  RpdClipCache::State& st = *cache.state;
+  const int32_t n = static_cast<int32_t>(sites.size());
+  const int64_t n_chunks = chunk_count(static_cast<int64_t>(mesh.spatial_order.size()), kTrianglesPerChunk);
+  const std::vector<uint8_t> clip = chunks_to_clip(st, mesh, sites, weights, options, cells.pt, n_chunks);
+  // The chunks are clipped with the outputs the kept ones carry (coupling moments, if cached).
+  RpdOptions clip_options = options;
+  clip_options.want_moment_derivative = options.want_hessian && options.want_moment_derivative;
+  if (cache_usable(st, mesh, sites, options, cells.pt, n_chunks))
+    clip_options.want_moment_derivative |= st.want_moment_derivative;
+  const bool renumber = st.valid && (!std::equal(st.adj_offset.begin(), st.adj_offset.end(),
+                                                 cells.pt.adj_offset.begin(), cells.pt.adj_offset.end()) ||
+                                      !std::equal(st.adj_index.begin(), st.adj_index.end(),
+                                                  cells.pt.adj_index.begin(), cells.pt.adj_index.end()));
+  st.valid = false;  // until the pass is complete (step_done may throw)
+  st.chunks.resize(n_chunks);
+  st.visited.resize(n_chunks);
+  Buffer<int64_t> todo, kept;
+  for (int64_t c = 0; c < n_chunks; ++c) (clip[c] ? todo : kept).push_back(c);
+  cache.chunks_clipped += static_cast<int64_t>(todo.size());
+  cache.chunks_kept += static_cast<int64_t>(kept.size());
+  // A kept edge's neighbour cuts a clean site's piece, so it is in the site's new row too.
+  if (renumber)
+    parallel_chunks(static_cast<int64_t>(kept.size()), 1, options.threads, [&](int64_t k, int64_t, int64_t) {
+      for (EdgeRecord& e : st.chunks[kept[k]].edges) {
+        const int32_t j = st.adj_index[e.slot];
+        const auto row_b = cells.pt.adj_index.begin() + cells.pt.adj_offset[e.site];
+        const auto row_e = cells.pt.adj_index.begin() + cells.pt.adj_offset[e.site + 1];
+        e.slot = static_cast<int32_t>(std::lower_bound(row_b, row_e, j) - cells.pt.adj_index.begin());
+      }
+    });
+  tbb::enumerable_thread_specific<FloodScratch> scratch([&] {
+    FloodScratch s;
+    s.visited_by.assign(n, 0);
+    return s;
+  });
+  const int64_t per_report = kTrianglesPerReport / kTrianglesPerChunk;
+  for (int64_t group = 0; group < static_cast<int64_t>(todo.size()); group += per_report) {
+    if (group > 0 && options.step_done) options.step_done();
+    const int64_t count = std::min(per_report, static_cast<int64_t>(todo.size()) - group);
+    parallel_chunks(count, 1, options.threads, [&](int64_t k, int64_t, int64_t) {
+      const int64_t c = todo[group + k];
+      const int64_t begin = c * kTrianglesPerChunk;
+      const int64_t end = std::min(begin + kTrianglesPerChunk, static_cast<int64_t>(mesh.spatial_order.size()));
+      clip_triangles(mesh, cells, owners, clip_options, begin, end, scratch.local(), st.chunks[c], &st.visited[c]);
+    });
+  }
+  for (const ChunkOutput& C : st.chunks) add_records(C, out);
+  st.radius.assign(n, 0.0);
+  for (const Buffer<Visit>& chunk : st.visited)
+    for (const Visit& v : chunk) st.radius[v.site] = std::max(st.radius[v.site], v.radius);
+  st.mesh = &mesh;
+  st.want_energy = options.want_energy;
+  st.want_hessian = options.want_hessian;
+  st.want_moment_derivative = clip_options.want_moment_derivative;
+  st.sites = sites;
+  st.weights.assign(n, 0.0);
+  if (!weights.empty()) st.weights = weights;
+  st.adj_offset = cells.pt.adj_offset;
+  st.adj_index = cells.pt.adj_index;
+  st.valid = std::none_of(cells.pt.hidden.begin(), cells.pt.hidden.end(), [](uint8_t h) { return h != 0; });
+}
+
+}  // namespace
+
+RpdClipCache::RpdClipCache() = default;
+RpdClipCache::~RpdClipCache() = default;
 
 void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
                   const std::vector<double>& weights, const RpdOptions& options, RpdResult& out) {
@@ -483,44 +701,43 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
   timer.lap("rpd: neighbour order");
 
   reset_outputs(options, cells.pt, out);
-  // Chunk records live in a small pool of slots, reduced in chunk order as the clipping goes
-  // (parallel_chunks_ordered): the same sums, in the same order, as storing every chunk first.
-  const int slots = ordered_slots(options.threads);
-  Buffer<ChunkOutput> pool(slots);
-  tbb::enumerable_thread_specific<FloodScratch> scratch([&] {
-    FloodScratch s;
-    s.visited_by.assign(n, 0);
-    return s;
-  });
-  const std::vector<int32_t>& order = mesh.spatial_order;
-  auto clip_chunk = [&](int64_t, int64_t begin, int64_t end, int slot) {
-    FloodScratch& S = scratch.local();
-    ChunkOutput& C = pool[slot];
-    C.pieces.clear();
-    C.edges.clear();
-    CellIntegrator integrator{sites, options.want_energy, options.want_hessian,
-                              options.want_hessian && options.want_moment_derivative, &C};
-    int32_t hint = -1;  // the owner of the previous triangle's centroid (spatial order: close by)
-    for (int64_t k = begin; k < end; ++k) {
-      const Triangle t = triangle_of(mesh, order[k]);
-      hint = owners.owner(t.centroid, hint);
-      flood_triangle(cells, t, hint, k + 1, S, integrator);
+  if (options.clip_cache) {
+    const int64_t before = options.clip_cache->chunks_clipped;
+    clip_through_cache(mesh, sites, weights, options, cells, owners, *options.clip_cache, out);
+    if (trace_enabled()) {
+      char label[96];
+      std::snprintf(label, sizeof label, "rpd: clipping of %lld chunks (the others kept) and reduction",
+                    static_cast<long long>(options.clip_cache->chunks_clipped - before));
+      timer.lap(label);
     }
-  };
-  auto reduce_chunk = [&](int64_t, int slot) { add_records(pool[slot], out); };
-  // The pass runs in fixed groups of chunks with a report between two (on this thread, where
-  // step_done may throw): the same chunks, reduced in the same order as in one pass.
-  const int64_t n_triangles = static_cast<int64_t>(order.size());
-  for (int64_t group = 0; group < n_triangles; group += kTrianglesPerReport) {
-    if (group > 0 && options.step_done) options.step_done();
-    const int64_t count = std::min(kTrianglesPerReport, n_triangles - group);
-    parallel_chunks_ordered(
-        count, kTrianglesPerChunk, options.threads, slots,
-        [&](int64_t chunk, int64_t begin, int64_t end, int slot) { clip_chunk(chunk, group + begin, group + end, slot); },
-        reduce_chunk);
+  } else {
+    // Chunk records live in a small pool of slots, reduced in chunk order as the clipping goes
+    // (parallel_chunks_ordered): the same sums, in the same order, as storing every chunk first.
+    const int slots = ordered_slots(options.threads);
+    Buffer<ChunkOutput> pool(slots);
+    tbb::enumerable_thread_specific<FloodScratch> scratch([&] {
+      FloodScratch s;
+      s.visited_by.assign(n, 0);
+      return s;
+    });
+    auto reduce_chunk = [&](int64_t, int slot) { add_records(pool[slot], out); };
+    // The pass runs in fixed groups of chunks with a report between two (on this thread, where
+    // step_done may throw): the same chunks, reduced in the same order as in one pass.
+    const int64_t n_triangles = static_cast<int64_t>(mesh.spatial_order.size());
+    for (int64_t group = 0; group < n_triangles; group += kTrianglesPerReport) {
+      if (group > 0 && options.step_done) options.step_done();
+      const int64_t count = std::min(kTrianglesPerReport, n_triangles - group);
+      parallel_chunks_ordered(
+          count, kTrianglesPerChunk, options.threads, slots,
+          [&](int64_t, int64_t begin, int64_t end, int slot) {
+            clip_triangles(mesh, cells, owners, options, group + begin, group + end, scratch.local(), pool[slot],
+                           nullptr);
+          },
+          reduce_chunk);
+    }
+    pool.clear();
+    timer.lap("rpd: clipping and ordered reduction");
   }
-  pool.clear();
-  timer.lap("rpd: clipping and ordered reduction");
   if (options.step_done) options.step_done();
 
   symmetrize_and_count_valences(cells.pt, 1e-10 * std::max(mesh.bbox_diagonal(), 1e-300), out);

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include "base/buffer.h"
@@ -21,12 +22,37 @@ namespace capscatter {
 
 class PowerTriangulationCache;
 
+// Keeps the last evaluation made through it -- its sites, weights, triangulation rows and the
+// records of every chunk of triangles with the sites each chunk's clipping visited -- so that a
+// later evaluation on the same mesh re-clips only the chunks that visited a site whose cell can
+// differ (it moved or changed weight, or its row of neighbours or one of its neighbours did);
+// the other chunks' records are kept. The result is that of an evaluation from scratch, bit for
+// bit (restricted_power_diagram.cpp says why). The mesh must be the same object, unchanged, in every
+// evaluation through one cache. Not thread-safe: one cache per sequence of evaluations. Memory:
+// the records of a whole pass (about 100 bytes per triangle and site pair).
+class RpdClipCache {
+ public:
+  RpdClipCache();
+  ~RpdClipCache();
+  RpdClipCache(const RpdClipCache&) = delete;
+  RpdClipCache& operator=(const RpdClipCache&) = delete;
+
+  int64_t chunks_clipped = 0;  // chunks of triangles clipped by evaluations through it...
+  int64_t chunks_kept = 0;     // ...and chunks whose previous records were kept
+
+  struct State;
+  std::unique_ptr<State> state;
+};
+
 struct RpdOptions {
   int threads = 0;           // 0 = all cores; results do not depend on it
   // Optional: keeps the regular triangulation between evaluations, so that evaluations with the
   // same sites and new weights (Newton steps) reuse it when it is still regular
   // (power_triangulation.h). Never changes a result.
   PowerTriangulationCache* triangulation_cache = nullptr;
+  // Optional: re-clips only what can have changed since the last evaluation through it
+  // (RpdClipCache). Never changes a result.
+  RpdClipCache* clip_cache = nullptr;
   bool want_hessian = true;  // fill RpdResult::coupling
   bool want_moment_derivative = false;  // fill RpdResult::coupling_moment (needs want_hessian)
   bool want_energy = false;  // fill RpdResult::energy

@@ -173,7 +173,7 @@ SurfacePoint random_point(const SurfaceMesh& mesh, const SurfaceProjector& proj,
 }
 
 // Warm start: every initial position on the surface, from its (face, u, v) when that
-// reproduces it (no search: a touch-up re-run builds no search tree at all), else projected.
+// reproduces it (no search: a touch-up re-run needs no search tree), else projected.
 // A position farther than kWarmMaxOffset spacings from the surface is refused: the layout is
 // another surface's, and the warm start would only relax the few cells it sees as changed.
 void place_warm_samples(const SurfaceMesh& mesh, const SurfaceProjector& projector,
@@ -381,6 +381,8 @@ class SamplerRun {
     // Newton steps keep the sites: their evaluations reuse the triangulation when it is still
     // regular (power_triangulation.h); it never changes a result.
     ropt_.triangulation_cache = &triangulation_cache_;
+    // A warm start changes the diagram locally (see warm_rounds); a cold run everywhere.
+    if (plan.warm) ropt_.clip_cache = &clip_cache_;
     ropt_.want_moment_derivative = true;  // combined rounds predict barycenters
     ropt_.step_done = [this] { report(); };
     if (!plan.features.empty()) features_ = std::make_unique<FeatureConstraint>(projector_, plan.features);
@@ -498,6 +500,7 @@ class SamplerRun {
                                            : opt_.max_newton_iterations;
     wo.threads = opt_.threads;
     wo.triangulation_cache = &triangulation_cache_;
+    wo.clip_cache = ropt_.clip_cache;
     wo.want_moment_derivative = for_rounds;
     wo.step_done = ropt_.step_done;
     const Checkpoint checkpoint = [this] { this->checkpoint(); };
@@ -554,13 +557,15 @@ class SamplerRun {
     }
   }
 
-  // One round at the evaluated state (solver/combined_round.h); the rpd_ is then stale.
+  // One round at the evaluated state (solver/combined_round.h); the rpd_ is then stale. A warm
+  // start's rounds (with a mask) keep the other samples' weights too, so that their cells stay
+  // as they are and the next evaluation re-clips only around the masked ones (RpdClipCache).
   LloydStepStats combined_round_at(double trust, const std::vector<uint8_t>* mask) {
     phase_ = "positions";
     const auto tp = Clock::now();
     const LloydStepStats step =
-        combined_round(projector_, rpd_, targets_, trust, opt_.threads, mask, points_, weights_, feature_constraint(),
-                       ropt_.step_done);
+        combined_round(projector_, rpd_, targets_, trust, opt_.threads, mask, plan_.warm, points_, weights_,
+                       feature_constraint(), ropt_.step_done);
     rpd_ = RpdResult();  // sites moved: the diagram must be recomputed
     stats_.t_positions += since(tp);
     ++stats_.rounds;
@@ -614,12 +619,18 @@ class SamplerRun {
   // weights absorb without any move). A small edit (every cell within kWarmKeepLayout) is left
   // to the weights alone: no sample moves and the final solve starts from this evaluation.
   // Otherwise the samples off by more than kWarmErrorThreshold, and their one-ring, get
-  // kWarmRounds combined rounds, the others staying exactly in place.
+  // kWarmRounds combined rounds, the others staying exactly in place with their weights; the
+  // final solve then corrects every weight at once. Every evaluation of a warm start goes through
+  // the clip cache, which re-clips only the triangles around the cells that changed.
   void warm_rounds() {
     phase_ = "weights";
-    RpdOptions first = ropt_;
-    first.want_moment_derivative = false;  // a touch-up goes straight to the final solve
-    evaluate(first);
+    {
+      // The rounds' Lloyd moves may need the AABB tree (cells the edit grew have barycenters
+      // beyond the local search's reach); built on a thread of its own while the first
+      // evaluation's CGAL insertion leaves a core idle, as in initialise_cold.
+      AsyncTask tree_build(opt_.threads != 1, [this] { projector_.build_search(); });
+      evaluate();  // with coupling moments: the first round goes on from it
+    }
     if (has_empty_cell()) {
       rpd_ = RpdResult();  // newton() recovers from the empty cells
       return;
@@ -805,6 +816,10 @@ class SamplerRun {
         .integer("separated_moves", stats_.separated)
         .integer("warm_relaxed_samples", stats_.warm_relaxed);
     if (features_) js.integer("feature_samples", stats_.feature_samples).integer("feature_corners", stats_.feature_corners);
+    if (plan_.warm)
+      js.integer("triangulations_moved", triangulation_cache_.moves)
+          .integer("chunks_clipped", clip_cache_.chunks_clipped)
+          .integer("chunks_kept", clip_cache_.chunks_kept);
     return js.str();
   }
 
@@ -823,6 +838,7 @@ class SamplerRun {
   std::vector<double> weights_;
   std::vector<double> targets_;
   PowerTriangulationCache triangulation_cache_;
+  RpdClipCache clip_cache_;              // used by warm starts (ropt_.clip_cache)
   RpdOptions ropt_;
   RpdResult rpd_;                        // the last evaluation (n == 0: none, or stale)
   std::vector<uint8_t> regular_flags_;   // regular regions seen by the last round

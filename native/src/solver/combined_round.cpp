@@ -39,9 +39,10 @@ constexpr int kRoundSolveIterations = 150;
 // bisector moves by (dw_i - dw_j) / (2 |x_i - x_j|)).
 std::vector<double> trusted_newton_direction(const RpdResult& rpd, const CouplingLaplacian& laplacian,
                                              const std::vector<double>& targets,
-                                             const std::vector<SurfacePoint>& points, double trust) {
+                                             const std::vector<SurfacePoint>& points, double trust,
+                                             const std::vector<uint8_t>* held) {
   std::vector<double> dw;
-  newton_direction(rpd, targets, laplacian, kRoundSolveTolerance, kRoundSolveIterations, dw);
+  newton_direction(rpd, targets, laplacian, kRoundSolveTolerance, kRoundSolveIterations, dw, held);
   double alpha = 1;
   for (int32_t i = 0; i < rpd.n; ++i)
     for (int32_t s = rpd.adj_offset[i]; s < rpd.adj_offset[i + 1]; ++s) {
@@ -87,11 +88,12 @@ void predict_cells(const RpdResult& rpd, const std::vector<double>& dw, int thre
 // in the least-squares sense with weights c_ij: L dw = r, r_i = sum_j c_ij (a_ij - a_ji).
 std::vector<double> diagram_keeping_weights(const RpdResult& rpd, const CouplingLaplacian& laplacian,
                                             const std::vector<Vec3>& before,
-                                            const std::vector<SurfacePoint>& after) {
+                                            const std::vector<SurfacePoint>& after,
+                                            const std::vector<uint8_t>* held) {
   const int32_t n = rpd.n;
   std::vector<double> rhs(n, 0.0), dw;
   for (int32_t i = 0; i < n; ++i)
-    for (int32_t s = rpd.adj_offset[i]; s < rpd.adj_offset[i + 1]; ++s) {
+    for (int32_t s = rpd.adj_offset[i]; s < rpd.adj_offset[i + 1] && !(held && (*held)[i]); ++s) {
       const double c = rpd.coupling[s];
       if (!(c > 0)) continue;
       const int32_t j = rpd.adj_index[s];
@@ -101,6 +103,9 @@ std::vector<double> diagram_keeping_weights(const RpdResult& rpd, const Coupling
       rhs[i] += c * (ai - aj);
     }
   laplacian.solve(rhs, dw, kRoundSolveTolerance, kRoundSolveIterations);
+  if (held)
+    for (int32_t i = 0; i < n; ++i)
+      if ((*held)[i]) dw[i] = 0;
   return dw;
 }
 
@@ -109,14 +114,20 @@ std::vector<double> diagram_keeping_weights(const RpdResult& rpd, const Coupling
 // adds that step and the diagram-keeping change to the weights.
 LloydStepStats combined_round(const SurfaceProjector& projector, const RpdResult& rpd,
                               const std::vector<double>& targets, double trust, int threads,
-                              const std::vector<uint8_t>* mask, std::vector<SurfacePoint>& points,
-                              std::vector<double>& weights, const PositionConstraint& constrain,
-                              const std::function<void()>& step_done) {
+                              const std::vector<uint8_t>* mask, bool hold_unmasked,
+                              std::vector<SurfacePoint>& points, std::vector<double>& weights,
+                              const PositionConstraint& constrain, const std::function<void()>& step_done) {
   if (rpd.coupling_moment.size() != rpd.adj_index.size())
     fail(CAPSCATTER_ERROR_INTERNAL, "combined round on an evaluation without coupling moments");
-  const CouplingLaplacian laplacian(rpd, nullptr, step_done);  // one assembly for the round's two solves
+  std::vector<uint8_t> held_flags;
+  if (mask && hold_unmasked) {
+    held_flags.resize(rpd.n);
+    for (int32_t i = 0; i < rpd.n; ++i) held_flags[i] = !(*mask)[i];
+  }
+  const std::vector<uint8_t>* held = held_flags.empty() ? nullptr : &held_flags;
+  const CouplingLaplacian laplacian(rpd, held, step_done);  // one assembly for the round's two solves
   if (step_done) step_done();
-  const std::vector<double> dw = trusted_newton_direction(rpd, laplacian, targets, points, trust);
+  const std::vector<double> dw = trusted_newton_direction(rpd, laplacian, targets, points, trust, held);
   if (step_done) step_done();
   Buffer<double> mass;
   Buffer<Vec3> moment;
@@ -125,8 +136,9 @@ LloydStepStats combined_round(const SurfaceProjector& projector, const RpdResult
   const LloydStepStats move = lloyd_step(projector, mass, moment, threads, points, mask);
   if (constrain) constrain(points);
   if (step_done) step_done();
-  const std::vector<double> keep = diagram_keeping_weights(rpd, laplacian, before, points);
-  for (size_t i = 0; i < weights.size(); ++i) weights[i] += dw[i] + keep[i];
+  const std::vector<double> keep = diagram_keeping_weights(rpd, laplacian, before, points, held);
+  for (size_t i = 0; i < weights.size(); ++i)
+    if (!(held && (*held)[i])) weights[i] += dw[i] + keep[i];
   return move;
 }
 

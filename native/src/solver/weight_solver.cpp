@@ -222,10 +222,13 @@ void CouplingLaplacian::solve(const std::vector<double>& rhs, std::vector<double
 
 void newton_direction(const RpdResult& rpd, const std::vector<double>& targets,
                       const CouplingLaplacian& laplacian, double tolerance, int max_iterations,
-                      std::vector<double>& dw) {
+                      std::vector<double>& dw, const std::vector<uint8_t>* held) {
   std::vector<double> rhs(rpd.n);
-  for (int32_t i = 0; i < rpd.n; ++i) rhs[i] = targets[i] - rpd.mass[i];
+  for (int32_t i = 0; i < rpd.n; ++i) rhs[i] = gradient_at(rpd, targets, held, i);
   laplacian.solve(rhs, dw, tolerance, max_iterations);
+  if (held)
+    for (int32_t i = 0; i < rpd.n; ++i)
+      if ((*held)[i]) dw[i] = 0;
 }
 
 namespace {
@@ -378,6 +381,7 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
   ropt.threads = options.threads;
   ropt.want_hessian = true;
   ropt.triangulation_cache = options.triangulation_cache;
+  ropt.clip_cache = options.clip_cache;
   ropt.want_moment_derivative = options.want_moment_derivative;
   ropt.step_done = options.step_done;
   TrialEvaluator evaluate{mesh, sites, ropt, checkpoint, stats};

@@ -27,6 +27,7 @@ struct WeightSolverOptions {
   int max_iterations = 100;    // Newton iterations (each one RPD evaluation + line search)
   int threads = 0;
   PowerTriangulationCache* triangulation_cache = nullptr;  // see RpdOptions
+  RpdClipCache* clip_cache = nullptr;                      // see RpdOptions
   bool want_moment_derivative = false;  // the returned evaluation carries coupling moments
   std::function<void()> step_done;      // see RpdOptions; also called inside and after each linear solve
   // Optional [n]: 1 = a held site (a tile's halo): its weight is kept and its mass is free
@@ -90,10 +91,11 @@ class CouplingLaplacian {
 // One undamped Newton direction dw [n] at the evaluated state `rpd` (L dw = t - m), with
 // `laplacian` the L of `rpd`; CG as in CouplingLaplacian::solve. Used by the sampler's combined
 // rounds, where the step is applied together with a Lloyd move and checked by the next
-// evaluation instead of a line search.
+// evaluation instead of a line search. `held` (optional [n], WeightSolverOptions::held; the
+// laplacian must have been built with it): held sites get dw = 0 and only free masses count.
 void newton_direction(const RpdResult& rpd, const std::vector<double>& targets,
                       const CouplingLaplacian& laplacian, double tolerance, int max_iterations,
-                      std::vector<double>& dw);
+                      std::vector<double>& dw, const std::vector<uint8_t>* held = nullptr);
 
 // Solve for the weights (in/out) of the sites; on entry `rpd` may hold the evaluation at
 // (sites, weights) (rpd.n == sites.size()), otherwise it is computed. On return `rpd` is the
