@@ -216,6 +216,13 @@ TEST(PowerTriangulationCache, MovingAFewSitesGivesTheRowsOfARebuild) {
   expect_rebuild_rows(x, w);
   EXPECT_EQ(cache.builds, 1);
   EXPECT_EQ(cache.moves, 1);
+  // Again, now from a triangulation that passed the full certificate: only the cells around the
+  // moved sites are tested and only their vertices' rows rebuilt.
+  for (size_t i : sites_near(x, 0.52, 0.47, 0.05)) x[i] = x[i] + Vec3(N(rng), N(rng), 0.0);
+  for (size_t i : sites_near(x, 0.8, 0.2, 0.03)) w[i] += 1e-6;
+  expect_rebuild_rows(x, w);
+  EXPECT_EQ(cache.builds, 1);
+  EXPECT_EQ(cache.moves, 2);
   x[5] = x[6];  // onto another site: one of them is hidden, never moved in
   expect_rebuild_rows(x, w);
   EXPECT_EQ(cache.builds, 2);
@@ -225,5 +232,5 @@ TEST(PowerTriangulationCache, MovingAFewSitesGivesTheRowsOfARebuild) {
   for (size_t i = 0; i < x.size(); i += 3) x[i].y += 1e-4;  // a third of them
   expect_rebuild_rows(x, w);
   EXPECT_EQ(cache.builds, 4);
-  EXPECT_EQ(cache.moves, 1);
+  EXPECT_EQ(cache.moves, 2);
 }

@@ -48,8 +48,13 @@
 //  - Moving a few sites (a warm start's local rounds). When at most kMaxMovedShare of the sites
 //    moved or changed weight since the cached triangulation, those are removed from it and
 //    inserted again as they are now (CGAL's removal and insertion keep a triangulation regular).
-//    The result is used only if every site is a vertex and it passes the full certificate
-//    above, strictly: then it is the unique regular triangulation, the same rows as a rebuild.
+//    The result is used only if every site is a vertex and it passes the certificate above,
+//    strictly: then it is the unique regular triangulation, the same rows as a rebuild. Only
+//    cells incident to a changed site or to one of its old neighbours can have changed (the
+//    cells a removal creates have the removed site's neighbours as vertices, those an insertion
+//    creates the inserted site); a facet between two other cells joins the same five weighted
+//    points as before. So when the cached triangulation passed the full certificate strictly,
+//    only the facets of those cells are tested and only the rows of their vertices rebuilt.
 #include "diagram/power_triangulation.h"
 
 #include <tbb/scalable_allocator.h>
@@ -142,6 +147,7 @@ struct PowerTriangulationCache::State {
   std::unique_ptr<Triangulation<SequentialRt>> sequential;
   std::unique_ptr<Triangulation<ParallelRt>> parallel;
   bool reusable = false;                    // dimension 3 and every site a vertex
+  bool strict = false;                      // every facet passed the certificate strictly
   PowerTriangulation pt;                    // what the last call returned
 };
 
@@ -405,6 +411,7 @@ bool build(const std::vector<Vec3>& sites, const std::vector<double>& weights, i
            const std::function<void()>& between_batches, State& st) {
   const int32_t n = static_cast<int32_t>(sites.size());
   st.reusable = false;
+  st.strict = false;
   st.sites = sites;
   PowerTriangulation& pt = st.pt;
   pt.n = n;
@@ -628,20 +635,63 @@ bool certify_or_repair(State& st, const std::vector<double>& weights, int thread
                        const std::function<void()>& between_batches, bool& repaired) {
   if (!st.reusable) return false;
   st.reusable = false;
-  st.reusable = st.parallel ? certify_or_repair(*st.parallel, st.pt, weights, threads, between_batches, repaired)
-                            : certify_or_repair(*st.sequential, st.pt, weights, threads, between_batches, repaired);
-  return st.reusable;
+  st.strict = st.parallel ? certify_or_repair(*st.parallel, st.pt, weights, threads, between_batches, repaired)
+                          : certify_or_repair(*st.sequential, st.pt, weights, threads, between_batches, repaired);
+  st.reusable = st.strict;
+  return st.strict;
+}
+
+// Are the facets of every cell incident to a vertex of `around` locally regular, strictly?
+bool facets_regular_around(const SequentialRt& rt, const Buffer<SequentialRt::Vertex_handle>& around) {
+  std::vector<SequentialRt::Cell_handle> cells;
+  for (const SequentialRt::Vertex_handle v : around) {
+    cells.clear();
+    rt.incident_cells(v, std::back_inserter(cells));
+    for (const SequentialRt::Cell_handle c : cells)
+      for (int i = 0; i < 4; ++i)
+        if (facet_test(rt, c, i) != CGAL::ON_UNBOUNDED_SIDE) return false;
+  }
+  return true;
+}
+
+// pt's rows of the sites `ids` (sorted) recomputed from the triangulation, the others kept.
+void update_rows(const Triangulation<SequentialRt>& tr, const Buffer<int32_t>& ids, PowerTriangulation& pt) {
+  const int32_t n = pt.n;
+  const SequentialRt& rt = tr.rt;
+  Buffer<int32_t> offset(n + 1, 0), index;
+  index.reserve(pt.adj_index.size() + 64 * ids.size());
+  std::vector<SequentialRt::Vertex_handle> adjacent;
+  size_t next = 0;
+  for (int32_t i = 0; i < n; ++i) {
+    if (next < ids.size() && ids[next] == i) {
+      ++next;
+      adjacent.clear();
+      rt.finite_adjacent_vertices(tr.vertex_of[i], std::back_inserter(adjacent));
+      const size_t begin = index.size();
+      for (const SequentialRt::Vertex_handle u : adjacent) index.push_back(u->info().id);
+      std::sort(index.begin() + begin, index.end());
+    } else {
+      index.insert(index.end(), pt.adj_index.begin() + pt.adj_offset[i], pt.adj_index.begin() + pt.adj_offset[i + 1]);
+    }
+    offset[i + 1] = static_cast<int32_t>(index.size());
+  }
+  pt.adj_offset.swap(offset);
+  pt.adj_index.swap(index);
 }
 
 // Moves the few changed sites of the cached sequential triangulation (see the notes): each site
 // whose position or weight changed is removed, then inserted again as it is now, and the
-// result must pass the full certificate, strictly, with every site a vertex. On true, st and its
-// rows are those of the new sites; on false the cache keeps nothing it would reuse.
+// result must pass the certificate, strictly, with every site a vertex. Only the cells around
+// the changed sites and their old neighbours can have changed, so when the cached triangulation
+// passed the full certificate strictly, only their facets are tested and only the rows of
+// their vertices recomputed; otherwise the full certificate runs. On true, st and its rows are
+// those of the new sites; on false the cache keeps nothing it would reuse.
 bool move_changed_sites(State& st, const std::vector<Vec3>& sites, const std::vector<double>& weights, int threads) {
   const int32_t n = static_cast<int32_t>(sites.size());
   if (!st.reusable || !st.sequential || static_cast<int32_t>(st.sites.size()) != n || n < 6) return false;
   Triangulation<SequentialRt>& tr = *st.sequential;
   SequentialRt& rt = tr.rt;
+  PowerTriangulation& pt = st.pt;
   Buffer<int32_t> changed;
   for (int32_t i = 0; i < n; ++i) {
     const double w = weights.empty() ? 0.0 : weights[i];
@@ -650,7 +700,15 @@ bool move_changed_sites(State& st, const std::vector<Vec3>& sites, const std::ve
       changed.push_back(i);
   }
   if (changed.empty() || static_cast<double>(changed.size()) > kMaxMovedShare * n) return false;
+  const bool local = st.strict;
+  // The changed sites and their old neighbours: every cell that can change is incident to one.
+  Buffer<uint8_t> near(n, 0);
+  for (int32_t i : changed) {
+    near[i] = 1;
+    for (int32_t s = pt.adj_offset[i]; s < pt.adj_offset[i + 1]; ++s) near[pt.adj_index[s]] = 1;
+  }
   st.reusable = false;  // until the moved triangulation is certified
+  st.strict = false;
   st.sites.clear();
   for (int32_t i : changed) {
     rt.remove(tr.vertex_of[i]);
@@ -667,22 +725,39 @@ bool move_changed_sites(State& st, const std::vector<Vec3>& sites, const std::ve
     hint = v->cell();
   }
   if (static_cast<int32_t>(rt.number_of_vertices()) != n) return false;  // an insertion hid a site
-  for (int32_t i = 0; i < n; ++i) {
-    const SequentialRt::Vertex_handle v = tr.vertex_of[i];
-    v->set_point(WPoint(v->point().point(), weights.empty() ? 0.0 : weights[i]));
-  }
   number_cells(tr);
-  std::vector<std::pair<SequentialRt::Cell_handle, int>> bad;
-  if (!find_irregular_facets(tr, threads, 0, bad) || !bad.empty()) return false;
-  PowerTriangulation& pt = st.pt;
   Vec3 lo, hi;
   set_morton_order(sites, pt, lo, hi);
-  Buffer<int32_t> alive(pt.morton_order.begin(), pt.morton_order.end());  // every site is a vertex
-  std::fill(pt.adj_offset.begin(), pt.adj_offset.end(), 0);
-  pt.adj_index.clear();
-  adjacency_from_cells(tr, alive, threads, pt);
+  if (local) {
+    Buffer<SequentialRt::Vertex_handle> around;
+    for (int32_t i = 0; i < n; ++i)
+      if (near[i]) around.push_back(tr.vertex_of[i]);
+    if (!facets_regular_around(rt, around)) return false;
+    // Rows change only for vertices of changed cells, all incident to `around`.
+    Buffer<uint8_t> row_changes(n, 0);
+    std::vector<SequentialRt::Cell_handle> cells;
+    for (const SequentialRt::Vertex_handle v : around) {
+      cells.clear();
+      rt.incident_cells(v, std::back_inserter(cells));
+      for (const SequentialRt::Cell_handle c : cells)
+        for (int k = 0; k < 4; ++k)
+          if (!rt.is_infinite(c->vertex(k))) row_changes[c->vertex(k)->info().id] = 1;
+    }
+    Buffer<int32_t> ids;
+    for (int32_t i = 0; i < n; ++i)
+      if (row_changes[i]) ids.push_back(i);
+    update_rows(tr, ids, pt);
+  } else {
+    std::vector<std::pair<SequentialRt::Cell_handle, int>> bad;
+    if (!find_irregular_facets(tr, threads, 0, bad) || !bad.empty()) return false;
+    Buffer<int32_t> alive(pt.morton_order.begin(), pt.morton_order.end());  // every site is a vertex
+    std::fill(pt.adj_offset.begin(), pt.adj_offset.end(), 0);
+    pt.adj_index.clear();
+    adjacency_from_cells(tr, alive, threads, pt);
+  }
   st.sites = sites;
   st.reusable = true;
+  st.strict = true;
   return true;
 }
 
