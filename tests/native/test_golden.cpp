@@ -165,7 +165,7 @@ SamplerOptions seeded(uint64_t seed) {
 
 TEST(Golden, SphereUniform) {
   const SurfaceMesh mesh = capscatter_test::build(capscatter_test::icosphere(3));
-  expect_golden("7ab53d65a17c2486", [&](int t) { return hash_of(sample(mesh, counts({200}), seeded(7), t)); });
+  expect_golden("57eb4d82982396d2", [&](int t) { return hash_of(sample(mesh, counts({200}), seeded(7), t)); });
 }
 
 TEST(Golden, PlaneWithDensityAndCapacityGroups) {
@@ -174,7 +174,7 @@ TEST(Golden, PlaneWithDensityAndCapacityGroups) {
   const SurfaceMesh mesh = capscatter_test::build(a, &rho);
   SamplerOptions o = seeded(3);
   o.tolerance = 1e-7;
-  expect_golden("3041adcd4e4ecf36",
+  expect_golden("6e454fbb0499b94c",
                 [&](int t) { return hash_of(sample(mesh, counts({30, 90, 60}, {4, 1, 2}), o, t)); });
 }
 
@@ -191,13 +191,13 @@ TEST(Golden, PaperScheduleResetsWeights) {
   SamplerOptions o = seeded(5);
   o.warm_start_weights = false;
   o.max_rounds = 4;
-  expect_golden("c7476329e526e216", [&](int t) { return hash_of(sample(mesh, counts({60, 20}, {1, 3}), o, t)); });
+  expect_golden("b3ec859494a9b42d", [&](int t) { return hash_of(sample(mesh, counts({60, 20}, {1, 3}), o, t)); });
 }
 
 TEST(Golden, TwoComponents) {
   const Arrays a = capscatter_test::icosphere(2);
   const SurfaceMesh mesh = capscatter_test::build(disjoint_union(a, a, {4, 0, 0}, 0.6));
-  expect_golden("f9a663d01cbec58c", [&](int t) { return hash_of(sample(mesh, counts({101}), seeded(2), t)); });
+  expect_golden("416589b3269b4867", [&](int t) { return hash_of(sample(mesh, counts({101}), seeded(2), t)); });
 }
 
 // Warm starts from a fixed cold run: unchanged, a small density edit (weights only), a large
@@ -210,17 +210,17 @@ TEST(Golden, WarmStarts) {
                     mesh_large = capscatter_test::build(a, &large_edit);
   const SamplerInput cold = counts({150, 50}, {1, 2});
   const SamplerResult base = sample(mesh, cold, seeded(9), 1);
-  EXPECT_EQ(hash_of(base), "9911a80eae247927");
-  expect_golden("738b59ae7d6bb0d2",
+  EXPECT_EQ(hash_of(base), "2d1ccd512bf15e38");
+  expect_golden("a7f96d9e1c5b007c",
                 [&](int t) { return hash_of(sample(mesh, warm_input(cold, base, false), seeded(9), t)); });
-  expect_golden("690e759a09404ea0",
+  expect_golden("3a246c08ec4a5b39",
                 [&](int t) { return hash_of(sample(mesh_small, warm_input(cold, base, false), seeded(9), t)); });
-  expect_golden("de7becc216a6ea50",
+  expect_golden("ce7206b92cbb2543",
                 [&](int t) { return hash_of(sample(mesh_large, warm_input(cold, base, true), seeded(9), t)); });
   // Two samples at the same place: the weight solver's recovery separates them.
   SamplerInput duplicate = warm_input(cold, base, false);
   duplicate.init_positions[5] = duplicate.init_positions[6];
-  expect_golden("a941b7d235fbfdfb", [&](int t) { return hash_of(sample(mesh, duplicate, seeded(9), t)); });
+  expect_golden("5d0a5847a437df69", [&](int t) { return hash_of(sample(mesh, duplicate, seeded(9), t)); });
 }
 
 // No round at all: the randomness improvement looks at a diagram of its own.
@@ -228,14 +228,14 @@ TEST(Golden, NoRounds) {
   const SurfaceMesh mesh = capscatter_test::build(capscatter_test::icosphere(2));
   SamplerOptions o = seeded(4);
   o.max_rounds = 0;
-  expect_golden("475c4d74ff559174", [&](int t) { return hash_of(sample(mesh, counts({70}), o, t)); });
+  expect_golden("298e8b664488f40c", [&](int t) { return hash_of(sample(mesh, counts({70}), o, t)); });
 }
 
 // Two parallel sheets closer than the spacing: 3D power cells reach across.
 TEST(Golden, ThinSheets) {
   const capscatter_test::Arrays a = capscatter_test::grid_square(12);
   const SurfaceMesh mesh = capscatter_test::build(disjoint_union(a, a, {0, 0, 0.02}, 1.0));
-  expect_golden("d6d4451b8f52cfa2", [&](int t) { return hash_of(sample(mesh, counts({300}), seeded(6), t)); });
+  expect_golden("911c5abe91f160ab", [&](int t) { return hash_of(sample(mesh, counts({300}), seeded(6), t)); });
 }
 
 // One diagram with every output asked for (masses, moments, energies, couplings and their
@@ -267,7 +267,7 @@ TEST(Golden, WeightSolver) {
   std::vector<Vec3> sites = capscatter_test::random_surface_points(capscatter_test::build(a), 110, 31);
   for (const Vec3& p : capscatter_test::random_surface_points(capscatter_test::build(b), 40, 32)) sites.push_back(p);
   std::vector<double> targets(sites.size(), mesh.total_mass / sites.size());
-  expect_golden("9e758933b89eff86", [&](int t) {
+  expect_golden("ba6300d7f0b4d35e", [&](int t) {
     PowerTriangulationCache cache;
     WeightSolverOptions o;
     o.tolerance = 1e-9;

@@ -59,6 +59,10 @@ void capacity_errors(const RpdResult& rpd, const std::vector<double>& targets, d
 
 namespace {
 
+// A damped Newton step from a state off by e leaves no less than about this times e^2 (steps
+// from 0.1-1.1 left 0.1-0.35 e^2 on the live_bench terrain, bench/README.md).
+constexpr double kNewtonContraction = 0.1;
+
 // Connected components of the coupling graph (edges with c_ij > 0); returns the count.
 // Held sites (optional) join nothing.
 int32_t coupling_components(const RpdResult& rpd, const std::vector<uint8_t>* held, std::vector<int32_t>& comp) {
@@ -334,11 +338,14 @@ bool newton_step(const RpdResult& rpd, const std::vector<double>& targets, const
   WeightSolverStats& stats = evaluate.stats;
   const auto t0 = std::chrono::steady_clock::now();
   // Forcing term: the inexact solve adds about forcing * e to the next error, so
-  // forcing = tolerance / (20 e) (capped at 1e-2) lets any step whose Newton model reaches the
-  // tolerance actually reach it (a looser rule, which assumes the next error is e^2 anyway,
-  // can leave a step just short of it and cost an evaluation).
+  // forcing = next / (20 e) (capped at 1e-2) keeps it to 5% of the error the step can reach,
+  // next = max(tolerance, kNewtonContraction e^2): any step whose Newton model reaches the
+  // tolerance actually reaches it (a rule that assumes the next error is e^2 can leave a step
+  // just short of it and cost an evaluation), and a step from far away, which cannot reach it,
+  // is not solved to a residual far below what it will leave.
   const double e = std::max(stats.max_rel_error, 1e-300);
-  const double forcing = std::min(1e-2, std::max(1e-10, 0.05 * tolerance / e));
+  const double next = std::max(tolerance, kNewtonContraction * e * e);
+  const double forcing = std::min(1e-2, std::max(1e-10, 0.05 * next / e));
   std::vector<double> dw;
   laplacian.solve(g.gradient, dw, forcing, -1);
   stats.solve_seconds += seconds_since(t0);
