@@ -213,7 +213,7 @@ TEST(Golden, WarmStarts) {
   EXPECT_EQ(hash_of(base), "2d1ccd512bf15e38");
   expect_golden("a7f96d9e1c5b007c",
                 [&](int t) { return hash_of(sample(mesh, warm_input(cold, base, false), seeded(9), t)); });
-  expect_golden("3a246c08ec4a5b39",
+  expect_golden("b22f574c3ad028b7",
                 [&](int t) { return hash_of(sample(mesh_small, warm_input(cold, base, false), seeded(9), t)); });
   expect_golden("ce7206b92cbb2543",
                 [&](int t) { return hash_of(sample(mesh_large, warm_input(cold, base, true), seeded(9), t)); });

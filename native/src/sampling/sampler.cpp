@@ -637,6 +637,9 @@ class SamplerRun {
     }
     const std::vector<uint8_t> ring = samples_to_relax();
     stats_.warm_relaxed = (int32_t)std::count(ring.begin(), ring.end(), 1);
+    // A touch-up (nothing to relax) goes straight to the final solve, whose every evaluation
+    // changes the whole diagram: without the clip cache's records.
+    if (stats_.warm_relaxed == 0) ropt_.clip_cache = nullptr;
     for (int r = 0; stats_.warm_relaxed > 0 && r < kWarmRounds && r < plan_.max_rounds; ++r) {
       if (rpd_.n != n_ || rpd_.coupling_moment.empty()) {
         evaluate();
