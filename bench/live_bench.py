@@ -15,8 +15,10 @@ Live mode calls it:
 3. the re-scatter warm-started from the cold result with its triangles and barycentrics
    (capscatter_sample_located: the samples are placed without a search), timed around the C
    call, best of --repeat runs.
-Also recorded: RPD evaluations, the worst relative cell error, and how far the samples moved
-outside the stroke (beyond R + 3 spacings), in spacings. Wall-clock figures: on a shared
+Also recorded: RPD evaluations (of the final weight solve among them), the samples the warm
+start relaxed, the chunks of triangles its evaluations re-clipped and kept (RpdClipCache), how
+its triangulations were obtained, the sampler's own time split, the worst relative cell error,
+and how far the samples moved outside the stroke (beyond R + 3 spacings), in spacings. Wall-clock figures: on a shared
 machine they vary with its load (the 1-minute load average is recorded before each run)."""
 
 import argparse
@@ -81,6 +83,13 @@ def case(V, T, n, repeat):
         "cold_seconds": cold_seconds,
         "cold_load_average_1min": load_cold,
         "rpd_evaluations": warm.stats.get("rpd_evaluations"),
+        "final_solve_evaluations": warm.stats.get("final_solve_evaluations"),
+        "warm_relaxed_samples": warm.stats.get("warm_relaxed_samples"),
+        "chunks_clipped": warm.stats.get("chunks_clipped"),
+        "chunks_kept": warm.stats.get("chunks_kept"),
+        "triangulations": {k: warm.stats.get("triangulations_" + k)
+                           for k in ("built", "reused", "repaired", "moved")},
+        "time_seconds": warm.stats.get("time_seconds"),
         "worst_rel_cell_error": float(rel.max()),
         "far_median_moved_spacings": float(np.median(moved[far])),
         "far_max_moved_spacings": float(moved[far].max()),
