@@ -188,7 +188,8 @@ TEST(RpdClipCache, WarmStartAfterAStrokeIsLocalAndExact) {
 }
 
 // A few sites moved (and re-weighted) in the cached triangulation give the rows of a rebuild;
-// so does a site moved onto another one's place (then rebuilt), and many moved sites.
+// so does a site moved onto another one's place (then rebuilt), and many moved sites. A moved
+// triangulation is never repaired by flips (whether they succeed depends on its layout).
 TEST(PowerTriangulationCache, MovingAFewSitesGivesTheRowsOfARebuild) {
   const SurfaceMesh m = build(terrain(32));
   std::vector<Vec3> x = random_surface_points(m, 2000, 8);
@@ -223,14 +224,27 @@ TEST(PowerTriangulationCache, MovingAFewSitesGivesTheRowsOfARebuild) {
   expect_rebuild_rows(x, w);
   EXPECT_EQ(cache.builds, 1);
   EXPECT_EQ(cache.moves, 2);
+  // New weights that leave a few facets non-regular: a triangulation CGAL built is repaired by
+  // flips, one with moved sites (laid out by memory addresses) is rebuilt instead.
+  std::vector<double> w2 = w;
+  for (size_t i = 0; i < x.size(); ++i) w2[i] += 4e-6 * double((i * 7919) % 13) / 13.0;
+  {
+    PowerTriangulationCache built;
+    build_power_triangulation(x, w, 0, built);
+    build_power_triangulation(x, w2, 0, built);
+    ASSERT_EQ(built.repairs, 1) << "the weights must leave a few facets to flip";
+  }
+  expect_rebuild_rows(x, w2);
+  EXPECT_EQ(cache.builds, 2);
+  EXPECT_EQ(cache.repairs, 0);
   x[5] = x[6];  // onto another site: one of them is hidden, never moved in
   expect_rebuild_rows(x, w);
-  EXPECT_EQ(cache.builds, 2);
+  EXPECT_EQ(cache.builds, 3);
   x[5].x += 1e-3;
   expect_rebuild_rows(x, w);  // (the last build had a hidden site: rebuilt again)
-  EXPECT_EQ(cache.builds, 3);
+  EXPECT_EQ(cache.builds, 4);
   for (size_t i = 0; i < x.size(); i += 3) x[i].y += 1e-4;  // a third of them
   expect_rebuild_rows(x, w);
-  EXPECT_EQ(cache.builds, 4);
+  EXPECT_EQ(cache.builds, 5);
   EXPECT_EQ(cache.moves, 2);
 }

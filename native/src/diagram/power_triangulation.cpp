@@ -55,6 +55,12 @@
 //    creates the inserted site); a facet between two other cells joins the same five weighted
 //    points as before. So when the cached triangulation passed the full certificate strictly,
 //    only the facets of those cells are tested and only the rows of their vertices rebuilt.
+//    Every decision here looks at the combinatorics only, so it does not depend on how CGAL laid
+//    the cells out in memory -- which after a removal does depend on memory addresses (its hole
+//    filling keys maps by handle). A repair by flips does depend on that layout (the order of
+//    the flips decides whether it gets stuck), so a triangulation that had sites moved in it is
+//    never repaired, only reused when certified as it is, else rebuilt: which path answers, and
+//    the counters saying so, stay the same from run to run and for any thread count.
 #include "diagram/power_triangulation.h"
 
 #include <tbb/scalable_allocator.h>
@@ -148,6 +154,7 @@ struct PowerTriangulationCache::State {
   std::unique_ptr<Triangulation<ParallelRt>> parallel;
   bool reusable = false;                    // dimension 3 and every site a vertex
   bool strict = false;                      // every facet passed the certificate strictly
+  bool canonical = false;                   // laid out as CGAL's insertion lays it out (see the notes)
   PowerTriangulation pt;                    // what the last call returned
 };
 
@@ -412,6 +419,7 @@ bool build(const std::vector<Vec3>& sites, const std::vector<double>& weights, i
   const int32_t n = static_cast<int32_t>(sites.size());
   st.reusable = false;
   st.strict = false;
+  st.canonical = true;
   st.sites = sites;
   PowerTriangulation& pt = st.pt;
   pt.n = n;
@@ -603,7 +611,8 @@ bool flip_to_regular(Rt& rt, const std::vector<std::pair<typename Rt::Cell_handl
 // the steps of a repair and may throw, leaving tr half repaired (the caller then forgets it).
 template <class Rt>
 bool certify_or_repair(Triangulation<Rt>& tr, PowerTriangulation& pt, const std::vector<double>& weights,
-                       int threads, const std::function<void()>& between_batches, bool& repaired) {
+                       int threads, bool may_flip, const std::function<void()>& between_batches,
+                       bool& repaired) {
   repaired = false;
   const int32_t n = pt.n;
   for (int32_t i = 0; i < n; ++i) {
@@ -614,7 +623,7 @@ bool certify_or_repair(Triangulation<Rt>& tr, PowerTriangulation& pt, const std:
   std::vector<std::pair<typename Rt::Cell_handle, int>> bad;
   if (!find_irregular_facets(tr, threads, max_bad, bad)) return false;
   if (bad.empty()) return true;
-  if (n < 6) return false;  // CGAL's flips need a few vertices; rebuilding costs nothing here
+  if (n < 6 || !may_flip) return false;  // CGAL's flips need a few vertices; rebuilding costs nothing here
   if (between_batches) between_batches();
   if (!flip_to_regular(tr.rt, bad, kMaxFlipsPerRepairFacet * static_cast<int64_t>(bad.size()))) return false;
   if (between_batches) between_batches();
@@ -635,8 +644,9 @@ bool certify_or_repair(State& st, const std::vector<double>& weights, int thread
                        const std::function<void()>& between_batches, bool& repaired) {
   if (!st.reusable) return false;
   st.reusable = false;
-  st.strict = st.parallel ? certify_or_repair(*st.parallel, st.pt, weights, threads, between_batches, repaired)
-                          : certify_or_repair(*st.sequential, st.pt, weights, threads, between_batches, repaired);
+  st.strict = st.parallel
+                  ? certify_or_repair(*st.parallel, st.pt, weights, threads, st.canonical, between_batches, repaired)
+                  : certify_or_repair(*st.sequential, st.pt, weights, threads, st.canonical, between_batches, repaired);
   st.reusable = st.strict;
   return st.strict;
 }
@@ -709,6 +719,7 @@ bool move_changed_sites(State& st, const std::vector<Vec3>& sites, const std::ve
   }
   st.reusable = false;  // until the moved triangulation is certified
   st.strict = false;
+  st.canonical = false;  // a removal lays cells out in an order of memory addresses
   st.sites.clear();
   for (int32_t i : changed) {
     rt.remove(tr.vertex_of[i]);
