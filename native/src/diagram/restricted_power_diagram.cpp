@@ -43,11 +43,14 @@
 //    (parallel_chunks_ordered: a few chunks of records alive at once). The thread count never
 //    changes a bit of the output.
 //  * Local re-clipping (RpdClipCache). The records of a chunk are a function of the cells its
-//    triangles meet. The cell of site i, and the arithmetic of clipping by it (its neighbours in
-//    distance order, the security radius from their largest weight), depend only on x_i, w_i,
-//    its row of triangulation neighbours and their sites and weights. A site none of which
-//    changed since the cached evaluation ("clean") has the very same cell, clipped the very same
-//    way. If every site a triangle's flood visited is clean, their pieces still cover the
+//    triangles meet. Clipping a triangle by the cell of site i changes the polygon only at the
+//    neighbours that cut or touch it (the others are skipped or leave it as it is, whatever the
+//    security radius says), taken in distance order; a neighbour j farther from x_i than
+//    R + sqrt(R^2 + max(0, w_j - w_i)), R the largest distance from x_i to a vertex of a
+//    triangle i's floods visited, cannot cut any of i's pieces. A site whose position and weight
+//    are unchanged since the cached evaluation, and for which every neighbour that moved,
+//    changed weight, joined or left its row is that far before and after ("clean"), has the very
+//    same pieces, clipped with the very same arithmetic. If every site a triangle's flood visited is clean, their pieces still cover the
 //    triangle (they did, and the cells did not change), so no other cell can take area there,
 //    and the flood visits the same sites again, in an order that may depend on where it starts
 //    but with the same pieces and bisector edges: each site has one piece per triangle and each
