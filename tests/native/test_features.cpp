@@ -11,6 +11,7 @@
 #include "capscatter.h"
 #include "geometry/feature_graph.h"
 #include "geometry/feature_skeleton.h"
+#include "sampling/feature_constraint.h"
 #include "sampling/sampler.h"
 #include "test_meshes.h"
 
@@ -151,6 +152,25 @@ TEST(FeatureSkeleton, ClosestPointsLieOnTheEdgesAndOnTheSurface) {
   EXPECT_NEAR(norm(skeleton.project(Vec3(0.3, -0.2, -0.1)).position - Vec3(0.3, 0, 0)), 0, 1e-15);
 }
 
+// The curves of a cube's edges: 12, each from corner to corner, arc lengths adding up along them.
+TEST(FeatureCurves, ChainsBetweenCornersWithTheirArcLengths) {
+  const SurfaceMesh m = build(grid_cube(3));
+  const FeatureGraph g = make_feature_graph(m, detect_feature_edges(m, 60, false));
+  const FeatureCurves c = feature_curves(m, g);
+  ASSERT_EQ(c.length.size(), 12u);
+  for (size_t k = 0; k < c.length.size(); ++k) {
+    EXPECT_NEAR(c.length[k], 1.0, 1e-15);
+    EXPECT_EQ(c.between_corners[k], 1);
+    ASSERT_EQ(c.edges[k].size(), 3u);
+    for (size_t j = 0; j < 3; ++j) {
+      const int32_t e = c.edges[k][j];
+      EXPECT_EQ(c.edge_curve[e], (int32_t)k);
+      EXPECT_DOUBLE_EQ(std::min(c.edge_arc[e][0], c.edge_arc[e][1]), c.edge_start[k][j]);
+      EXPECT_NEAR(std::abs(c.edge_arc[e][1] - c.edge_arc[e][0]), 1.0 / 3, 1e-15);
+    }
+  }
+}
+
 // Feature-preserving sampling on a cube with its 12 edges: exact capacities, no empty cell, the
 // corners hold samples, the samples near an edge are on it, the same bytes for 1 and 2 threads.
 TEST(FeatureSampling, CubeEdgesKeepTheirSamples) {
@@ -171,7 +191,12 @@ TEST(FeatureSampling, CubeEdgesKeepTheirSamples) {
     EXPECT_TRUE(d < 1e-15 || d >= 0.3 * h) << "sample " << i << " at " << d / h << " spacings from an edge";
     on_edges += d < 1e-15;
     const Vec3& p = a.points[i].position;
-    corners += (p.x == 0 || p.x == 1) && (p.y == 0 || p.y == 1) && (p.z == 0 || p.z == 1);
+    const bool corner = (p.x == 0 || p.x == 1) && (p.y == 0 || p.y == 1) && (p.z == 0 || p.z == 1);
+    corners += corner;
+    // Corner clearance: on an edge, only a corner's sample is nearer than 0.7 h to a cube vertex.
+    double to_vertex = 1e300;
+    for (int v = 0; v < 8; ++v) to_vertex = std::min(to_vertex, norm(p - Vec3(v & 1, (v >> 1) & 1, (v >> 2) & 1)));
+    if (d < 1e-15 && !corner) EXPECT_GE(to_vertex, kCornerClearance * h * (1 - 1e-12)) << "sample " << i;
     EXPECT_EQ(p.x, b.points[i].position.x);
     EXPECT_EQ(p.y, b.points[i].position.y);
     EXPECT_EQ(p.z, b.points[i].position.z);

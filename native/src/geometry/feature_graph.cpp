@@ -129,4 +129,46 @@ FeatureGraph make_feature_graph(const SurfaceMesh& mesh, const std::vector<MeshE
   return g;
 }
 
+FeatureCurves feature_curves(const SurfaceMesh& mesh, const FeatureGraph& graph) {
+  const int32_t m = (int32_t)graph.edges.size();
+  std::map<int32_t, std::vector<int32_t>> at;  // vertex -> its graph edges, in graph order
+  for (int32_t k = 0; k < m; ++k)
+    for (int32_t v : graph.edges[k]) at[v].push_back(k);
+  std::vector<uint8_t> corner(mesh.vertices.size(), 0);
+  for (int32_t v : graph.corners) corner[v] = 1;
+  FeatureCurves fc;
+  fc.edge_curve.assign(m, -1);
+  fc.edge_arc.assign(m, {0.0, 0.0});
+  // Walks a new curve from vertex `from` along edge k until a corner or an edge already taken.
+  auto walk = [&](int32_t from, int32_t k, bool between_corners) {
+    const int32_t c = (int32_t)fc.length.size();
+    fc.edges.emplace_back();
+    fc.edge_start.emplace_back();
+    double arc = 0;
+    for (int32_t v = from; k >= 0 && fc.edge_curve[k] < 0;) {
+      const MeshEdge& e = graph.edges[k];
+      const int32_t w = e[0] == v ? e[1] : e[0];
+      const double len = norm(mesh.vertices[w] - mesh.vertices[v]);
+      fc.edge_curve[k] = c;
+      fc.edges[c].push_back(k);
+      fc.edge_start[c].push_back(arc);
+      fc.edge_arc[k][e[0] == v ? 0 : 1] = arc;
+      arc += len;
+      fc.edge_arc[k][e[0] == v ? 1 : 0] = arc;
+      v = w;
+      if (corner[v]) break;
+      const std::vector<int32_t>& next = at[v];  // two edges: the one we came by and the other
+      k = next[0] == k ? next[1] : next[0];
+    }
+    fc.length.push_back(arc);
+    fc.between_corners.push_back(between_corners);
+  };
+  for (int32_t v : graph.corners)
+    for (int32_t k : at[v])
+      if (fc.edge_curve[k] < 0) walk(v, k, true);
+  for (int32_t k = 0; k < m; ++k)
+    if (fc.edge_curve[k] < 0) walk(graph.edges[k][0], k, false);
+  return fc;
+}
+
 }  // namespace capscatter

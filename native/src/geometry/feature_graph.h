@@ -29,6 +29,22 @@ struct FeatureGraph {
   bool empty() const { return edges.empty(); }
 };
 
+// The curves of a feature graph: the chains of its edges from corner to corner (every other
+// vertex has exactly two feature edges, so a chain that leaves a corner ends at one), and the
+// closed loops that hold no corner. Arc lengths are sums of edge lengths from the curve's start.
+struct FeatureCurves {
+  std::vector<int32_t> edge_curve;               // [graph edges] the curve of each edge
+  std::vector<std::array<double, 2>> edge_arc;   // [graph edges] arc length at its vertices e[0], e[1]
+  std::vector<std::vector<int32_t>> edges;       // [curves] its edges in order from its start
+  std::vector<std::vector<double>> edge_start;   // [curves] arc length where each of them begins
+  std::vector<double> length;                    // [curves]
+  std::vector<uint8_t> between_corners;          // [curves] 1: from corner to corner; 0: a loop
+};
+
+// The curves of `graph` (a graph of `mesh`): chains from the corners in increasing order, each
+// corner's edges in graph order, then the loops from their smallest edge.
+FeatureCurves feature_curves(const SurfaceMesh& mesh, const FeatureGraph& graph);
+
 // The edges of `mesh` whose two triangles' normals differ by more than `angle_degrees`
 // (in [0, 180]; the orientation of each triangle is taken into account, so a fold of an
 // inconsistently oriented pair is measured as a fold), with an angle also every non-manifold

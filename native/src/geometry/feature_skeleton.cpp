@@ -90,12 +90,17 @@ SurfacePoint FeatureSkeleton::corner(int32_t c) const {
   return projector_.at(graph_.corner_face[c], u, v);
 }
 
-SurfacePoint FeatureSkeleton::project(const Vec3& q) const {
+FeatureSkeleton::EdgePoint FeatureSkeleton::closest(const Vec3& q) const {
   const auto hit = tree_->tree.closest_point_and_primitive(K::Point_3(q.x, q.y, q.z));
   const int32_t k = hit.second;
   const MeshEdge& e = graph_.edges[k];
   const SurfaceMesh& m = projector_.mesh();
-  return on_edge(k, closest_segment_parameter(q, m.vertices[e[0]], m.vertices[e[1]]));
+  return {k, closest_segment_parameter(q, m.vertices[e[0]], m.vertices[e[1]])};
+}
+
+SurfacePoint FeatureSkeleton::project(const Vec3& q) const {
+  const EdgePoint p = closest(q);
+  return on_edge(p.edge, p.t);
 }
 
 }  // namespace capscatter

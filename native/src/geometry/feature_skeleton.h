@@ -24,7 +24,14 @@ class FeatureSkeleton {
   FeatureSkeleton(const FeatureSkeleton&) = delete;
   FeatureSkeleton& operator=(const FeatureSkeleton&) = delete;
 
+  // A point of the skeleton: feature edge `edge` at parameter t in [0, 1] (t = 0: its first vertex).
+  struct EdgePoint {
+    int32_t edge;
+    double t;
+  };
   // The closest point of the skeleton to q (ties: CGAL's deterministic traversal order).
+  EdgePoint closest(const Vec3& q) const;
+  // The same as a surface point: on_edge(closest(q)).
   SurfacePoint project(const Vec3& q) const;
   // The point of feature edge k at parameter t in [0, 1] (t = 0: its first vertex).
   SurfacePoint on_edge(int32_t k, double t) const;

@@ -72,7 +72,7 @@ int32_t walk_segment(const PowerSites& s, const Vec3& a, const Vec3& b, int32_t 
 }  // namespace
 
 FeatureConstraint::FeatureConstraint(const SurfaceProjector& projector, const FeatureGraph& graph)
-    : mesh_(projector.mesh()), graph_(graph), skeleton_(projector, graph) {}
+    : mesh_(projector.mesh()), graph_(graph), skeleton_(projector, graph), curves_(feature_curves(mesh_, graph)) {}
 
 void FeatureConstraint::pin_corners(std::vector<SurfacePoint>& points) {
   const int32_t n = (int32_t)points.size(), corners = (int32_t)graph_.corners.size();
@@ -118,10 +118,30 @@ std::vector<uint8_t> FeatureConstraint::crossed_cells(const RpdResult& rpd, cons
   return flags;
 }
 
-void FeatureConstraint::constrain(const std::vector<uint8_t>& flags, std::vector<SurfacePoint>& points) {
+FeatureSkeleton::EdgePoint FeatureConstraint::clear_of_corners(FeatureSkeleton::EdgePoint p, double clearance) const {
+  const int32_t c = curves_.edge_curve[p.edge];
+  if (!curves_.between_corners[c]) return p;
+  const std::array<double, 2>& arc = curves_.edge_arc[p.edge];
+  const double at = (1 - p.t) * arc[0] + p.t * arc[1], length = curves_.length[c];
+  const double lo = std::min(clearance, 0.5 * length), hi = std::max(length - clearance, 0.5 * length);
+  const double want = std::clamp(at, lo, hi);
+  if (want == at) return p;
+  const std::vector<double>& start = curves_.edge_start[c];
+  const size_t j = std::max<size_t>(1, std::upper_bound(start.begin(), start.end(), want) - start.begin()) - 1;
+  const int32_t k = curves_.edges[c][j];
+  const std::array<double, 2>& ka = curves_.edge_arc[k];
+  return {k, std::clamp((want - ka[0]) / (ka[1] - ka[0]), 0.0, 1.0)};
+}
+
+void FeatureConstraint::constrain(const std::vector<uint8_t>& flags, const std::vector<double>& spacing,
+                                  std::vector<SurfacePoint>& points) {
   on_curve_ = flags;
   for (size_t i = 0; i < points.size(); ++i)
-    if (flags[i]) points[i] = skeleton_.project(points[i].position);
+    if (flags[i]) {
+      const FeatureSkeleton::EdgePoint p = clear_of_corners(skeleton_.closest(points[i].position),
+                                                            kCornerClearance * spacing[i]);
+      points[i] = skeleton_.on_edge(p.edge, p.t);
+    }
   for (size_t c = 0; c < pinned_.size(); ++c) {
     points[pinned_[c]] = skeleton_.corner((int32_t)c);
     on_curve_[pinned_[c]] = 1;

@@ -18,6 +18,16 @@
 //    not taken yet (corners in increasing vertex order), which then stays on its corner for the
 //    whole run, so every curve end and junction carries a sample. Corners closer together than
 //    the spacing therefore crowd their neighbourhood; more corners than samples is an error.
+//  * Corner clearance. A sample projected onto a curve is kept at least kCornerClearance local
+//    spacings (arc length) from the corners that end its curve (at its middle when the curve is
+//    shorter than two clearances). Reason: at a corner, a curve can leave a face of the corner
+//    along (or near) the face's normal. A sample x_j on that curve at distance h from the
+//    corner's sample x_c then has, on the whole face, the power distance of x_c plus
+//    h^2 - (w_j - w_c): when w_j - w_c reaches h^2, x_j takes the corner's part of that face at
+//    once, and no power weights give the masses in between (the cells' masses jump and the
+//    final Newton stalls there, every step rejected). The weights of neighbours differ by a
+//    fraction of a squared spacing, so a sample a clearance away keeps that jump out of reach;
+//    it is also the smallest gap along a curve that the sampling aims at.
 #pragma once
 
 #include <cstdint>
@@ -34,6 +44,8 @@ namespace capscatter {
 // a curve (a sample that near would crowd it).
 constexpr double kFeatureChord = 0.5;
 constexpr double kFeatureReach = 0.3;
+// Samples on a curve keep this many local spacings (arc length) from the corners ending it.
+constexpr double kCornerClearance = 0.7;
 
 class FeatureConstraint {
  public:
@@ -50,9 +62,11 @@ class FeatureConstraint {
   std::vector<uint8_t> crossed_cells(const RpdResult& rpd, const std::vector<SurfacePoint>& points,
                                      const std::vector<double>& weights, const std::vector<double>& spacing) const;
 
-  // The flagged samples onto their closest skeleton point, the pinned ones onto their corners;
-  // remembers which samples are on the curves now (on_curve).
-  void constrain(const std::vector<uint8_t>& flags, std::vector<SurfacePoint>& points);
+  // The flagged samples onto their closest skeleton point, moved along its curve to
+  // kCornerClearance spacings (spacing[i]) from the corners ending it if nearer, the pinned
+  // ones onto their corners; remembers which samples are on the curves now (on_curve).
+  void constrain(const std::vector<uint8_t>& flags, const std::vector<double>& spacing,
+                 std::vector<SurfacePoint>& points);
 
   // Whether sample i was put on a curve or corner by the last constrain().
   bool on_curve(int32_t i) const { return (size_t)i < on_curve_.size() && on_curve_[i]; }
@@ -60,9 +74,14 @@ class FeatureConstraint {
   int32_t corner_count() const { return (int32_t)pinned_.size(); }
 
  private:
+  // p moved along its curve to at least `clearance` (arc length) from the corners ending the
+  // curve, or to the curve's middle when it is shorter than 2 clearances; loops are left alone.
+  FeatureSkeleton::EdgePoint clear_of_corners(FeatureSkeleton::EdgePoint p, double clearance) const;
+
   const SurfaceMesh& mesh_;
   const FeatureGraph& graph_;
   FeatureSkeleton skeleton_;
+  FeatureCurves curves_;
   std::vector<int32_t> pinned_;  // [corners] the sample on each corner
   std::vector<uint8_t> on_curve_;  // [n] see on_curve
 };

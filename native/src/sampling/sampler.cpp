@@ -678,9 +678,12 @@ class SamplerRun {
   // a Lloyd move, to the moved samples). Without: none.
   PositionConstraint feature_constraint() {
     if (!features_) return {};
-    auto flags = std::make_shared<std::vector<uint8_t>>(features_->crossed_cells(rpd_, points_, weights_, local_spacings()));
+    auto spacing = std::make_shared<std::vector<double>>(local_spacings());
+    auto flags = std::make_shared<std::vector<uint8_t>>(features_->crossed_cells(rpd_, points_, weights_, *spacing));
     FeatureConstraint* features = features_.get();
-    return [features, flags](std::vector<SurfacePoint>& points) { features->constrain(*flags, points); };
+    return [features, flags, spacing](std::vector<SurfacePoint>& points) {
+      features->constrain(*flags, *spacing, points);
+    };
   }
 
   // Feature curves: kSettleSteps evaluations of the layout the rounds and the randomness
@@ -692,10 +695,11 @@ class SamplerRun {
     phase_ = "features";
     for (int step = 0; step < kSettleSteps; ++step) {
       evaluate();
-      const std::vector<uint8_t> flags = features_->crossed_cells(rpd_, points_, weights_, local_spacings());
+      const std::vector<double> spacing = local_spacings();
+      const std::vector<uint8_t> flags = features_->crossed_cells(rpd_, points_, weights_, spacing);
       for (int32_t i = 0; i < n_; ++i)
         if (flags[i]) points_[i] = projector_.project_near(rpd_.centroid(i, points_[i].position), points_[i]);
-      features_->constrain(flags, points_);
+      features_->constrain(flags, spacing, points_);
       rpd_ = RpdResult();  // sites moved
     }
     stats_.feature_samples = 0;
