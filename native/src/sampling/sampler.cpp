@@ -41,7 +41,8 @@
 //    cross onto them right after its Lloyd move; before the final solve, two Lloyd steps of the
 //    samples whose cells the curves cross, constrained to the curves (settle_features), put back
 //    the samples the randomness improvement moved off or along them, and the final solve then
-//    makes the capacities exact for those positions.
+//    makes the capacities exact for those positions. When it stalls, up to kFeatureRepairs
+//    Lloyd steps of all samples (constrained) and solves follow (repair_features says why).
 //  * Determinism: all random draws happen sequentially from seeded streams; parallel parts
 //    (RPD, projection, Lloyd) write per-site outputs only.
 //  The measurements behind these choices are in bench/README.md ("Design measurements").
@@ -96,6 +97,8 @@ constexpr double kWarmMaxOffset = 1.0;        // warm start: spacings a sample m
 constexpr double kWarmErrorThreshold = 1e-2;  // warm start: else relax cells off by more than this
 constexpr int kWarmRounds = 3;
 constexpr int kSettleSteps = 2;               // feature curves: Lloyd steps along them at the end
+constexpr int kFeatureRepairs = 3;           // feature curves: Lloyd steps after a stalled final solve...
+constexpr double kStallStep = 1e-4;           // ...stalled: a Newton step shorter than this accepted
 
 // Connected components of the massive triangles (sharing a vertex) with per-component mass CDF.
 struct MeshComponents {
@@ -491,7 +494,8 @@ class SamplerRun {
   // the weights are forgotten (with W = 0 every site on S owns a neighbourhood of itself), then
   // the sites that still own nothing (duplicates) are moved apart. `for_rounds`: the combined
   // rounds go on from the result, which then carries coupling moments.
-  WeightSolverStats newton(double tolerance, int max_iterations = -1, bool for_rounds = false) {
+  WeightSolverStats newton(double tolerance, int max_iterations = -1, bool for_rounds = false,
+                           double min_step = 0) {
     phase_ = "weights";
     const auto tw = Clock::now();
     WeightSolverOptions wo;
@@ -503,6 +507,7 @@ class SamplerRun {
     wo.clip_cache = ropt_.clip_cache;
     wo.want_moment_derivative = for_rounds;
     wo.step_done = ropt_.step_done;
+    wo.min_step = min_step;
     const Checkpoint checkpoint = [this] { this->checkpoint(); };
     WeightSolverStats st;
     for (int attempt = 0;; ++attempt) {
@@ -702,6 +707,33 @@ class SamplerRun {
       features_->constrain(flags, spacing, points_);
       rpd_ = RpdResult();  // sites moved
     }
+    count_feature_samples();
+  }
+
+  // Feature curves: after a final solve that stalled (rpd_ its last state), one Lloyd step of
+  // every sample in that diagram, the curves' constraint applied, and the solve again. Reason:
+  // a sample on a curve and a neighbour straight across from it (their difference along the
+  // normal of a face one of them lies on) have, on that face, power distances that differ by a
+  // constant: when the weights reach it, the whole face piece changes cells at once and no
+  // weights give the masses in between; the stall leaves such a pair at that point. Moving the
+  // samples to their cells' centroids changes the pairs and their weights.
+  WeightSolverStats repair_features() {
+    ++repairs_;
+    if (trace_enabled()) std::fprintf(stderr, "[capscatter] sampler: final solve stalled, feature repair\n");
+    phase_ = "features";
+    const PositionConstraint constrain = feature_constraint();
+    lloyd_step(projector_, rpd_, opt_.threads, points_);
+    constrain(points_);
+    rpd_ = RpdResult();  // sites moved
+    const WeightSolverStats st = newton(kFinalToleranceFactor * opt_.tolerance, -1, false, stall_step());
+    count_feature_samples();
+    return st;
+  }
+  // The Newton step below which a feature run's final solve counts as stalled (the last
+  // repair goes on to max_newton_iterations); 0 without features.
+  double stall_step() const { return features_ && repairs_ < kFeatureRepairs ? kStallStep : 0; }
+
+  void count_feature_samples() {
     stats_.feature_samples = 0;
     for (int32_t i = 0; i < n_; ++i) stats_.feature_samples += features_->on_curve(i);
     stats_.feature_corners = features_->corner_count();
@@ -760,7 +792,10 @@ class SamplerRun {
   // sitting at 0.9999 tolerance must not fail it.
   void final_solve() {
     const int before = stats_.evaluations;
-    const WeightSolverStats fin = newton(kFinalToleranceFactor * opt_.tolerance);
+    // With feature curves a stall has a remedy (repair_features): it is given up on early.
+    WeightSolverStats fin = newton(kFinalToleranceFactor * opt_.tolerance, -1, false, stall_step());
+    while (features_ && !fin.converged && repairs_ < kFeatureRepairs && rpd_.n == n_ && !has_empty_cell())
+      fin = repair_features();
     stats_.final_solve_evaluations = stats_.evaluations - before;
     if (!fin.converged)
       fail(CAPSCATTER_ERROR_NOT_CONVERGED, "weight optimization stopped at max relative capacity error " +
@@ -822,7 +857,10 @@ class SamplerRun {
         .integer("perturbed_samples", stats_.perturbed)
         .integer("separated_moves", stats_.separated)
         .integer("warm_relaxed_samples", stats_.warm_relaxed);
-    if (features_) js.integer("feature_samples", stats_.feature_samples).integer("feature_corners", stats_.feature_corners);
+    if (features_)
+      js.integer("feature_samples", stats_.feature_samples)
+          .integer("feature_corners", stats_.feature_corners)
+          .integer("feature_repairs", repairs_);
     if (plan_.warm)
       js.integer("triangulations_moved", triangulation_cache_.moves)
           .integer("chunks_clipped", clip_cache_.chunks_clipped)
@@ -852,6 +890,7 @@ class SamplerRun {
   Rng fix_rng_;                          // moves duplicate sites apart (newton)
   std::unique_ptr<FeatureConstraint> features_;  // feature curves (null: none)
   RunStats stats_;
+  int repairs_ = 0;  // repair_features calls
 };
 
 }  // namespace

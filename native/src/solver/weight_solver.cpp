@@ -427,6 +427,11 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
     std::swap(rpd, trial);
     weights.swap(wtrial);
     ++stats.iterations;
+    if (last_alpha < options.min_step) {
+      capacity_errors(rpd, targets, &stats.max_rel_error, nullptr, held);
+      stats.converged = stats.max_rel_error <= options.tolerance;
+      return stats;
+    }
   }
 }
 

@@ -38,6 +38,9 @@ struct WeightSolverOptions {
   // takes the difference from (or gives it to) the held cells. Errors, the smallest-cell test
   // and the merge steps look at free sites only.
   const std::vector<uint8_t>* held = nullptr;
+  // > 0: give up (not converged) after accepting a Newton step shorter than this fraction of
+  // the full one, a stall the caller has a remedy for (0: go on to max_iterations).
+  double min_step = 0;
 };
 
 struct WeightSolverStats {
