@@ -133,13 +133,12 @@ FeatureSkeleton::EdgePoint FeatureConstraint::clear_of_corners(FeatureSkeleton::
   return {k, std::clamp((want - ka[0]) / (ka[1] - ka[0]), 0.0, 1.0)};
 }
 
-void FeatureConstraint::constrain(const std::vector<uint8_t>& flags, const std::vector<double>& spacing,
+void FeatureConstraint::constrain(const std::vector<uint8_t>& flags, const std::vector<double>& clearance,
                                   std::vector<SurfacePoint>& points) {
   on_curve_ = flags;
   for (size_t i = 0; i < points.size(); ++i)
     if (flags[i]) {
-      const FeatureSkeleton::EdgePoint p = clear_of_corners(skeleton_.closest(points[i].position),
-                                                            kCornerClearance * spacing[i]);
+      const FeatureSkeleton::EdgePoint p = clear_of_corners(skeleton_.closest(points[i].position), clearance[i]);
       points[i] = skeleton_.on_edge(p.edge, p.t);
     }
   for (size_t c = 0; c < pinned_.size(); ++c) {

@@ -18,9 +18,11 @@
 //    not taken yet (corners in increasing vertex order), which then stays on its corner for the
 //    whole run, so every curve end and junction carries a sample. Corners closer together than
 //    the spacing therefore crowd their neighbourhood; more corners than samples is an error.
-//  * Corner clearance. A sample projected onto a curve is kept at least kCornerClearance local
-//    spacings (arc length) from the corners that end its curve (at its middle when the curve is
-//    shorter than two clearances). Reason: at a corner, a curve can leave a face of the corner
+//  * Corner clearance. At the end of the run (the sampler's settle and repair steps before and
+//    after the final solve) a sample projected onto a curve is kept at least kCornerClearance
+//    local spacings (arc length) from the corners that end its curve (at its middle when the
+//    curve is shorter than two clearances); the rounds project without it (there it changed the
+//    spacing all along the curves, bench/README.md). Reason: at a corner, a curve can leave a face of the corner
 //    along (or near) the face's normal. A sample x_j on that curve at distance h from the
 //    corner's sample x_c then has, on the whole face, the power distance of x_c plus
 //    h^2 - (w_j - w_c): when w_j - w_c reaches h^2, x_j takes the corner's part of that face at
@@ -62,10 +64,10 @@ class FeatureConstraint {
   std::vector<uint8_t> crossed_cells(const RpdResult& rpd, const std::vector<SurfacePoint>& points,
                                      const std::vector<double>& weights, const std::vector<double>& spacing) const;
 
-  // The flagged samples onto their closest skeleton point, moved along its curve to
-  // kCornerClearance spacings (spacing[i]) from the corners ending it if nearer, the pinned
-  // ones onto their corners; remembers which samples are on the curves now (on_curve).
-  void constrain(const std::vector<uint8_t>& flags, const std::vector<double>& spacing,
+  // The flagged samples onto their closest skeleton point, moved along its curve to arc length
+  // clearance[i] from the corners ending it if nearer (0: not moved), the pinned ones onto
+  // their corners; remembers which samples are on the curves now (on_curve).
+  void constrain(const std::vector<uint8_t>& flags, const std::vector<double>& clearance,
                  std::vector<SurfacePoint>& points);
 
   // Whether sample i was put on a curve or corner by the last constrain().

@@ -551,7 +551,7 @@ class SamplerRun {
       note_regularity();
       phase_ = "positions";
       const auto tp = Clock::now();
-      const PositionConstraint constrain = feature_constraint();
+      const PositionConstraint constrain = feature_constraint(0);
       const LloydStepStats s = lloyd_step(projector_, rpd_, opt_.threads, points_);
       if (constrain) constrain(points_);
       rpd_ = RpdResult();  // sites moved: the diagram must be recomputed
@@ -570,7 +570,7 @@ class SamplerRun {
     const auto tp = Clock::now();
     const LloydStepStats step =
         combined_round(projector_, rpd_, targets_, trust, opt_.threads, mask, plan_.warm, points_, weights_,
-                       feature_constraint(), ropt_.step_done);
+                       feature_constraint(0), ropt_.step_done);
     rpd_ = RpdResult();  // sites moved: the diagram must be recomputed
     stats_.t_positions += since(tp);
     ++stats_.rounds;
@@ -679,13 +679,15 @@ class SamplerRun {
   }
 
   // With feature curves, at the evaluated state (rpd_ current): the move that puts the samples
-  // whose cells the curves cross onto them and the pinned ones onto their corners (applied after
-  // a Lloyd move, to the moved samples). Without: none.
-  PositionConstraint feature_constraint() {
+  // whose cells the curves cross onto them, corner_clearance local spacings from the corners
+  // (FeatureConstraint::constrain), and the pinned ones onto their corners (applied after a
+  // Lloyd move, to the moved samples). Without: none.
+  PositionConstraint feature_constraint(double corner_clearance) {
     if (!features_) return {};
     auto spacing = std::make_shared<std::vector<double>>(local_spacings());
     auto flags = std::make_shared<std::vector<uint8_t>>(features_->crossed_cells(rpd_, points_, weights_, *spacing));
     FeatureConstraint* features = features_.get();
+    for (double& c : *spacing) c *= corner_clearance;
     return [features, flags, spacing](std::vector<SurfacePoint>& points) {
       features->constrain(*flags, *spacing, points);
     };
@@ -704,7 +706,9 @@ class SamplerRun {
       const std::vector<uint8_t> flags = features_->crossed_cells(rpd_, points_, weights_, spacing);
       for (int32_t i = 0; i < n_; ++i)
         if (flags[i]) points_[i] = projector_.project_near(rpd_.centroid(i, points_[i].position), points_[i]);
-      features_->constrain(flags, spacing, points_);
+      std::vector<double> clearance = spacing;
+      for (double& c : clearance) c *= kCornerClearance;
+      features_->constrain(flags, clearance, points_);
       rpd_ = RpdResult();  // sites moved
     }
     count_feature_samples();
@@ -721,7 +725,7 @@ class SamplerRun {
     ++repairs_;
     if (trace_enabled()) std::fprintf(stderr, "[capscatter] sampler: final solve stalled, feature repair\n");
     phase_ = "features";
-    const PositionConstraint constrain = feature_constraint();
+    const PositionConstraint constrain = feature_constraint(kCornerClearance);
     lloyd_step(projector_, rpd_, opt_.threads, points_);
     constrain(points_);
     rpd_ = RpdResult();  // sites moved
