@@ -113,3 +113,25 @@ def test_unseen_meshes_exact_nonempty_deterministic(tmp_path, lib, meshes, name,
         X = np.stack([s["x"], s["y"], s["z"]], 1)
         c = fc.measure(V, F, fc.feature_edges(lib, V, F, angle), X, uniform_spacing(V, F, len(X)))
         assert c["max_curve_distance"] <= 1e-15 and c["on_curve_samples"] > 0, c
+
+
+@pytest.mark.parametrize("seed", [1, 7])
+def test_joint_corners_converge(tmp_path, lib, meshes, seed):
+    """CGAL's joint at 2000 samples, features at 60 degrees: its box-like corners, where a curve
+    leaves a face along the face's normal, once stalled the final solve (seeds 1 and 7 among
+    them); the run must end with every cell within the tolerance, no empty cell, the curves'
+    samples on them and none but a corner's within 0.6 spacings of a corner along its curve."""
+    mesh = meshes["joint"]
+    out = tmp_path / "j.ply"
+    run("sample", mesh, "-n", 2000, "--feature-angle", 60, "--seed", seed, "-o", out, check=True)
+    r = run("metrics", mesh, out, "--json")
+    assert r.returncode == 0, r.stderr
+    m = json.loads(r.stdout)
+    assert m["empty_cells"] == 0 and m["max_rel_capacity_error"] <= 1e-4, m
+    V, F = ref.read_off(mesh)
+    s = ref.read_ply_points(out)
+    X = np.stack([s["x"], s["y"], s["z"]], 1)
+    E = fc.feature_edges(lib, V, F, 60)
+    c = fc.measure(V, F, E, X, uniform_spacing(V, F, len(X)))
+    assert c["max_curve_distance"] <= 1e-15 and c["on_curve_samples"] > 0, c
+    assert not [g for g in c["outside"] if g[3] and g[0] < 0.6], c  # no short gap at a corner
