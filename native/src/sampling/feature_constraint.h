@@ -21,15 +21,16 @@
 //  * Corner clearance. At the end of the run (the sampler's settle and repair steps before and
 //    after the final solve) a sample projected onto a curve is kept at least kCornerClearance
 //    local spacings (arc length) from the corners that end its curve (at its middle when the
-//    curve is shorter than two clearances); the rounds project without it (there it changed the
-//    spacing all along the curves, bench/README.md). Reason: at a corner, a curve can leave a face of the corner
-//    along (or near) the face's normal. A sample x_j on that curve at distance h from the
-//    corner's sample x_c then has, on the whole face, the power distance of x_c plus
-//    h^2 - (w_j - w_c): when w_j - w_c reaches h^2, x_j takes the corner's part of that face at
-//    once, and no power weights give the masses in between (the cells' masses jump and the
-//    final Newton stalls there, every step rejected). The weights of neighbours differ by a
-//    fraction of a squared spacing, so a sample a clearance away keeps that jump out of reach;
-//    it is also the smallest gap along a curve that the sampling aims at.
+//    curve is shorter than two clearances); the rounds project without it (there it disturbed
+//    the spacing all along the curves, bench/README.md). Reason: at a corner, a curve can leave
+//    a face of the corner along (or near) the face's normal. A sample x_j on that curve at
+//    distance h from the corner's sample x_c then has, on the whole face, the power distance of
+//    x_c plus h^2 - (w_j - w_c): when w_j - w_c reaches h^2, x_j takes the corner's part of that
+//    face at once, and no power weights give the masses in between (the masses jump and the
+//    final Newton stalls there). A sample a clearance away puts that jump at h^2 >= 0.49
+//    squared spacings rather than near 0; a run that still meets it (or the same jump between
+//    a sample on a right-angled edge and one straight across from it) is repaired by the
+//    sampler (repair_features). 0.7 is also above the smallest gap along a curve aimed at (0.6).
 #pragma once
 
 #include <cstdint>
