@@ -40,8 +40,9 @@
 //    pinned after the initialisation; every round projects the samples whose cells the curves
 //    cross onto them right after its Lloyd move; before the final solve, two Lloyd steps of the
 //    samples whose cells the curves cross, constrained to the curves (settle_features), put back
-//    the samples the randomness improvement moved off or along them, and the final solve then
-//    makes the capacities exact for those positions. When it stalls, up to kFeatureRepairs
+//    the samples the randomness improvement moved off or along them (and keep them the corner
+//    clearance of feature_constraint.h away from the corners), and the final solve then makes
+//    the capacities exact for those positions. When it stalls, up to kFeatureRepairs
 //    Lloyd steps of all samples (constrained) and solves follow (repair_features says why).
 //  * Determinism: all random draws happen sequentially from seeded streams; parallel parts
 //    (RPD, projection, Lloyd) write per-site outputs only.
