@@ -20,18 +20,19 @@ if "bpy" in locals():
     import importlib
     for _m in (versions, native, parameters, features, scatter_spec, masks, density,
                surfaces, instancing, ownership, mask_properties, properties, footprint, result_info,
-               mask_settings, mask_api, api, density_preview, operators, live, ui_lists,
-               panels, mask_panels, cli):
+               mask_settings, mask_api, api, sample_files, exchange, density_preview, operators,
+               live, ui_lists, panels, mask_panels, cli):
         importlib.reload(_m)
 else:
     from . import (versions, native, parameters, features, scatter_spec, masks, density,
-                   surfaces, instancing, ownership, mask_properties, properties, footprint, result_info,
-                   mask_settings, mask_api, api, density_preview, operators, live, ui_lists,
-                   panels, mask_panels, cli)
+                   surfaces, instancing, ownership, mask_properties, properties, footprint,
+                   result_info, mask_settings, mask_api, api, sample_files, exchange,
+                   density_preview, operators, live, ui_lists, panels, mask_panels, cli)
 
 import bpy  # noqa: E402
 
 from .api import ScatterCancelled, ScatterError, scatter  # noqa: E402,F401
+from .exchange import export_surface, import_samples  # noqa: E402,F401
 
 _modules = (properties, footprint, operators, live, ui_lists, panels, mask_panels)
 _registered = False

@@ -460,15 +460,11 @@ def _read_surfaces(surfaces, depsgraph, density, count, features=None):
     return surface
 
 
-def prepare(obj, *, depsgraph, counts_total, specs, settings, density, display="FULL",
-            viewport=None, warm=False, collection=None, surfaces=(), surface_collection=None,
-            features=None):
-    """Validate everything and read the surfaces (``obj``, the other ``surfaces`` and the mesh
-    objects of ``surface_collection``: scatter_surfaces) into a ScatterJob. ``settings`` is a
-    SamplerSettings, ``density`` a DensitySpec, ``viewport`` a ViewportSettings (None: show
-    everything), ``features`` a features.FeatureSpec (samples kept on those feature curves) or
-    None. Raises ScatterError; changes nothing."""
-    surfaces = scatter_surfaces(obj, surfaces, surface_collection)
+def result_places(obj, surfaces, specs, depsgraph, display, collection, viewport=None):
+    """Checks the display, the viewport settings (ViewportSettings or None) and the groups'
+    instances against the results to be made, filling the groups' footprints; returns
+    (targets, stale, collections) as current_results and _result_collection give them. Raises
+    ScatterError; changes nothing."""
     if display not in instancing.DISPLAY_MODES:
         raise ScatterError("display must be one of %s" % ", ".join(instancing.DISPLAY_MODES))
     if viewport is not None and viewport.culling != "NONE" and depsgraph.scene.camera is None:
@@ -486,6 +482,20 @@ def prepare(obj, *, depsgraph, counts_total, specs, settings, density, display="
                 s.instance, surf, dest, target)
             if problem:
                 raise ScatterError("group %d ('%s'): %s" % (k, s.name, problem))
+    return targets, stale, collections
+
+
+def prepare(obj, *, depsgraph, counts_total, specs, settings, density, display="FULL",
+            viewport=None, warm=False, collection=None, surfaces=(), surface_collection=None,
+            features=None):
+    """Validate everything and read the surfaces (``obj``, the other ``surfaces`` and the mesh
+    objects of ``surface_collection``: scatter_surfaces) into a ScatterJob. ``settings`` is a
+    SamplerSettings, ``density`` a DensitySpec, ``viewport`` a ViewportSettings (None: show
+    everything), ``features`` a features.FeatureSpec (samples kept on those feature curves) or
+    None. Raises ScatterError; changes nothing."""
+    surfaces = scatter_surfaces(obj, surfaces, surface_collection)
+    targets, stale, collections = result_places(obj, surfaces, specs, depsgraph, display,
+                                                collection, viewport)
     if warm and all(t is None for t in targets):
         raise ScatterError("nothing to re-scatter: the object has no scatter result yet")
     if native.load() is None:

@@ -8,6 +8,12 @@
     blender -b scene.blend -P <addon>/capacity_scatter/cli.py -- --object Terrain ... \\
         --output out.blend                        (any version; the add-on need not be enabled)
 
+    blender -b scene.blend -P cli.py -- --object Terrain --export-surface terrain.off
+    capscatter sample terrain.off -n 5000 --groups 1:3000,4:2000 -o samples.ply
+    blender -b scene.blend -P cli.py -- --object Terrain --import-samples samples.ply \\
+        --group Rock_small::1 --group Rock_big::4 --output out.blend
+                                                  (sampling elsewhere: exchange.py)
+
 Exit status: 0 on success, 2 on bad arguments or a failed scatter (a one-line message on stderr).
 The output file is written atomically (a temporary file in the same folder, then renamed).
 """
@@ -124,8 +130,23 @@ def build_parser(prog="blender -b scene.blend -P cli.py --"):
     p.add_argument("--camera-margin", type=float, default=None,
                    help="how far beyond the camera's view culling keeps instances, a fraction "
                         "of the view's size (default 0.1)")
-    p.add_argument("--output", required=True, help="the .blend file to write")
+    p.add_argument("--output", default=None, help="the .blend file to write (required, except "
+                   "with --export-surface)")
+    p.add_argument("--export-surface", default=None, metavar="FILE.off",
+                   help="only write the evaluated surface of --object as ASCII OFF (the "
+                   "object's frame: world axes and scale, origin at its origin) for `capscatter "
+                   "sample` or `python -m capscatter_tiles`, and exit")
+    p.add_argument("--import-samples", default=None, metavar="FILE.ply",
+                   help="instead of sampling, make the samples of a `capscatter sample` or "
+                   "capscatter_tiles PLY of that surface the result (its group k is the k-th "
+                   "--group; their capacities must match the file's)")
     return p
+
+
+# Sampling options that --import-samples does not take (the file holds the samples).
+_SAMPLING_ONLY = (("surface", "--surface"), ("count", "--count"), ("density", "--density"),
+                  ("feature_size", "--feature-size"), ("tolerance", "--tolerance"),
+                  ("max_rounds", "--max-rounds"), ("invert", "--invert"))
 
 
 def parse_group(text):
@@ -189,8 +210,16 @@ def main(argv=None, prog=None):
         sys.stderr.flush()
         sys.exit(2)
 
-    if not args.output.lower().endswith(".blend"):
+    if args.export_surface is not None and args.import_samples is not None:
+        fail("give --export-surface or --import-samples, not both")
+    if args.output is None and args.export_surface is None:
+        fail("the following arguments are required: --output")
+    if args.output is not None and not args.output.lower().endswith(".blend"):
         fail("--output must be a .blend file, not '%s'" % args.output)
+    if args.import_samples is not None:
+        given = [flag for key, flag in _SAMPLING_ONLY if getattr(args, key)]
+        if given:
+            fail("--import-samples takes no %s: the file holds the samples" % ", ".join(given))
     if args.blend is not None:
         if not os.path.isfile(args.blend):
             fail("no file %s" % args.blend)
@@ -222,17 +251,31 @@ def main(argv=None, prog=None):
             g["scale_to_footprint"] = args.footprint
             if args.scale:
                 g["scale"] = tuple(args.scale)
+    if args.export_surface is not None:
+        try:
+            info = cs.export_surface(obj, args.export_surface)
+        except cs.ScatterError as ex:
+            fail(str(ex))
+        print("capacity_scatter: '%s': %d vertices, %d triangles, area %.9g -> %s"
+              % (obj.name, info["vertices"], info["triangles"], info["area"], info["path"]))
+        return 0
     try:
-        points = cs.scatter(obj, count=args.count, density=density, groups=groups,
-                            seed=args.seed, density_channel=args.channel,
-                            density_exponent=args.exponent, density_invert=args.invert,
-                            density_feature_size=args.feature_size,
-                            feature_sharp=args.feature_sharp, feature_angle=args.feature_angle,
-                            feature_boundary=args.feature_boundary,
-                            tolerance=args.tolerance, max_rounds=args.max_rounds,
-                            display=args.display, display_percentage=args.display_percentage,
-                            camera_culling=args.camera_culling,
-                            camera_margin=args.camera_margin, surfaces=surfaces)
+        if args.import_samples is not None:
+            points = cs.import_samples(obj, args.import_samples, groups=groups, seed=args.seed,
+                                       display=args.display)
+        else:
+            points = cs.scatter(obj, count=args.count, density=density, groups=groups,
+                                seed=args.seed, density_channel=args.channel,
+                                density_exponent=args.exponent, density_invert=args.invert,
+                                density_feature_size=args.feature_size,
+                                feature_sharp=args.feature_sharp,
+                                feature_angle=args.feature_angle,
+                                feature_boundary=args.feature_boundary,
+                                tolerance=args.tolerance, max_rounds=args.max_rounds,
+                                display=args.display,
+                                display_percentage=args.display_percentage,
+                                camera_culling=args.camera_culling,
+                                camera_margin=args.camera_margin, surfaces=surfaces)
     except cs.ScatterError as ex:
         fail(str(ex))
     try:

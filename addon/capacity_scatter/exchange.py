@@ -1,0 +1,128 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+"""Sampling elsewhere: export a surface for `capscatter sample` or the tiled runner
+(`python -m capscatter_tiles`, which needs Dask, absent from Blender's Python), and import
+their samples back as the object's ordinary result.
+
+    capacity_scatter.export_surface(obj, "terrain.off")
+    #   capscatter sample terrain.off -n 5000 --groups 1:3000,4:2000 -o samples.ply
+    #   python -m capscatter_tiles terrain.off -n 5000 --tiles 2x2 -o samples.ply
+    capacity_scatter.import_samples(obj, "samples.ply", groups=[...])
+
+The surface is written exactly as a Scatter hands it to the sampler (density.read_surface: the
+evaluated mesh, its loop triangles, every vertex in the object's frame: world axes and scale,
+origin at the object's origin), so the samples' positions and capacities are those of a
+Scatter in the same frame, and the tiles cut the world's xy plane. The import stores them in
+the object's local space, as a Scatter does.
+"""
+
+import bpy
+import numpy as np
+
+from . import api, native, result_info, sample_files
+from . import density as _density
+from .parameters import SamplerSettings, ScatterError
+from .scatter_spec import check_groups, density_spec, group_capacities, group_specs_from_dicts
+from .surfaces import SurfaceSet
+
+
+def _read_uniform_surface(obj, depsgraph):
+    """The SurfaceSet of obj alone, uniform density (raises ScatterError)."""
+    api.scatter_surfaces(obj)
+    try:
+        return SurfaceSet([_density.read_surface(obj, depsgraph)])
+    except _density.InputError as ex:
+        raise ScatterError(str(ex)) from None
+
+
+def export_surface(obj, path, *, depsgraph=None):
+    """Write obj's evaluated mesh (modifiers applied, loop triangles, the object's frame) as
+    ASCII OFF to ``path``, atomically. The density is uniform: OFF carries no vertex
+    property. Returns dict(path, vertices, triangles, area). Raises ScatterError; the scene is
+    not changed."""
+    if depsgraph is None:
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+    surface = _read_uniform_surface(obj, depsgraph)
+    try:
+        written = sample_files.write_atomic(
+            path, sample_files.off_bytes(surface.vertices, surface.triangles))
+    except OSError as ex:
+        raise ScatterError("could not write %s: %s" % (path, ex)) from None
+    return {"path": written, "vertices": surface.n_vertices, "triangles": surface.n_triangles,
+            "area": surface.area}
+
+
+def _masses(surface, positions, weights):
+    """Each sample's achieved cell mass: its restricted power cell, clipped exactly."""
+    if native.load() is None:
+        raise ScatterError(native.load_error())
+    mesh = native.Mesh(surface.vertices, surface.triangles, surface.density)
+    try:
+        return mesh.rpd(positions, weights)[0]
+    except native.NativeError as ex:
+        raise ScatterError("could not measure the imported samples' cells: %s" % ex) from None
+    finally:
+        mesh.close()
+
+
+def _result(samples, masses):
+    r = native.Result()
+    r.positions = np.ascontiguousarray(samples["positions"])
+    r.normals = np.ascontiguousarray(samples["normals"])
+    r.weights = samples["weights"]
+    r.capacities = samples["capacities"]
+    r.masses = masses
+    r.groups = samples["groups"].astype(np.int32)
+    r.faces = samples["faces"].astype(np.int32)
+    r.barycentric = np.ascontiguousarray(samples["barycentric"])
+    r.stats = None
+    return r
+
+
+def import_samples(obj, path, groups=None, *, display="FULL", collection=None, seed=0,
+                   depsgraph=None):
+    """Make the samples of ``path`` (a `capscatter sample` or capscatter_tiles PLY of the
+    surface export_surface wrote) obj's result, as a Scatter would: one point per sample in
+    obj's local space, the groups instanced, ids, display, replacing obj's previous result.
+
+    groups    as for scatter() (None: one group, points only); the file's group k is
+              groups[k], its capacities must be the groups' relative capacities and a group's
+              count, when given, its number of samples in the file
+    seed      drives the instances' random spin and scale (stored as the scatter's seed)
+    Returns the point object. Raises ScatterError with the scene unchanged when the file is
+    not such a PLY (malformed, truncated, a non-finite value) or does not belong to obj's
+    evaluated mesh as it is now (a face beyond its triangles, a (face, u, v) that does not
+    give the sample's xyz, capacities not summing to its area) or to ``groups``."""
+    from . import ensure_registered
+    ensure_registered()
+    if depsgraph is None:
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+    specs = group_specs_from_dicts(groups, api.resolve_instance)
+    check_groups(specs)
+    settings = SamplerSettings(seed=seed)
+    surface = _read_uniform_surface(obj, depsgraph)
+    targets, stale, collections = api.result_places(obj, [obj], specs, depsgraph, display,
+                                                    collection)
+    try:
+        samples = sample_files.read_sample_ply(path)
+        sample_files.check_on_surface(samples, surface.vertices, surface.triangles,
+                                      surface.area)
+        counts = sample_files.check_groups(samples, group_capacities(specs),
+                                           [s.count for s in specs])
+    except sample_files.SampleFileError as ex:
+        raise ScatterError("%s; nothing was changed" % ex) from None
+    for s, c in zip(specs, counts):
+        s.count = c
+    job = api.ScatterJob(source=obj, surfaces=[obj], surface=surface, specs=specs,
+                         counts=counts, capacities=group_capacities(specs), settings=settings,
+                         density=density_spec(None), display=display,
+                         collections=collections, targets=targets, stale=stale)
+    job.result = _result(samples, _masses(surface, samples["positions"], samples["weights"]))
+    job.done = True
+    job.claim()
+    try:
+        result_obj = job.apply()
+        api.store_settings(obj, job)
+        result_info.mark_current(obj)
+    finally:
+        job.release()
+    return result_obj
