@@ -94,9 +94,16 @@ def import_samples(obj, path, groups=None, *, display="FULL", collection=None, s
     give the sample's xyz, capacities not summing to its area) or to ``groups``."""
     from . import ensure_registered
     ensure_registered()
+    return import_specs(obj, path, group_specs_from_dicts(groups, api.resolve_instance),
+                        display=display, collection=collection, seed=seed, depsgraph=depsgraph)
+
+
+def import_specs(obj, path, specs, *, display="FULL", collection=None, seed=0,
+                 depsgraph=None):
+    """import_samples with the groups as GroupSpecs (their instances resolved): the panel's
+    groups, say."""
     if depsgraph is None:
         depsgraph = bpy.context.evaluated_depsgraph_get()
-    specs = group_specs_from_dicts(groups, api.resolve_instance)
     check_groups(specs)
     settings = SamplerSettings(seed=seed)
     surface = _read_uniform_surface(obj, depsgraph)

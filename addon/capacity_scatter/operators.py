@@ -1,12 +1,14 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""Operators: Scatter / Re-scatter (modal, worker thread), Clear, Make Real, group list edits."""
+"""Operators: Scatter / Re-scatter (modal, worker thread), Clear, Make Real, group list edits,
+Export Surface / Import Samples (sampling elsewhere: exchange.py)."""
 
 import threading
 
 import bpy
-from bpy.props import BoolProperty, EnumProperty
+from bpy.props import BoolProperty, EnumProperty, StringProperty
+from bpy_extras.io_utils import ExportHelper, ImportHelper
 
-from . import api, features, instancing, mask_settings, result_info
+from . import api, exchange, features, instancing, mask_settings, result_info
 from .ownership import is_result, owned_results, surface_object
 from .properties import group_specs, rebuild_node_tree, viewport_settings
 
@@ -238,6 +240,63 @@ class CAPSCATTER_OT_make_real(_NeedsResult, bpy.types.Operator):
         return {"FINISHED"}
 
 
+class CAPSCATTER_OT_export_surface(bpy.types.Operator, ExportHelper):
+    """Write the evaluated surface as ASCII OFF (the object's frame) for capscatter sample or
+    the tiled runner"""
+    bl_idname = "capacity_scatter.export_surface"
+    bl_label = "Export Surface"
+    filename_ext = ".off"
+    filter_glob: StringProperty(default="*.off", options={"HIDDEN"})
+
+    @classmethod
+    def poll(cls, context):
+        return surface_object(context) is not None
+
+    def execute(self, context):
+        obj = surface_object(context)
+        try:
+            info = exchange.export_surface(obj, self.filepath,
+                                           depsgraph=context.evaluated_depsgraph_get())
+        except api.ScatterError as ex:
+            self.report({"ERROR"}, str(ex))
+            return {"CANCELLED"}
+        self.report({"INFO"}, "Wrote %d triangles of %s to %s"
+                    % (info["triangles"], obj.name, info["path"]))
+        return {"FINISHED"}
+
+
+class CAPSCATTER_OT_import_samples(bpy.types.Operator, ImportHelper):
+    """Make the samples of a capscatter sample / tiled runner PLY of this surface the result,
+    instancing the panel's groups (group k of the file is the k-th group)"""
+    bl_idname = "capacity_scatter.import_samples"
+    bl_label = "Import Samples"
+    bl_options = {"UNDO"}
+    filename_ext = ".ply"
+    filter_glob: StringProperty(default="*.ply", options={"HIDDEN"})
+
+    @classmethod
+    def poll(cls, context):
+        return surface_object(context) is not None
+
+    def execute(self, context):
+        obj = surface_object(context)
+        st = obj.capacity_scatter
+        try:
+            specs = _specs_from_settings(st)
+            for spec in specs:        # the file gives the counts
+                spec.count = None
+                spec.coverage = None
+            result = exchange.import_specs(obj, self.filepath, specs, display=st.display,
+                                           seed=st.seed,
+                                           depsgraph=context.evaluated_depsgraph_get())
+        except api.ScatterError as ex:
+            self.report({"ERROR"}, str(ex))
+            return {"CANCELLED"}
+        self.report({"INFO"}, "Imported %d samples on %s" % (len(result.data.vertices),
+                                                             obj.name))
+        return {"FINISHED"}
+
+
 class CAPSCATTER_OT_group_add(bpy.types.Operator):
     """Add a capacity group"""
     bl_idname = "capacity_scatter.group_add"
@@ -345,6 +404,7 @@ class CAPSCATTER_OT_surface_remove(_RemoveActive, bpy.types.Operator):
 
 classes = (CAPSCATTER_OT_scatter, CAPSCATTER_OT_clear, CAPSCATTER_OT_make_real,
            CAPSCATTER_OT_group_add, CAPSCATTER_OT_group_remove, CAPSCATTER_OT_group_move,
-           CAPSCATTER_OT_surface_add, CAPSCATTER_OT_surface_remove)
+           CAPSCATTER_OT_surface_add, CAPSCATTER_OT_surface_remove,
+           CAPSCATTER_OT_export_surface, CAPSCATTER_OT_import_samples)
 
 register, unregister = bpy.utils.register_classes_factory(classes)

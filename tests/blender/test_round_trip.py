@@ -245,3 +245,32 @@ def test_cli_round_trip(scene, tmp_path):
                    "--group", "%s::%r" % (a.name, CAPS[0]), "--output", out + "2.blend")
     assert proc.returncode == 2 and "but 1 group" in proc.stderr
     assert not os.path.exists(out + "2.blend")
+
+
+def _op(name, obj, **kw):
+    with bpy.context.temp_override(object=obj, active_object=obj):
+        return getattr(bpy.ops.capacity_scatter, name)(**kw)
+
+
+def test_operators_use_the_panels_groups(scene, tmp_path):
+    obj, a, b, info = scene
+    off = str(tmp_path / "op.off")
+    assert _op("export_surface", obj, filepath=off) == {"FINISHED"}
+    assert open(off).read() == open(info["path"]).read()
+    st = obj.capacity_scatter
+    st.count_mode = "PER_GROUP"
+    for inst, cap in ((a, CAPS[0]), (b, CAPS[1])):
+        g = st.groups.add()
+        g.instance_type = "OBJECT"
+        g.instance_object = inst
+        g.capacity = cap
+        g.count = 7                      # the file's counts replace these
+    ply = _sample(tmp_path, off)
+    assert _op("import_samples", obj, filepath=str(ply)) == {"FINISHED"}
+    pts = st.result
+    _check_result(obj, pts, read_ply_columns(ply), a, b)
+    st.groups[1].capacity = 3.0          # no longer the file's ratio: refused, nothing changed
+    before = snapshot()
+    with pytest.raises(RuntimeError, match="does not match the relative capacities"):
+        _op("import_samples", obj, filepath=str(ply))   # background: a reported error raises
+    assert snapshot() == before
