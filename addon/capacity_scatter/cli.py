@@ -132,21 +132,23 @@ def build_parser(prog="blender -b scene.blend -P cli.py --"):
                         "of the view's size (default 0.1)")
     p.add_argument("--output", default=None, help="the .blend file to write (required, except "
                    "with --export-surface)")
-    p.add_argument("--export-surface", default=None, metavar="FILE.off",
+    p.add_argument("--export-surface", default=None, metavar="FILE.off|FILE.ply",
                    help="only write the evaluated surface of --object as ASCII OFF (the "
                    "object's frame: world axes and scale, origin at its origin) for `capscatter "
-                   "sample` or `python -m capscatter_tiles`, and exit")
+                   "sample` or `python -m capscatter_tiles`, and exit; with --density or "
+                   "--feature-size a PLY with the vertex property 'density' (for capscatter "
+                   "sample --density density)")
     p.add_argument("--import-samples", default=None, metavar="FILE.ply",
                    help="instead of sampling, make the samples of a `capscatter sample` or "
                    "capscatter_tiles PLY of that surface the result (its group k is the k-th "
-                   "--group; their capacities must match the file's)")
+                   "--group; their capacities must match the file's; --density and its "
+                   "options as the surface was exported)")
     return p
 
 
 # Sampling options that --import-samples does not take (the file holds the samples).
-_SAMPLING_ONLY = (("surface", "--surface"), ("count", "--count"), ("density", "--density"),
-                  ("feature_size", "--feature-size"), ("tolerance", "--tolerance"),
-                  ("max_rounds", "--max-rounds"), ("invert", "--invert"))
+_SAMPLING_ONLY = (("surface", "--surface"), ("count", "--count"), ("tolerance", "--tolerance"),
+                  ("max_rounds", "--max-rounds"))
 
 
 def parse_group(text):
@@ -251,9 +253,11 @@ def main(argv=None, prog=None):
             g["scale_to_footprint"] = args.footprint
             if args.scale:
                 g["scale"] = tuple(args.scale)
+    density_options = dict(density_channel=args.channel, density_exponent=args.exponent,
+                           density_invert=args.invert, density_feature_size=args.feature_size)
     if args.export_surface is not None:
         try:
-            info = cs.export_surface(obj, args.export_surface)
+            info = cs.export_surface(obj, args.export_surface, density, **density_options)
         except cs.ScatterError as ex:
             fail(str(ex))
         print("capacity_scatter: '%s': %d vertices, %d triangles, area %.9g -> %s"
@@ -261,8 +265,9 @@ def main(argv=None, prog=None):
         return 0
     try:
         if args.import_samples is not None:
-            points = cs.import_samples(obj, args.import_samples, groups=groups, seed=args.seed,
-                                       display=args.display)
+            points = cs.import_samples(obj, args.import_samples, groups=groups,
+                                       density=density, seed=args.seed, display=args.display,
+                                       **density_options)
         else:
             points = cs.scatter(obj, count=args.count, density=density, groups=groups,
                                 seed=args.seed, density_channel=args.channel,

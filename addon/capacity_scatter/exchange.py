@@ -11,8 +11,10 @@ their samples back as the object's ordinary result.
 The surface is written exactly as a Scatter hands it to the sampler (density.read_surface: the
 evaluated mesh, its loop triangles, every vertex in the object's frame: world axes and scale,
 origin at the object's origin), so the samples' positions and capacities are those of a
-Scatter in the same frame, and the tiles cut the world's xy plane. The import stores them in
-the object's local space, as a Scatter does.
+Scatter in the same frame, and the tiles cut the world's xy plane. With a density the surface
+is a PLY whose vertex property ``density`` is the per-vertex density the Scatter would sample
+(for `capscatter sample MESH.ply --density density`; the tiled runner reads OFF only). The
+import stores the samples in the object's local space, as a Scatter does.
 """
 
 import bpy
@@ -25,30 +27,57 @@ from .scatter_spec import check_groups, density_spec, group_capacities, group_sp
 from .surfaces import SurfaceSet
 
 
-def _read_uniform_surface(obj, depsgraph):
-    """The SurfaceSet of obj alone, uniform density (raises ScatterError)."""
+def _read_surface(obj, depsgraph, density):
+    """The SurfaceSet of obj alone, with the DensitySpec ``density`` (raises ScatterError;
+    masks and an exclusion are refused: not carried over yet)."""
     api.scatter_surfaces(obj)
+    d = density
+    if d.masks or d.exclusion is not None:
+        raise ScatterError("masks and exclusion zones are not carried to an exported surface "
+                           "yet: turn them off, or scatter in Blender")
     try:
-        return SurfaceSet([_density.read_surface(obj, depsgraph)])
+        return SurfaceSet([_density.read_surface(
+            obj, depsgraph, d.source, d.name, d.channel, d.exponent, d.invert, d.feature_size,
+            uv_map=d.uv_map)])
     except _density.InputError as ex:
         raise ScatterError(str(ex)) from None
 
 
-def export_surface(obj, path, *, depsgraph=None):
-    """Write obj's evaluated mesh (modifiers applied, loop triangles, the object's frame) as
-    ASCII OFF to ``path``, atomically. The density is uniform: OFF carries no vertex
-    property. Returns dict(path, vertices, triangles, area). Raises ScatterError; the scene is
-    not changed."""
+def export_surface(obj, path, density=None, *, density_channel="VALUE", density_exponent=1.0,
+                   density_invert=False, density_feature_size=0.0, depsgraph=None):
+    """See export_density_spec: ``density`` and its options as for scatter()."""
+    return export_density_spec(obj, path, density_spec(
+        density, density_channel, density_exponent, density_invert, density_feature_size),
+        depsgraph=depsgraph)
+
+
+def export_density_spec(obj, path, dens, *, depsgraph=None):
+    """Write obj's evaluated mesh (modifiers applied, loop triangles, the object's frame) to
+    ``path``, atomically: ASCII OFF without a density; with one (the DensitySpec ``dens``),
+    a binary PLY whose vertex property ``density`` is the per-vertex density
+    a Scatter would sample (vertices split where corner values differ), for `capscatter sample
+    PATH --density density` (the tiled runner reads OFF only). Returns dict(path, vertices,
+    triangles, area, mass). Raises ScatterError; the scene is not changed."""
+    want = ".off" if dens.source == "NONE" and dens.feature_size == 0.0 else ".ply"
+    if not str(path).lower().endswith(want):
+        raise ScatterError("%s: %s" % (path, "a surface with a density is written as PLY (OFF "
+                                       "carries no vertex property): name a .ply file"
+                                       if want == ".ply" else "the surface is written as ASCII "
+                                       "OFF: name a .off file"))
     if depsgraph is None:
         depsgraph = bpy.context.evaluated_depsgraph_get()
-    surface = _read_uniform_surface(obj, depsgraph)
+    surface = _read_surface(obj, depsgraph, dens)
+    if want == ".off":
+        data = sample_files.off_bytes(surface.vertices, surface.triangles)
+    else:
+        data = sample_files.density_ply_bytes(surface.vertices, surface.triangles,
+                                              surface.density)
     try:
-        written = sample_files.write_atomic(
-            path, sample_files.off_bytes(surface.vertices, surface.triangles))
+        written = sample_files.write_atomic(path, data)
     except OSError as ex:
         raise ScatterError("could not write %s: %s" % (path, ex)) from None
     return {"path": written, "vertices": surface.n_vertices, "triangles": surface.n_triangles,
-            "area": surface.area}
+            "area": surface.area, "mass": float(_density.triangle_masses(surface).sum())}
 
 
 def _masses(surface, positions, weights):
@@ -78,8 +107,9 @@ def _result(samples, masses):
     return r
 
 
-def import_samples(obj, path, groups=None, *, display="FULL", collection=None, seed=0,
-                   depsgraph=None):
+def import_samples(obj, path, groups=None, density=None, *, density_channel="VALUE",
+                   density_exponent=1.0, density_invert=False, density_feature_size=0.0,
+                   display="FULL", collection=None, seed=0, depsgraph=None):
     """Make the samples of ``path`` (a `capscatter sample` or capscatter_tiles PLY of the
     surface export_surface wrote) obj's result, as a Scatter would: one point per sample in
     obj's local space, the groups instanced, ids, display, replacing obj's previous result.
@@ -87,32 +117,40 @@ def import_samples(obj, path, groups=None, *, display="FULL", collection=None, s
     groups    as for scatter() (None: one group, points only); the file's group k is
               groups[k], its capacities must be the groups' relative capacities and a group's
               count, when given, its number of samples in the file
+    density   and its options: those the surface was exported with (the same mesh and density
+              then, so the samples' faces and capacities are checked against it)
     seed      drives the instances' random spin and scale (stored as the scatter's seed)
     Returns the point object. Raises ScatterError with the scene unchanged when the file is
     not such a PLY (malformed, truncated, a non-finite value) or does not belong to obj's
     evaluated mesh as it is now (a face beyond its triangles, a (face, u, v) that does not
-    give the sample's xyz, capacities not summing to its area) or to ``groups``."""
+    give the sample's xyz, capacities not summing to its density-weighted area) or to
+    ``groups``."""
     from . import ensure_registered
     ensure_registered()
+    dens = density_spec(density, density_channel, density_exponent, density_invert,
+                        density_feature_size)
     return import_specs(obj, path, group_specs_from_dicts(groups, api.resolve_instance),
-                        display=display, collection=collection, seed=seed, depsgraph=depsgraph)
+                        density=dens, display=display, collection=collection, seed=seed,
+                        depsgraph=depsgraph)
 
 
-def import_specs(obj, path, specs, *, display="FULL", collection=None, seed=0,
+def import_specs(obj, path, specs, *, density=None, display="FULL", collection=None, seed=0,
                  depsgraph=None):
-    """import_samples with the groups as GroupSpecs (their instances resolved): the panel's
-    groups, say."""
+    """import_samples with the groups as GroupSpecs (their instances resolved), the density
+    as a DensitySpec (None: uniform): the panel's settings, say."""
+    if density is None:
+        density = density_spec(None)
     if depsgraph is None:
         depsgraph = bpy.context.evaluated_depsgraph_get()
     check_groups(specs)
     settings = SamplerSettings(seed=seed)
-    surface = _read_uniform_surface(obj, depsgraph)
+    surface = _read_surface(obj, depsgraph, density)
     targets, stale, collections = api.result_places(obj, [obj], specs, depsgraph, display,
                                                     collection)
     try:
         samples = sample_files.read_sample_ply(path)
         sample_files.check_on_surface(samples, surface.vertices, surface.triangles,
-                                      surface.area)
+                                      float(_density.triangle_masses(surface).sum()))
         counts = sample_files.check_groups(samples, group_capacities(specs),
                                            [s.count for s in specs])
     except sample_files.SampleFileError as ex:
@@ -121,7 +159,7 @@ def import_specs(obj, path, specs, *, display="FULL", collection=None, seed=0,
         s.count = c
     job = api.ScatterJob(source=obj, surfaces=[obj], surface=surface, specs=specs,
                          counts=counts, capacities=group_capacities(specs), settings=settings,
-                         density=density_spec(None), display=display,
+                         density=density, display=display,
                          collections=collections, targets=targets, stale=stale)
     job.result = _result(samples, _masses(surface, samples["positions"], samples["weights"]))
     job.done = True

@@ -241,8 +241,8 @@ class CAPSCATTER_OT_make_real(_NeedsResult, bpy.types.Operator):
 
 
 class CAPSCATTER_OT_export_surface(bpy.types.Operator, ExportHelper):
-    """Write the evaluated surface as ASCII OFF (the object's frame) for capscatter sample or
-    the tiled runner"""
+    """Write the evaluated surface (the object's frame) for capscatter sample or the tiled
+    runner: ASCII OFF, or PLY with the panel's density"""
     bl_idname = "capacity_scatter.export_surface"
     bl_label = "Export Surface"
     filename_ext = ".off"
@@ -255,8 +255,9 @@ class CAPSCATTER_OT_export_surface(bpy.types.Operator, ExportHelper):
     def execute(self, context):
         obj = surface_object(context)
         try:
-            info = exchange.export_surface(obj, self.filepath,
-                                           depsgraph=context.evaluated_depsgraph_get())
+            info = exchange.export_density_spec(
+                obj, self.filepath, mask_settings.density_from_settings(obj.capacity_scatter),
+                depsgraph=context.evaluated_depsgraph_get())
         except api.ScatterError as ex:
             self.report({"ERROR"}, str(ex))
             return {"CANCELLED"}
@@ -266,8 +267,9 @@ class CAPSCATTER_OT_export_surface(bpy.types.Operator, ExportHelper):
 
 
 class CAPSCATTER_OT_import_samples(bpy.types.Operator, ImportHelper):
-    """Make the samples of a capscatter sample / tiled runner PLY of this surface the result,
-    instancing the panel's groups (group k of the file is the k-th group)"""
+    """Make the samples of a capscatter sample / tiled runner PLY of this surface (with the
+    panel's density) the result, instancing the panel's groups (group k of the file is the
+    k-th group)"""
     bl_idname = "capacity_scatter.import_samples"
     bl_label = "Import Samples"
     bl_options = {"UNDO"}
@@ -286,9 +288,9 @@ class CAPSCATTER_OT_import_samples(bpy.types.Operator, ImportHelper):
             for spec in specs:        # the file gives the counts
                 spec.count = None
                 spec.coverage = None
-            result = exchange.import_specs(obj, self.filepath, specs, display=st.display,
-                                           seed=st.seed,
-                                           depsgraph=context.evaluated_depsgraph_get())
+            result = exchange.import_specs(
+                obj, self.filepath, specs, density=mask_settings.density_from_settings(st),
+                display=st.display, seed=st.seed, depsgraph=context.evaluated_depsgraph_get())
         except api.ScatterError as ex:
             self.report({"ERROR"}, str(ex))
             return {"CANCELLED"}

@@ -24,7 +24,8 @@ _INTEGER_COLUMNS = ("group", "face")
 # diagonal, and (u, v) must lie in the triangle within this barycentric slack.
 POSITION_TOLERANCE = 1e-6
 BARYCENTRIC_SLACK = 1e-9
-# The capacities must sum to the surface's area (uniform density) within this fraction.
+# The capacities must sum to the surface's mass (its density-weighted area) within this
+# fraction.
 MASS_TOLERANCE = 1e-6
 
 
@@ -41,6 +42,24 @@ def off_bytes(vertices, triangles):
     lines += ["%r %r %r" % tuple(p) for p in v.tolist()]
     lines += ["3 %d %d %d" % tuple(f) for f in t.tolist()]
     return ("\n".join(lines) + "\n").encode("ascii")
+
+
+def density_ply_bytes(vertices, triangles, density):
+    """Binary little-endian PLY of a triangle mesh with a per-vertex ``density`` property
+    (doubles), for `capscatter sample MESH.ply --density density`."""
+    v = np.asarray(vertices, np.float64).reshape(-1, 3)
+    t = np.asarray(triangles, np.int64).reshape(-1, 3)
+    head = ["ply", "format binary_little_endian 1.0", "comment written by capacity_scatter",
+            "element vertex %d" % len(v), "property double x", "property double y",
+            "property double z", "property double density", "element face %d" % len(t),
+            "property list uchar int vertex_indices", "end_header"]
+    verts = np.empty(len(v), dtype=[("p", "<f8", 3), ("density", "<f8")])
+    verts["p"] = v
+    verts["density"] = np.asarray(density, np.float64)
+    faces = np.empty(len(t), dtype=[("k", "u1"), ("i", "<i4", 3)])
+    faces["k"] = 3
+    faces["i"] = t
+    return ("\n".join(head) + "\n").encode("ascii") + verts.tobytes() + faces.tobytes()
 
 
 def write_atomic(path, data):
@@ -147,12 +166,13 @@ def read_sample_ply(path):
             "barycentric": np.stack([col["u"], col["v"]], axis=1)}
 
 
-def check_on_surface(samples, vertices, triangles, area):
+def check_on_surface(samples, vertices, triangles, mass):
     """Raises SampleFileError unless every sample lies on the surface (vertices, triangles in
-    the frame the file was written in; area its total): its face is one of the triangles, (u, v)
-    lie in it and (1 - u - v) a + u b + v c is its xyz within POSITION_TOLERANCE of the
-    bounding-box diagonal, and the capacities sum to the area (a uniform density) within
-    MASS_TOLERANCE. A mesh edited since it was exported fails one of these."""
+    the frame the file was written in; mass its density-weighted area): its face is one of the
+    triangles, (u, v) lie in it and (1 - u - v) a + u b + v c is its xyz within
+    POSITION_TOLERANCE of the bounding-box diagonal, and the capacities sum to the mass within
+    MASS_TOLERANCE. A mesh edited since it was exported, or sampled with another density,
+    fails one of these."""
     v = np.asarray(vertices, np.float64)
     t = np.asarray(triangles)
     faces = samples["faces"]
@@ -179,9 +199,10 @@ def check_on_surface(samples, vertices, triangles, area):
                               "since it was exported" % (worst, off[worst], faces[worst],
                                                          POSITION_TOLERANCE, diagonal))
     total = float(samples["capacities"].sum())
-    if abs(total - area) > MASS_TOLERANCE * area:
-        raise SampleFileError("the capacities sum to %.9g, the surface's area is %.9g (sampled "
-                              "with a density, or on another mesh?)" % (total, area))
+    if abs(total - mass) > MASS_TOLERANCE * mass:
+        raise SampleFileError("the capacities sum to %.9g, the surface's mass (density-weighted "
+                              "area) is %.9g (sampled with another density, or on another "
+                              "mesh?)" % (total, mass))
 
 
 def check_groups(samples, capacities, counts=None):

@@ -28,7 +28,8 @@ def samples_on(v, t, faces, bary, groups, capacities):
     faces, bary = np.asarray(faces), np.asarray(bary, np.float64)
     tri = t[faces]
     u, w = bary[:, 0], bary[:, 1]
-    pos = (1 - u - w)[:, None] * v[tri[:, 0]] + u[:, None] * v[tri[:, 1]] + w[:, None] * v[tri[:, 2]]
+    pos = ((1 - u - w)[:, None] * v[tri[:, 0]] + u[:, None] * v[tri[:, 1]]
+           + w[:, None] * v[tri[:, 2]])
     n = len(faces)
     return {"positions": pos, "normals": np.tile([0.0, 0.0, 1.0], (n, 1)),
             "weights": np.zeros(n), "capacities": np.asarray(capacities, np.float64),
@@ -201,7 +202,7 @@ def test_a_sample_outside_its_triangle_is_refused(good):
 
 def test_capacities_of_another_area_are_refused(good):
     v, t, s = good
-    with pytest.raises(sf.SampleFileError, match="sum to 2, the surface's area is 3"):
+    with pytest.raises(sf.SampleFileError, match="sum to 2, the surface's mass .density-weighted area. is 3"):
         sf.check_on_surface(s, v, t, 3.0)
 
 

@@ -222,6 +222,9 @@ def test_a_file_for_another_object_is_refused(scene, tmp_path):
 def test_cli_round_trip(scene, tmp_path):
     """The Blender command line: --export-surface, then --import-samples into a saved .blend."""
     obj, a, b, _ = scene
+    vg = obj.vertex_groups.new(name="dens")
+    vg.add(list(range(len(obj.data.vertices))), 0.5, "REPLACE")
+    vg.add([0, 1, 2], 1.0, "REPLACE")
     blend = str(tmp_path / "scene.blend")
     bpy.ops.wm.save_as_mainfile(filepath=blend, copy=True)
     cli_py = os.path.join(ROOT, "addon", "capacity_scatter", "cli.py")
@@ -234,6 +237,11 @@ def test_cli_round_trip(scene, tmp_path):
     assert proc.returncode == 0, proc.stderr
     api_off = cs.export_surface(obj, str(tmp_path / "api.off"))["path"]
     assert open(off).read() == open(api_off).read()
+    dens = str(tmp_path / "cli_density.ply")
+    proc = blender("--object", obj.name, "--export-surface", dens, "--density", "vgroup:dens")
+    assert proc.returncode == 0, proc.stderr
+    api_dens = cs.export_surface(obj, str(tmp_path / "api.ply"), ("VERTEX_GROUP", "dens"))
+    assert open(dens, "rb").read() == open(api_dens["path"], "rb").read()
     ply = _sample(tmp_path, off)
     out = str(tmp_path / "out.blend")
     proc = blender("--object", obj.name, "--import-samples", str(ply),
@@ -274,3 +282,38 @@ def test_operators_use_the_panels_groups(scene, tmp_path):
     with pytest.raises(RuntimeError, match="does not match the relative capacities"):
         _op("import_samples", obj, filepath=str(ply))   # background: a reported error raises
     assert snapshot() == before
+
+
+def test_a_painted_density_goes_through_a_ply(scene, tmp_path):
+    obj, a, b, _ = scene
+    vg = obj.vertex_groups.new(name="dens")
+    for v in obj.data.vertices:
+        vg.add([v.index], 1.0 if v.co.x > 0.2 else 0.25, "REPLACE")
+    density = ("VERTEX_GROUP", "dens")
+    with pytest.raises(cs.ScatterError, match="written as PLY"):
+        cs.export_surface(obj, str(tmp_path / "d.off"), density)
+    info = cs.export_surface(obj, str(tmp_path / "d.ply"), density)
+    assert info["mass"] < 0.9 * info["area"]
+    out = tmp_path / "d_samples.ply"
+    groups = ",".join("%r:%d" % (c, n) for c, n in zip(CAPS, COUNTS))
+    proc = subprocess.run([_cli(), "sample", info["path"], "--density", "density", "--groups",
+                           groups, "--tolerance", "1e-3", "-o", str(out)],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    before = snapshot()
+    with pytest.raises(cs.ScatterError, match="sampled with another density"):
+        cs.import_samples(obj, str(out), groups=_groups(a, b))      # uniform: not this file
+    assert snapshot() == before
+    pts = cs.import_samples(obj, str(out), groups=_groups(a, b), density=density)
+    _check_result(obj, pts, read_ply_columns(out), a, b)
+    assert obj.capacity_scatter.density_source == "VERTEX_GROUP"
+    assert obj.capacity_scatter.density_vertex_group == "dens"
+    # The operators take the panel's density (stored by the import): the same bytes.
+    op_path = str(tmp_path / "op_d.ply")
+    assert _op("export_surface", obj, filepath=op_path) == {"FINISHED"}
+    assert open(op_path, "rb").read() == open(info["path"], "rb").read()
+    assert _op("import_samples", obj, filepath=str(out)) == {"FINISHED"}
+    assert cs.api.results(obj) == [pts]
+    # The denser half (4x) holds more samples per area.
+    x = point_data(pts)["local"][:, 0]
+    assert (x > 0.5).sum() > 2 * (x < -0.1).sum()
