@@ -317,3 +317,16 @@ def test_a_painted_density_goes_through_a_ply(scene, tmp_path):
     # The denser half (4x) holds more samples per area.
     x = point_data(pts)["local"][:, 0]
     assert (x > 0.5).sum() > 2 * (x < -0.1).sum()
+
+
+def test_the_import_is_the_scatter_it_stands_for(scene, tmp_path):
+    """The same surface, counts and seed through the CLI and imported, or scattered here: the
+    same result (positions, normals, attributes, instances)."""
+    obj, a, b, info = scene
+    groups = [dict(g, count=c) for g, c in zip(_groups(a, b), COUNTS)]
+    here = point_data(cs.scatter(obj, groups=groups, seed=5, tolerance=1e-3))
+    imported = point_data(cs.import_samples(obj, str(_sample(tmp_path, info["path"])),
+                                            groups=groups, seed=5))
+    for key in ("local", "sample_normal", "group", "capacity", "weight", "id", "footprint"):
+        assert imported[key].tobytes() == here[key].tobytes(), key
+    assert np.allclose(imported["mass"], here["mass"], rtol=1e-9)
