@@ -94,6 +94,7 @@ def _masses(surface, positions, weights):
 
 
 def _result(samples, masses):
+    """The file's samples as the native.Result a sampler run would give."""
     r = native.Result()
     r.positions = np.ascontiguousarray(samples["positions"])
     r.normals = np.ascontiguousarray(samples["normals"])
