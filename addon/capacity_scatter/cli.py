@@ -147,8 +147,12 @@ def build_parser(prog="blender -b scene.blend -P cli.py --"):
 
 
 # Sampling options that --import-samples does not take (the file holds the samples).
+# What an import cannot honour: the file holds the samples (and the import shows them all).
 _SAMPLING_ONLY = (("surface", "--surface"), ("count", "--count"), ("tolerance", "--tolerance"),
-                  ("max_rounds", "--max-rounds"))
+                  ("max_rounds", "--max-rounds"), ("feature_sharp", "--feature-sharp"),
+                  ("feature_angle", "--feature-angle"), ("feature_boundary", "--feature-boundary"),
+                  ("display_percentage", "--display-percentage"),
+                  ("camera_culling", "--camera-culling"), ("camera_margin", "--camera-margin"))
 
 
 def parse_group(text):
@@ -203,7 +207,8 @@ def save_atomic(bpy, output):
 
 
 def main(argv=None, prog=None):
-    args = build_parser(*([prog] if prog else [])).parse_args(_argv() if argv is None else argv)
+    parser = build_parser(*([prog] if prog else []))
+    args = parser.parse_args(_argv() if argv is None else argv)
     import bpy
     cs = _import_addon()
 
@@ -219,7 +224,8 @@ def main(argv=None, prog=None):
     if args.output is not None and not args.output.lower().endswith(".blend"):
         fail("--output must be a .blend file, not '%s'" % args.output)
     if args.import_samples is not None:
-        given = [flag for key, flag in _SAMPLING_ONLY if getattr(args, key)]
+        given = [flag for key, flag in _SAMPLING_ONLY
+                 if getattr(args, key) != parser.get_default(key)]
         if given:
             fail("--import-samples takes no %s: the file holds the samples" % ", ".join(given))
     if args.blend is not None:

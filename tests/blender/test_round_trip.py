@@ -253,6 +253,13 @@ def test_cli_round_trip(scene, tmp_path):
                    "--group", "%s::%r" % (a.name, CAPS[0]), "--output", out + "2.blend")
     assert proc.returncode == 2 and "but 1 group" in proc.stderr
     assert not os.path.exists(out + "2.blend")
+    for flag in (["--feature-angle", "0"], ["--display-percentage", "50"], ["--count", "7"]):
+        proc = blender("--object", obj.name, "--import-samples", str(ply),
+                       "--group", "%s::%r" % (a.name, CAPS[0]),
+                       "--group", "%s::%r" % (b.name, CAPS[1]), "--output", out + "3.blend",
+                       *flag)
+        assert proc.returncode == 2 and "--import-samples takes no %s" % flag[0] in proc.stderr
+        assert not os.path.exists(out + "3.blend")
 
 
 def _op(name, obj, **kw):
