@@ -26,10 +26,11 @@ class PowerTriangulationCache;
 // records of every chunk of triangles with the sites each chunk's clipping visited -- so that a
 // later evaluation on the same mesh re-clips only the chunks that visited a site whose cell can
 // differ (it moved or changed weight, or a neighbour that moved, changed weight, joined or left
-// its row lies close enough to cut its pieces); the other chunks' records are kept. The result is that of an evaluation from scratch, bit for
-// bit (restricted_power_diagram.cpp says why). The mesh must be the same object, unchanged, in every
-// evaluation through one cache. Not thread-safe: one cache per sequence of evaluations. Memory:
-// the records of a whole pass (about 100 bytes per triangle and site pair).
+// its row lies close enough to cut its pieces); the other chunks' records are kept. The result
+// is that of an evaluation from scratch, bit for bit (restricted_power_diagram.cpp says why).
+// The mesh must be the same object, unchanged, in every evaluation through one cache. Not
+// thread-safe: one cache per sequence of evaluations. Memory: the records of a whole pass (about
+// 100 bytes per triangle and site pair).
 class RpdClipCache {
  public:
   RpdClipCache();
