@@ -59,8 +59,9 @@ void capacity_errors(const RpdResult& rpd, const std::vector<double>& targets, d
 
 namespace {
 
-// A damped Newton step from a state off by e leaves no less than about this times e^2 (steps
-// from 0.1-1.1 left 0.1-0.35 e^2 on the live_bench terrain, bench/README.md).
+// A damped Newton step from a state off by e leaves no less than about this times e^2, so a
+// linear solve more exact than that only costs iterations (the figures behind it are in
+// bench/README.md, "Weight solver").
 constexpr double kNewtonContraction = 0.1;
 
 // Connected components of the coupling graph (edges with c_ij > 0); returns the count.
