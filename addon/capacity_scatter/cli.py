@@ -189,21 +189,13 @@ def parse_density(text):
     return ("VERTEX_GROUP" if kind in {"vgroup", "vertex_group"} else "COLOR", name)
 
 
-def save_atomic(bpy, output):
-    output = os.path.abspath(output)
-    folder = os.path.dirname(output)
-    if not os.path.isdir(folder):
-        raise OSError("output folder %s does not exist" % folder)
-    tmp = os.path.join(folder, ".%s.tmp%d.blend" % (os.path.basename(output), os.getpid()))
-    try:
+def save_atomic(bpy, cs, output):
+    """Save the open file as a copy at ``output`` atomically (sample_files.replace_atomically)."""
+    def save(tmp):
         result = bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True, check_existing=False)
         if "FINISHED" not in result or not os.path.isfile(tmp):
             raise OSError("Blender could not write %s" % tmp)
-        os.replace(tmp, output)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-    return output
+    return cs.sample_files.replace_atomically(output, save, suffix=".blend")
 
 
 def main(argv=None, prog=None):
@@ -290,7 +282,7 @@ def main(argv=None, prog=None):
     except cs.ScatterError as ex:
         fail(str(ex))
     try:
-        out = save_atomic(bpy, args.output)
+        out = save_atomic(bpy, cs, args.output)
     except (OSError, RuntimeError) as ex:
         fail("could not save %s: %s" % (args.output, ex))
     print("capacity_scatter: %d samples on '%s' -> object '%s', saved %s"

@@ -62,22 +62,30 @@ def density_ply_bytes(vertices, triangles, density):
     return ("\n".join(head) + "\n").encode("ascii") + verts.tobytes() + faces.tobytes()
 
 
-def write_atomic(path, data):
-    """Write bytes to ``path`` through a temporary file in the same folder, then rename (a
-    reader never sees a half-written file; on failure nothing is left)."""
+def replace_atomically(path, write, suffix=""):
+    """Call ``write(tmp)`` for a temporary file in ``path``'s folder (named after it, ending in
+    ``suffix``), then rename it over ``path``: a reader never sees a half-written file, and on
+    failure nothing is left. Returns the absolute path. Raises OSError for a missing folder."""
     path = os.path.abspath(path)
     folder = os.path.dirname(path)
     if not os.path.isdir(folder):
         raise OSError("folder %s does not exist" % folder)
-    tmp = os.path.join(folder, ".%s.tmp%d" % (os.path.basename(path), os.getpid()))
+    tmp = os.path.join(folder, ".%s.tmp%d%s" % (os.path.basename(path), os.getpid(), suffix))
     try:
-        with open(tmp, "wb") as f:
-            f.write(data)
+        write(tmp)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)
     return path
+
+
+def write_atomic(path, data):
+    """Write bytes to ``path`` atomically (replace_atomically)."""
+    def write(tmp):
+        with open(tmp, "wb") as f:
+            f.write(data)
+    return replace_atomically(path, write)
 
 
 def _header(f, path):

@@ -53,6 +53,14 @@ Eigen::VectorXd random_vector(int n, unsigned seed) {
   return b;
 }
 
+// n random points of the mesh m, projected by proj (so each carries its face).
+std::vector<SurfacePoint> random_points_on(const SurfaceProjector& proj, const SurfaceMesh& m, int n,
+                                           unsigned seed) {
+  std::vector<SurfacePoint> pts;
+  for (const Vec3& x : random_surface_points(m, n, seed)) pts.push_back(proj.project(x));
+  return pts;
+}
+
 }  // namespace
 
 // Our CG is Eigen's Jacobi-preconditioned ConjugateGradient (Lower|Upper) step for step: the
@@ -107,9 +115,7 @@ TEST(ConjugateGradient, ReportsBetweenBlocksAndStopsOnAThrow) {
 TEST(Randomness, SeparationReportsWithinItsPasses) {
   const SurfaceMesh m = build(grid_square(20));
   SurfaceProjector proj(m);
-  const auto sites = random_surface_points(m, 20000, 3);
-  std::vector<SurfacePoint> pts;
-  for (const Vec3& x : sites) pts.push_back(proj.project(x));
+  const std::vector<SurfacePoint> pts = random_points_on(proj, m, 20000, 3);
   const double spacing = std::sqrt(2.0 * m.total_area / (std::sqrt(3.0) * pts.size()));
   std::vector<double> sigma(pts.size(), 0.3 * spacing), target(pts.size(), 0.75 * spacing);
   int calls = 0;
@@ -133,9 +139,7 @@ TEST(Randomness, SeparationReportsWithinItsPasses) {
 TEST(Randomness, PerturbationReportsWithinItsPass) {
   const SurfaceMesh m = build(grid_square(20));
   SurfaceProjector proj(m);
-  const auto sites = random_surface_points(m, 20000, 4);
-  std::vector<SurfacePoint> pts;
-  for (const Vec3& x : sites) pts.push_back(proj.project(x));
+  std::vector<SurfacePoint> pts = random_points_on(proj, m, 20000, 4);
   std::vector<uint8_t> flags(pts.size(), 1);
   std::vector<double> sigma(pts.size(), 1e-3), sep(pts.size(), 1e-4);
   int calls = 0;
