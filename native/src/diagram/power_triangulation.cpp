@@ -651,17 +651,27 @@ bool certify_or_repair(State& st, const std::vector<double>& weights, int thread
   return st.strict;
 }
 
-// Are the facets of every cell incident to a vertex of `around` locally regular, strictly?
-bool facets_regular_around(const SequentialRt& rt, const Buffer<SequentialRt::Vertex_handle>& around) {
+// Calls f(c) for every cell incident to a vertex of `around` (a cell shared by several of them
+// once per such vertex); stops and returns false as soon as f returns false.
+template <class F>
+bool for_each_cell_around(const SequentialRt& rt, const Buffer<SequentialRt::Vertex_handle>& around, F&& f) {
   std::vector<SequentialRt::Cell_handle> cells;
   for (const SequentialRt::Vertex_handle v : around) {
     cells.clear();
     rt.incident_cells(v, std::back_inserter(cells));
     for (const SequentialRt::Cell_handle c : cells)
-      for (int i = 0; i < 4; ++i)
-        if (facet_test(rt, c, i) != CGAL::ON_UNBOUNDED_SIDE) return false;
+      if (!f(c)) return false;
   }
   return true;
+}
+
+// Are the facets of every cell incident to a vertex of `around` locally regular, strictly?
+bool facets_regular_around(const SequentialRt& rt, const Buffer<SequentialRt::Vertex_handle>& around) {
+  return for_each_cell_around(rt, around, [&](SequentialRt::Cell_handle c) {
+    for (int i = 0; i < 4; ++i)
+      if (facet_test(rt, c, i) != CGAL::ON_UNBOUNDED_SIDE) return false;
+    return true;
+  });
 }
 
 // pt's rows of the sites `ids` (sorted) recomputed from the triangulation, the others kept.
@@ -746,14 +756,11 @@ bool move_changed_sites(State& st, const std::vector<Vec3>& sites, const std::ve
     if (!facets_regular_around(rt, around)) return false;
     // Rows change only for vertices of changed cells, all incident to `around`.
     Buffer<uint8_t> row_changes(n, 0);
-    std::vector<SequentialRt::Cell_handle> cells;
-    for (const SequentialRt::Vertex_handle v : around) {
-      cells.clear();
-      rt.incident_cells(v, std::back_inserter(cells));
-      for (const SequentialRt::Cell_handle c : cells)
-        for (int k = 0; k < 4; ++k)
-          if (!rt.is_infinite(c->vertex(k))) row_changes[c->vertex(k)->info().id] = 1;
-    }
+    for_each_cell_around(rt, around, [&](SequentialRt::Cell_handle c) {
+      for (int k = 0; k < 4; ++k)
+        if (!rt.is_infinite(c->vertex(k))) row_changes[c->vertex(k)->info().id] = 1;
+      return true;
+    });
     Buffer<int32_t> ids;
     for (int32_t i = 0; i < n; ++i)
       if (row_changes[i]) ids.push_back(i);
