@@ -174,6 +174,9 @@ def _declare(lib):
     lib.capscatter_mesh_clip_box.argtypes = [_vp, _dp, ctypes.POINTER(_vp)]
     lib.capscatter_mesh_box_mass.restype = ctypes.c_int
     lib.capscatter_mesh_box_mass.argtypes = [_vp, _dp, _dp]
+    lib.capscatter_rpd_reach.restype = ctypes.c_int
+    lib.capscatter_rpd_reach.argtypes = [_vp, _dp, _dp, ctypes.c_int32, ctypes.POINTER(RpdOptions),
+                                         _dp, _dp, _dp]
     lib.capscatter_mesh_locate.restype = ctypes.c_int
     lib.capscatter_mesh_locate.argtypes = [_vp, _dp, ctypes.c_int32, ctypes.c_int32, _dp, _dp, _ip,
                                            _dp]
@@ -427,6 +430,25 @@ class Mesh:
         _check(lib, lib.capscatter_rpd_hessian(*args, _ptr(pairs, ctypes.c_int32),
                                                _ptr(values, ctypes.c_double)))
         return pairs, values
+
+    def rpd_reach(self, sites, weights=None, box=None, threads=0):
+        """Reach of every restricted cell (capscatter_rpd_reach): the largest distance [n] from
+        site i to a point of its cell (0 for an empty cell), and with an xy ``box`` (x0, x1, y0,
+        y1) also the same over the part of each cell over the box: (reach, box_reach)."""
+        lib = self._lib
+        sites = np.ascontiguousarray(sites, dtype=np.float64).reshape(-1, 3)
+        w = None if weights is None else np.ascontiguousarray(weights, dtype=np.float64)
+        b = None if box is None else np.ascontiguousarray(box, dtype=np.float64).reshape(4)
+        opts = RpdOptions()
+        lib.capscatter_rpd_options_defaults(ctypes.byref(opts))
+        opts.threads = threads
+        reach = np.empty(len(sites), np.float64)
+        box_reach = None if box is None else np.empty(len(sites), np.float64)
+        _check(lib, lib.capscatter_rpd_reach(self._handle, _ptr(sites, ctypes.c_double),
+                                             _ptr(w, ctypes.c_double), len(sites), ctypes.byref(opts),
+                                             _ptr(b, ctypes.c_double), _ptr(reach, ctypes.c_double),
+                                             _ptr(box_reach, ctypes.c_double)))
+        return reach if box is None else (reach, box_reach)
 
     def clip_box(self, box):
         """The surface over the xy box (x0, x1, y0, y1), infinite bounds allowed, as a new Mesh

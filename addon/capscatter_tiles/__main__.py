@@ -6,6 +6,7 @@ import json
 import sys
 
 from . import files
+from .frame import FRAMES
 from .runner import TilesError, run_tiles
 
 
@@ -28,11 +29,14 @@ def main(argv=None):
     p = argparse.ArgumentParser(prog="python -m capscatter_tiles",
                                 description="A tiled scatter on Dask distributed (one PLY, the "
                                             "format of capscatter sample).")
-    p.add_argument("mesh", help="surface, ASCII OFF (the tiles cut its xy plane)")
+    p.add_argument("mesh", help="surface, ASCII OFF")
     p.add_argument("-o", "--output", required=True, help="OUT.ply")
     p.add_argument("-n", "--count", type=int, help="samples (one group)")
     p.add_argument("--groups", type=_groups, help="CAP:COUNT,... capacity groups")
     p.add_argument("--tiles", type=_tiles, default=(2, 2), help="COLUMNSxROWS (default 2x2)")
+    p.add_argument("--frame", choices=FRAMES, default="auto",
+                   help="the plane the tiles cut: xy, the principal axes of the surface's mass, or "
+                        "auto (xy for a height field, else principal; the default)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--tolerance", type=float, default=1e-4)
     p.add_argument("--halo", type=float, default=2.0,
@@ -57,7 +61,7 @@ def main(argv=None):
         vertices, triangles = files.read_off(a.mesh)
         result = run_tiles(vertices, triangles, counts, caps, tiles=a.tiles, seed=a.seed,
                            tolerance=a.tolerance, halo=a.halo, max_sweeps=a.max_sweeps,
-                           threads=a.threads,
+                           threads=a.threads, frame=a.frame,
                            scheduler=a.scheduler, workers=a.workers, progress=progress)
         files.write_atomic(a.output, files.sample_ply_bytes(result))
         if a.stats:

@@ -15,7 +15,8 @@ import time
 
 import numpy as np
 
-from . import coarse, tasks
+from . import certificate, coarse, tasks
+from . import frame as tile_frame
 from . import plan as tile_plan
 
 
@@ -125,6 +126,33 @@ def _check(phase, name, windows, surface, state, lattice, threads):
     return masses, galerkin
 
 
+def _certify(phase, windows, surface, state, threads):
+    """The certificate of the checked cells (certificate.py), from every check window: raises
+    TilesError unless every sample's cell is certified to be its cell in the diagram of all
+    samples on the whole surface; returns the least ratio of a distance the certificate has to
+    the one it needs (above 1)."""
+    pos, w = state["positions"], state["weights"]
+    xy = pos[:, :2]
+    calls, parts = [], []
+    for win in windows:
+        ids = np.nonzero(tile_plan.in_box(xy, win.surface))[0]
+        if not len(ids):
+            raise TilesError("%s has no sample over its surface: its part of the surface is not "
+                             "covered by the check (use fewer tiles)" % win.name)
+        own = tile_plan.in_box(xy[ids], win.free)
+        parts.append((ids, own))
+        calls.append((win.name, (tasks.cell_reach, surface, win.surface, win.free, pos[ids], w[ids],
+                                 own.astype(np.uint8), threads)))
+    results = phase.run("certify", calls)
+    flags, least = certificate.certify_windows([(win.free, win.surface) for win in windows], parts, results,
+                                               xy, w)
+    if not flags.all():
+        raise TilesError("%d cells of the merged result cannot be certified to be cells of the whole "
+                         "surface's diagram in their check windows (the certificate lacks a factor "
+                         "%.3g of distance): use a larger halo" % (int((~flags).sum()), 1.0 / least))
+    return least
+
+
 def _relative_error(masses, targets):
     return float(np.max(np.abs(masses - targets) / targets))
 
@@ -217,10 +245,11 @@ def _converge(phase, layout, surface, state, tolerance, seam_rounds, max_sweeps,
 
 def run_tiles(vertices, triangles, group_counts, group_capacity=None, density=None, tiles=(2, 2),
               seed=0, tolerance=1e-4, halo=2.0, seam_rounds=4, max_sweeps=30, threads=1,
-              scheduler=None, workers=2, client=None, progress=None, cancel=None):
+              scheduler=None, workers=2, client=None, progress=None, cancel=None, frame="auto"):
     """A tiled scatter of ``group_counts`` [K] samples (relative capacities ``group_capacity``,
     default all 1) on the surface (vertices [n, 3], triangles [m, 3], density [n] or None) over a
-    grid of ``tiles`` = (columns, rows) tiles of the xy plane.
+    grid of ``tiles`` = (columns, rows) tiles of the (u, v) plane of ``frame`` (frame.py: "xy",
+    "principal", or "auto": xy for a height field, else principal).
 
     halo: window halo in spacings of the largest cells; seam_rounds: Lloyd moves of the seam
     samples in the first sweep; max_sweeps: sweeps before giving up (TilesError); threads: the
@@ -237,9 +266,16 @@ def run_tiles(vertices, triangles, group_counts, group_capacity=None, density=No
         raise TilesError("tiles must be at least 1 x 1")
     if not (0 < tolerance < 1) or not halo > 0 or seam_rounds < 0 or max_sweeps < 1:
         raise TilesError("tolerance must be in (0, 1), halo > 0, seam_rounds >= 0, max_sweeps >= 1")
-    surface = tasks.SurfaceData(vertices, triangles, density)
+    vertices = np.ascontiguousarray(vertices, dtype=np.float64).reshape(-1, 3)
+    triangles = np.ascontiguousarray(triangles, dtype=np.int32).reshape(-1, 3)
+    try:
+        frame = tile_frame.choose_frame(frame, vertices, triangles, density)
+    except ValueError as ex:
+        raise TilesError(str(ex)) from None
+    surface = tasks.SurfaceData(frame.to_frame(vertices), triangles, density)
     layout = _layout(surface, counts, theta, tiles, halo)
-    stats = {"tiles": list(tiles), "n": int(counts.sum()), "tile_counts": layout.plan.counts.tolist()}
+    stats = {"tiles": list(tiles), "n": int(counts.sum()), "tile_counts": layout.plan.counts.tolist(),
+             "frame": frame.name}
     own_client = client is None
     cluster = None
     if own_client:
@@ -251,10 +287,11 @@ def run_tiles(vertices, triangles, group_counts, group_capacity=None, density=No
         state = _sample_tiles(phase, layout, surface_f, theta, seed, tolerance, threads)
         masses, stats["sweep_errors"] = _converge(phase, layout, surface_f, state, tolerance, seam_rounds,
                                                   max_sweeps, threads)
+        stats["certificate_margin"] = _certify(phase, layout.checks, surface_f, state, threads)
         parts = _partition(layout.checks, state["positions"])
         located = phase.run("locate", [(w.name, (tasks.locate, surface_f, state["positions"][ids], threads))
                                        for w, ids in parts])
-        result = _merge(state, masses, located, parts)
+        result = _merge(state, masses, located, parts, frame, vertices, triangles)
         stats["seconds"] = time.perf_counter() - started
         stats["max_rel_capacity_error"] = stats["sweep_errors"][-1]
         result.stats = stats
@@ -276,7 +313,9 @@ def _partition(windows, positions):
     return out
 
 
-def _merge(state, masses, located, parts):
+def _merge(state, masses, located, parts, frame, vertices, triangles):
+    """The TiledResult of the converged state, its samples located on the surface in the frame
+    and put back on the user's triangles (same faces and barycentric coordinates)."""
     n = len(state["positions"])
     r = TiledResult()
     r.positions = np.empty((n, 3))
@@ -288,6 +327,11 @@ def _merge(state, masses, located, parts):
         r.normals[ids] = loc["normals"]
         r.faces[ids] = loc["faces"]
         r.barycentric[ids] = loc["barycentric"]
+    if not frame.identity:
+        a, b, c = (vertices[triangles[r.faces, k]] for k in range(3))
+        u, v = r.barycentric[:, :1], r.barycentric[:, 1:]
+        r.positions = (1 - u - v) * a + u * b + v * c
+        r.normals = frame.vector_to_world(r.normals)
     r.weights = state["weights"]
     r.capacities = state["targets"]
     r.masses = masses

@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from . import binding, coarse
+from . import binding, certificate, coarse
 
 
 class SurfaceData:
@@ -99,6 +99,19 @@ def check_cells(surface, box, sites, weights, own, lattice, threads):
     own = np.asarray(own, dtype=bool)
     galerkin = coarse.galerkin_part(lattice, sites[:, :2], pairs, couplings, own[pairs[:, 0]])
     return {"masses": masses, "galerkin": galerkin, "report": _report(started)}
+
+
+def cell_reach(surface, box, free_box, sites, weights, own, threads):
+    """A check window's part of the certificate (certificate.py): the reach of its own cells on
+    the surface over ``box``, in the order of the own sites, and its power bound (step 1)."""
+    started = time.perf_counter()
+    part = native_mesh(surface).clip_box(box)
+    try:
+        reach, box_reach = part.rpd_reach(sites, weights, box=free_box, threads=threads)
+    finally:
+        part.close()
+    bound = certificate.power_bound(weights, box_reach)
+    return {"reach": reach[np.asarray(own, dtype=bool)], "bound": bound, "report": _report(started)}
 
 
 def locate(surface, points, threads):

@@ -307,6 +307,18 @@ CAPSCATTER_API int capscatter_mesh_locate(const capscatter_mesh* mesh, const dou
                                           double* out_normals, int32_t* out_faces,
                                           double* out_barycentric);
 
+/* The reach of every restricted cell: out_reach [n_sites], the largest distance |p - x_i| from
+ * site i to a point of its cell on the surface (0 for an empty cell); with box [4] = x0, x1, y0,
+ * y1 (as capscatter_mesh_clip_box's; may be NULL), out_box_reach [n_sites] the same over the part
+ * of the cell over the box (0 when that part has no area). Every point of cell i has power
+ * distance at most reach_i^2 - w_i, which a runner uses to certify that the cells it computed on
+ * a window's surface are those of the whole surface. options may be NULL; either output may be
+ * NULL (out_box_reach needs a box). */
+CAPSCATTER_API int capscatter_rpd_reach(const capscatter_mesh* mesh, const double* sites,
+                                        const double* weights, int32_t n_sites,
+                                        const capscatter_rpd_options* options, const double* box,
+                                        double* out_reach, double* out_box_reach);
+
 typedef struct capscatter_window_options {
   uint32_t struct_size;          /* sizeof(capscatter_window_options) */
   int32_t threads;               /* [0, 1024], 0 = all cores */

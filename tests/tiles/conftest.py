@@ -30,3 +30,20 @@ def terrain(n=30, size=10.0):
 @pytest.fixture(scope="session")
 def surface():
     return terrain()
+
+
+def standing_torus(major=4.0, minor=1.0, segments=64, sides=24):
+    """A closed torus in the xz plane (axis along y): not a height field, and thin along y, so
+    tiles of the xy plane cannot split it while those of its principal frame (x, z) can."""
+    a = np.linspace(0.0, 2 * np.pi, segments, endpoint=False)
+    b = np.linspace(0.0, 2 * np.pi, sides, endpoint=False)
+    A, B = np.meshgrid(a, b, indexing="ij")
+    ring = major + minor * np.cos(B)
+    V = np.c_[(ring * np.cos(A)).ravel(), (minor * np.sin(B)).ravel(), (ring * np.sin(A)).ravel()]
+    F = []
+    for i in range(segments):
+        for j in range(sides):
+            p, q = i * sides + j, ((i + 1) % segments) * sides + j
+            pn, qn = i * sides + (j + 1) % sides, ((i + 1) % segments) * sides + (j + 1) % sides
+            F += [(p, q, qn), (p, qn, pn)]
+    return V, np.array(F, dtype=np.int32)

@@ -1,4 +1,6 @@
-// capi_tiles.cpp — C ABI of the tiled-scatter pieces: box clipping, closest points, windows.
+// capi_tiles.cpp — C ABI of the tiled-scatter pieces: box clipping, closest points, cell reach,
+// windows.
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -98,6 +100,31 @@ int capscatter_mesh_locate(const capscatter_mesh* mesh, const double* points, in
       if (out_faces) out_faces[i] = p.face;
       if (out_barycentric) { out_barycentric[2 * i] = p.u; out_barycentric[2 * i + 1] = p.v; }
     }
+  });
+}
+
+int capscatter_rpd_reach(const capscatter_mesh* mesh, const double* sites, const double* weights, int32_t n_sites,
+                         const capscatter_rpd_options* options, const double* box, double* out_reach,
+                         double* out_box_reach) {
+  return guarded([&] {
+    const SurfaceMesh& m = mesh_of(mesh);
+    if (out_box_reach && !box) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "out_box_reach needs a box");
+    RpdOptions ro = read_rpd_options(options);
+    ro.want_hessian = false;
+    XyBox b{};
+    if (box) {
+      b = read_box(box);
+      ro.reach_box = &b;
+    }
+    std::vector<Vec3> x;
+    std::vector<double> w;
+    read_sites(m, sites, weights, n_sites, x, w);
+    RpdResult r;
+    evaluate_rpd(m, x, w, ro, r);
+    require_finite_output(r.reach.data(), n_sites, "reach of cell");
+    if (out_reach) std::copy(r.reach.begin(), r.reach.end(), out_reach);
+    if (box) require_finite_output(r.box_reach.data(), n_sites, "reach of cell over the box");
+    if (out_box_reach) std::copy(r.box_reach.begin(), r.box_reach.end(), out_box_reach);
   });
 }
 

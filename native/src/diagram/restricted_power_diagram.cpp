@@ -328,19 +328,22 @@ inline double energy_of_triangle(double area, const Vec3& q0, const Vec3& q1, co
   return area * (-27.0 / 48.0 * c + 25.0 / 48.0 * e);
 }
 
-// What a piece of cell i contributes: density-weighted area, first moment, energy.
+// What a piece of cell i contributes: density-weighted area, first moment, energy, and the
+// largest squared distance from x_i to a vertex of the piece (its reach).
 struct PieceRecord {
   int32_t site;
   double mass;
   Vec3 moment;
   double energy;
+  double reach2;
+  double box_reach2;  // the same over the piece's part over RpdOptions::reach_box (-1: none)
 };
 
 // Integrals over the fan (p0, pk, pk+1) of a piece relative to x_i, with the density linear and
 // the areas from the triangle's unit normal; `area` gets the piece's area.
 PieceRecord integrate_piece(int32_t i, const Vec3& xi, const Polygon& poly, const Vec3& normal,
                             bool want_energy, double& area) {
-  PieceRecord piece{i, 0.0, Vec3(), 0.0};
+  PieceRecord piece{i, 0.0, Vec3(), 0.0, max_norm2(poly), -1.0};
   area = 0;
   const ClipVertex& v0 = poly[0];
   for (size_t m = 1; m + 1 < poly.size(); ++m) {
@@ -356,6 +359,31 @@ PieceRecord integrate_piece(int32_t i, const Vec3& xi, const Polygon& poly, cons
   }
   piece.moment += piece.mass * xi;  // the fan integrated q = p - x_i
   return piece;
+}
+
+// The largest |q|^2 over the part of the polygon (relative to x_i) over the xy box, -1 when that
+// part has no area: the polygon clipped by the box's finite sides (Sutherland-Hodgman).
+double max_norm2_over_box(const Polygon& poly, const Vec3& xi, const std::array<double, 4>& box) {
+  Buffer<Vec3> cur, next;
+  for (const ClipVertex& v : poly) cur.push_back(v.p + xi);
+  for (int plane = 0; plane < 4 && cur.size() >= 3; ++plane) {
+    const double c = box[plane];
+    if (std::isinf(c)) continue;
+    const int axis = plane / 2;
+    const double sign = plane % 2 == 0 ? 1.0 : -1.0;  // inside: sign * (p[axis] - c) >= 0
+    next.clear();
+    for (size_t k = 0; k < cur.size(); ++k) {
+      const Vec3 &P = cur[k], &Q = cur[(k + 1) % cur.size()];
+      const double fP = sign * (P[axis] - c), fQ = sign * (Q[axis] - c);
+      if (fP >= 0) next.push_back(P);
+      if ((fP >= 0) != (fQ >= 0)) next.push_back(P + (fP / (fP - fQ)) * (Q - P));
+    }
+    cur.swap(next);
+  }
+  if (cur.size() < 3) return -1.0;
+  double r2 = 0;
+  for (const Vec3& p : cur) r2 = std::max(r2, norm2(p - xi));
+  return r2;
 }
 
 // What a bisector edge of cell i with neighbour j (slot) contributes.
@@ -397,12 +425,14 @@ struct ChunkOutput {
 struct CellIntegrator {
   const std::vector<Vec3>& sites;
   bool want_energy, want_hessian, want_moment_derivative;
+  const std::array<double, 4>* reach_box;
   ChunkOutput* out;
 
   bool piece(const Triangle& t, int32_t i, const Polygon& poly) {
     double area;
-    const PieceRecord r = integrate_piece(i, sites[i], poly, t.normal, want_energy, area);
+    PieceRecord r = integrate_piece(i, sites[i], poly, t.normal, want_energy, area);
     if (!(area > 0)) return false;
+    if (reach_box) r.box_reach2 = max_norm2_over_box(poly, sites[i], *reach_box);
     out->pieces.push_back(r);
     return true;
   }
@@ -436,6 +466,8 @@ void reset_outputs(const RpdOptions& options, const PowerTriangulation& pt, RpdR
   out.moment.assign(n, Vec3());
   out.energy.assign(options.want_energy ? n : 0, 0.0);
   out.hidden = pt.hidden;
+  out.reach.assign(n, 0.0);
+  out.box_reach.assign(options.reach_box ? n : 0, 0.0);
   out.coupling.assign(slots, 0.0);
   out.boundary_length.assign(slots, 0.0);
   out.coupling_moment.assign(options.want_hessian && options.want_moment_derivative ? slots : 0, Vec3());
@@ -446,6 +478,8 @@ void add_records(const ChunkOutput& C, RpdResult& out) {
     out.mass[r.site] += r.mass;
     out.moment[r.site] += r.moment;
     if (!out.energy.empty()) out.energy[r.site] += r.energy;
+    out.reach[r.site] = std::max(out.reach[r.site], r.reach2);  // squared until the end of evaluate_rpd
+    if (!out.box_reach.empty()) out.box_reach[r.site] = std::max(out.box_reach[r.site], r.box_reach2);
   }
   for (const EdgeRecord& e : C.edges) {
     out.coupling[e.slot] += e.coupling;
@@ -497,7 +531,7 @@ void clip_triangles(const SurfaceMesh& mesh, const PowerCells& cells, const Owne
   C.edges.clear();
   if (visited) visited->clear();
   CellIntegrator integrator{cells.sites, options.want_energy, options.want_hessian,
-                            options.want_hessian && options.want_moment_derivative, &C};
+                            options.want_hessian && options.want_moment_derivative, options.reach_box, &C};
   const std::vector<int32_t>& order = mesh.spatial_order;
   int32_t hint = -1;  // the owner of the previous triangle's centroid (spatial order: close by)
   for (int64_t k = begin; k < end; ++k) {
@@ -688,6 +722,8 @@ RpdClipCache::~RpdClipCache() = default;
 void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
                   const std::vector<double>& weights, const RpdOptions& options, RpdResult& out) {
   validate_sites(sites, weights);
+  if (options.reach_box && options.clip_cache)
+    fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "a reach box cannot be used with a clip cache");
   const int32_t n = static_cast<int32_t>(sites.size());
   keep_large_buffers_cached();
   TraceTimer timer;
@@ -744,6 +780,8 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
   if (options.step_done) options.step_done();
 
   symmetrize_and_count_valences(cells.pt, 1e-10 * std::max(mesh.bbox_diagonal(), 1e-300), out);
+  for (double& r : out.reach) r = std::sqrt(r);
+  for (double& r : out.box_reach) r = std::sqrt(r);
   timer.lap("rpd: reduction");
   out.adj_offset = cells.pt.adj_offset;
   out.adj_index = cells.pt.adj_index;

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -57,6 +58,9 @@ struct RpdOptions {
   bool want_hessian = true;  // fill RpdResult::coupling
   bool want_moment_derivative = false;  // fill RpdResult::coupling_moment (needs want_hessian)
   bool want_energy = false;  // fill RpdResult::energy
+  // Optional: fill RpdResult::box_reach for this box [x0, x1, y0, y1] of the xy plane (infinite
+  // bounds allowed). Not with a clip_cache (INVALID_ARGUMENT).
+  const std::array<double, 4>* reach_box = nullptr;
   // Optional: called on the calling thread after each step of the evaluation (the regular
   // triangulation, the clipping) and within the two long ones, between fixed batches of sites
   // inserted into the triangulation and of triangles clipped, so that one long evaluation still
@@ -70,6 +74,9 @@ struct RpdResult {
   Buffer<Vec3> moment;       // [n] integral of density * p over the cell
   Buffer<double> energy;     // [n] integral of density * |p - x_i|^2 (if want_energy)
   Buffer<uint8_t> hidden;    // [n] 1 if site i has an empty 3D power cell (not in the RT)
+  Buffer<double> reach;      // [n] largest |p - x_i| over the restricted cell (0 when empty)
+  Buffer<double> box_reach;  // [n] the same over the part of the cell over options.reach_box
+                             // (0 when the cell has no area there; empty without a box)
 
   // Neighbours of each site in the 3D regular triangulation, CSR, sorted by neighbour index.
   // Every pair of cells sharing a boundary on S appears here (both directions); most slots of a
