@@ -3,6 +3,7 @@
 
 import argparse
 import json
+import signal
 import sys
 
 from . import files
@@ -18,6 +19,11 @@ def _groups(text):
         caps.append(float(cap))
         counts.append(int(count))
     return caps, counts
+
+
+def _interrupt(signum, frame):
+    """SIGTERM (how a job system stops a job) cancels the run as Ctrl-C does."""
+    raise KeyboardInterrupt
 
 
 def _tiles(text):
@@ -54,8 +60,13 @@ def main(argv=None):
 
     def progress(phase, window, done, total):
         if not a.quiet:
-            print("%s: %s done (%d/%d)" % (phase, window, done, total), file=sys.stderr, flush=True)
+            if window is None:
+                print("%s: %d tasks started" % (phase, total), file=sys.stderr, flush=True)
+            else:
+                print("%s: %s done (%d/%d)" % (phase, window, done, total), file=sys.stderr, flush=True)
         return False
+
+    signal.signal(signal.SIGTERM, _interrupt)
 
     try:
         vertices, triangles = files.read_off(a.mesh)
@@ -66,6 +77,9 @@ def main(argv=None):
         files.write_atomic(a.output, files.sample_ply_bytes(result))
         if a.stats:
             files.write_atomic(a.stats, json.dumps(result.stats, indent=1).encode())
+    except KeyboardInterrupt:
+        print("capscatter_tiles: cancelled (nothing written)", file=sys.stderr)
+        return 130
     except (TilesError, ValueError, OSError) as ex:
         print("capscatter_tiles: error: %s" % ex, file=sys.stderr)
         return 1

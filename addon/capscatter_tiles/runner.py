@@ -12,6 +12,7 @@ lost with a killed worker is simply run again elsewhere.
 
 import math
 import time
+import uuid
 
 import numpy as np
 
@@ -39,32 +40,54 @@ def _spacing(area, mass, largest_target):
     return math.sqrt(2.0 * (area / mass) * largest_target / math.sqrt(3.0))
 
 
-class _Phase:
-    """Tasks of one phase, submitted together; results in submission order."""
+CANCEL_POLL = 0.2  # seconds between two looks at the cancel event while tasks run
 
-    def __init__(self, client, progress, cancel, stats):
+
+class _Phase:
+    """Tasks of one phase, submitted together; results in submission order. A cancel (the
+    ``cancel`` event, looked up every CANCEL_POLL seconds, the progress callback, or any
+    exception such as KeyboardInterrupt) sets the run's stop event, which the running tasks
+    poll (tasks.py), and cancels the phase's futures."""
+
+    def __init__(self, client, progress, cancel, stats, stop):
         self.client = client
         self.progress = progress
         self.cancel = cancel
         self.stats = stats
+        self.stop = stop  # the run's dask.distributed Event
+
+    def _finished(self, pending):
+        """The futures of ``pending`` that are done, waiting up to CANCEL_POLL seconds for one;
+        raises TilesCancelled once the cancel event is set."""
+        from dask.distributed import wait
+
+        if self.cancel is not None and self.cancel.is_set():
+            raise TilesCancelled("cancelled")
+        try:
+            return wait(pending, timeout=CANCEL_POLL, return_when="FIRST_COMPLETED").done
+        except TimeoutError:
+            return set()
 
     def run(self, name, calls):
         """calls: (label, (function, *arguments)) of tasks.py functions."""
-        from dask.distributed import as_completed
-
         futures = [self.client.submit(args[0], *args[1:], pure=False) for _, args in calls]
         index = {f.key: i for i, f in enumerate(futures)}
+        pending = set(futures)
         done = 0
         try:
-            for future in as_completed(futures):
-                if self.cancel is not None and self.cancel.is_set():
-                    raise TilesCancelled("cancelled")
-                if future.status == "error":
-                    raise TilesError("%s, %s: %s" % (name, calls[index[future.key]][0], future.exception()))
-                done += 1
-                if self.progress is not None and self.progress(name, calls[index[future.key]][0], done, len(calls)):
-                    raise TilesCancelled("cancelled by the progress callback")
+            if self.progress is not None and self.progress(name, None, 0, len(calls)):
+                raise TilesCancelled("cancelled by the progress callback")
+            while pending:
+                for future in sorted(self._finished(pending), key=lambda f: index[f.key]):
+                    pending.discard(future)
+                    if future.status == "error":
+                        raise TilesError("%s, %s: %s" % (name, calls[index[future.key]][0], future.exception()))
+                    done += 1
+                    if self.progress is not None and self.progress(name, calls[index[future.key]][0], done,
+                                                                   len(calls)):
+                        raise TilesCancelled("cancelled by the progress callback")
         except BaseException:
+            self.stop.set()
             self.client.cancel(futures)
             raise
         results = [f.result() for f in futures]
@@ -91,7 +114,7 @@ def _sweep(phase, name, windows, surface, state, tolerance, lloyd_rounds, thread
             continue
         sites.append((ids, held))
         calls.append((win.name, (tasks.solve_window, surface, win.surface, pos[ids], w[ids], t[ids], held,
-                                 tolerance, lloyd_rounds, threads)))
+                                 tolerance, lloyd_rounds, threads, phase.stop.name)))
     results = phase.run(name, calls) if calls else []
     new_pos, new_w = pos.copy(), w.copy()
     covered = np.zeros(len(pos), bool)
@@ -169,6 +192,13 @@ def _client(scheduler, workers):
     return Client(cluster), cluster
 
 
+def _stop_event(client):
+    """A new dask.distributed Event on the client's scheduler: the run's stop event (tasks.py)."""
+    from dask.distributed import Event
+
+    return Event("capscatter-tiles-stop-%s" % uuid.uuid4().hex, client=client)
+
+
 class _Layout:
     """What the planning gives the phases: the plan, the window grids, the check windows, the
     coarse lattice and the bounding box."""
@@ -207,7 +237,7 @@ def _sample_tiles(phase, layout, surface, theta, seed, tolerance, threads):
     """The tiles sampled apart, concatenated in tile order: the state of the sweeps."""
     plan = layout.plan
     calls = [("tile %d" % i, (tasks.sample_tile, surface, box, plan.counts[c, r], theta,
-                              (seed * 1000003 + i) % 2147483648, tolerance, threads))
+                              (seed * 1000003 + i) % 2147483648, tolerance, threads, phase.stop.name))
              for i, (c, r), box in plan.tiles()]
     results = phase.run("tiles", calls)
     state = {key: np.concatenate([r[key] for r in results]) for key in ("positions", "weights", "groups")}
@@ -255,7 +285,10 @@ def run_tiles(vertices, triangles, group_counts, group_capacity=None, density=No
     samples in the first sweep; max_sweeps: sweeps before giving up (TilesError); threads: the
     library's threads per task. Work goes to ``client``, else a client of ``scheduler`` (an
     address), else a new LocalCluster of ``workers`` processes. ``progress(phase, window, done,
-    total) -> True`` cancels, as does setting the ``cancel`` event (TilesCancelled)."""
+    total)`` is called as a phase's tasks are submitted (window None, done 0) and as each ends;
+    returning True cancels, as does setting the ``cancel`` event (a threading.Event, looked up
+    every CANCEL_POLL seconds) or an exception such as KeyboardInterrupt: the running tasks stop
+    within about a second (tasks.py) and TilesCancelled (or the exception) is raised."""
     counts = np.asarray(group_counts, dtype=np.int64).reshape(-1)
     theta = (np.ones(len(counts)) if group_capacity is None
              else np.asarray(group_capacity, dtype=np.float64).reshape(-1))
@@ -282,7 +315,8 @@ def run_tiles(vertices, triangles, group_counts, group_capacity=None, density=No
         client, cluster = _client(scheduler, workers)
     started = time.perf_counter()
     try:
-        phase = _Phase(client, progress, cancel, stats)
+        stop = _stop_event(client)
+        phase = _Phase(client, progress, cancel, stats, stop)
         surface_f = client.scatter(surface, broadcast=True, hash=False)
         state = _sample_tiles(phase, layout, surface_f, theta, seed, tolerance, threads)
         masses, stats["sweep_errors"] = _converge(phase, layout, surface_f, state, tolerance, seam_rounds,
@@ -295,6 +329,7 @@ def run_tiles(vertices, triangles, group_counts, group_capacity=None, density=No
         stats["seconds"] = time.perf_counter() - started
         stats["max_rel_capacity_error"] = stats["sweep_errors"][-1]
         result.stats = stats
+        stop.clear()  # (a cancelled run leaves it set, for the tasks still running)
         return result
     finally:
         if own_client:

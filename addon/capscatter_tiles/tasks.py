@@ -5,6 +5,12 @@ Each function depends on its arguments only (the library is deterministic for an
 count), so a task retried on another worker, or run in any order, gives the same bytes. The
 surface arrives as a SurfaceData (vertices, triangles, density, and a digest of them); each worker
 process keeps the native mesh of the last digest it saw, which changes no result.
+
+The long tasks (a tile's sampling, a window's solve) also get the name of the run's stop event
+(a dask.distributed Event the client sets to cancel): the library's progress callback looks it
+up at most every STOP_POLL seconds and cancels the native call once it is set, so a cancelled
+run's running tasks end within about that time (raising TaskStopped). It never changes a
+result, only whether there is one.
 """
 
 import hashlib
@@ -31,6 +37,46 @@ class SurfaceData:
         self.digest = h.hexdigest()
 
 
+STOP_POLL = 0.25  # seconds between two looks at the stop event
+
+
+class TaskStopped(Exception):
+    """The run's stop event was set while the task ran."""
+
+
+class _StopPoll:
+    """The library's progress(phase, fraction) -> cancel for a task of the run whose stop event
+    is called ``name`` (None: never cancels): True once the event is set, looked up at most
+    every STOP_POLL seconds."""
+
+    def __init__(self, name):
+        self.name = name
+        self.event = None
+        self.next_look = 0.0
+
+    def __call__(self, phase, fraction):
+        now = time.monotonic()
+        if self.name is None or now < self.next_look:
+            return False
+        self.next_look = now + STOP_POLL
+        if self.event is None:
+            from distributed import Event
+            self.event = Event(self.name)
+        return self.event.is_set()
+
+
+def _stoppable(call, stop):
+    """call(progress) with the stop poll of ``stop`` as the library's progress; a cancel by it
+    raises TaskStopped."""
+    native = binding.native()
+    try:
+        return call(_StopPoll(stop))
+    except native.NativeError as ex:
+        if ex.status == native.STATUS_CANCELLED and stop is not None:
+            raise TaskStopped("stopped: the run was cancelled") from None
+        raise
+
+
 _mesh_cache = {}
 
 
@@ -51,17 +97,19 @@ def _report(started):
             "peak_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}
 
 
-def sample_tile(surface, box, counts, capacities, seed, tolerance, threads):
+def sample_tile(surface, box, counts, capacities, seed, tolerance, threads, stop=None):
     """A tile sampled on its own: the sampler on the surface over ``box`` with ``counts`` [K]
     samples per group. Returns positions [n, 3], weights [n] (their mean removed: tiles solved
-    apart agree on the gauge of the weights, see plan.py), groups [n] and the task report."""
+    apart agree on the gauge of the weights, see plan.py), groups [n] and the task report.
+    stop: the name of the run's stop event (module notes) or None."""
     started = time.perf_counter()
     native = binding.native()
     part = native_mesh(surface).clip_box(box)
     try:
         keep = [k for k in range(len(counts)) if counts[k] > 0]
-        r = native.sample(part, [int(counts[k]) for k in keep], [float(capacities[k]) for k in keep],
-                          seed=seed, tolerance=tolerance, threads=threads)
+        r = _stoppable(lambda progress: native.sample(
+            part, [int(counts[k]) for k in keep], [float(capacities[k]) for k in keep], seed=seed,
+            tolerance=tolerance, threads=threads, progress=progress), stop)
     finally:
         part.close()
     groups = np.asarray(keep, dtype=np.int32)[r.groups]
@@ -69,15 +117,17 @@ def sample_tile(surface, box, counts, capacities, seed, tolerance, threads):
             "report": _report(started)}
 
 
-def solve_window(surface, box, sites, weights, targets, held, tolerance, lloyd_rounds, threads):
+def solve_window(surface, box, sites, weights, targets, held, tolerance, lloyd_rounds, threads, stop=None):
     """capscatter_window_solve on the surface over ``box``: positions, weights and masses of the
-    window's sites (held ones unchanged), the free samples' largest relative error, the report."""
+    window's sites (held ones unchanged), the free samples' largest relative error, the report.
+    stop: the name of the run's stop event (module notes) or None."""
     started = time.perf_counter()
     native = binding.native()
     part = native_mesh(surface).clip_box(box)
     try:
-        pos, w, m, err = native.window_solve(part, sites, weights, targets, held, tolerance=tolerance,
-                                             lloyd_rounds=lloyd_rounds, threads=threads)
+        pos, w, m, err = _stoppable(lambda progress: native.window_solve(
+            part, sites, weights, targets, held, tolerance=tolerance, lloyd_rounds=lloyd_rounds,
+            threads=threads, progress=progress), stop)
     finally:
         part.close()
     return {"positions": pos, "weights": w, "masses": m, "max_rel_error": err,
