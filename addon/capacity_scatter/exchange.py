@@ -11,7 +11,8 @@ their samples back as the object's ordinary result.
 The surface is written exactly as a Scatter hands it to the sampler (density.read_surface: the
 evaluated mesh, its loop triangles, every vertex in the object's frame: world axes and scale,
 origin at the object's origin), so the samples' positions and capacities are those of a
-Scatter in the same frame, and the tiles cut the world's xy plane. With a density the surface
+Scatter in the same frame, and the tiles cut the world's xy plane (for a height field; else the
+plane of the surface's principal axes, capscatter_tiles/frame.py). With a density the surface
 is a PLY whose vertex property ``density`` is the per-vertex density the Scatter would sample
 (for `capscatter sample MESH.ply --density density`; the tiled runner reads OFF only). The
 import stores the samples in the object's local space, as a Scatter does.

@@ -5,6 +5,7 @@ import argparse
 import json
 import signal
 import sys
+import threading
 
 from . import files
 from .frame import FRAMES
@@ -66,7 +67,8 @@ def main(argv=None):
                 print("%s: %s done (%d/%d)" % (phase, window, done, total), file=sys.stderr, flush=True)
         return False
 
-    signal.signal(signal.SIGTERM, _interrupt)
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _interrupt)
 
     try:
         vertices, triangles = files.read_off(a.mesh)

@@ -67,6 +67,7 @@ def is_height_field(vertices, triangles):
 def principal_frame(vertices, triangles, density=None):
     """The frame of the surface's principal axes of mass (module notes): centre of mass, axes by
     decreasing second moment, each axis's largest component made positive."""
+    density = None if density is None else np.asarray(density, dtype=np.float64).reshape(-1)
     mass = _triangle_masses(vertices, triangles, density)
     a, b, c = (vertices[triangles[:, k]] for k in range(3))
     total = float(mass.sum())

@@ -123,6 +123,18 @@ def plan_tiles(mesh, bbox, group_counts, group_capacity, columns, rows):
     return TilePlan(xcuts, ycuts, tile_counts, unit, bbox)
 
 
+def tile_mass_error(mesh, plan, group_capacity):
+    """The largest |mass of a tile - sum of its samples' targets| / that sum: rounding, unless a
+    cut fell on a face lying in a cutting plane, where the mass jumps and no cut splits it (the
+    tile's samples then start at other capacities, which the sweeps correct)."""
+    theta = np.asarray(group_capacity, dtype=np.float64)
+    errors = []
+    for _, (c, r), box in plan.tiles():
+        target = float(np.dot(plan.counts[c, r], theta)) * plan.unit
+        errors.append(abs(mesh.box_mass(box) - target) / target)
+    return max(errors)
+
+
 def narrowest_tile(plan):
     """The smallest width or height of a tile (outer tiles measured to the bounding box)."""
     xmin, xmax, ymin, ymax = plan.bbox

@@ -1,13 +1,14 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""A tiled scatter on Dask distributed: plan, tiles, sweeps, check, merge (plan.py says how).
+"""A tiled scatter on Dask distributed: frame, plan, tiles, sweeps, check, certificate, merge
+(frame.py, plan.py and certificate.py say how).
 
-The client plans on its own (cuts by exact box masses), then every piece of work is one Dask task
-(tasks.py): the tiles sampled apart, then a coarse step (coarse.py) and sweeps of windows over
-four grids, until every cell of the merged result, checked per tile with its halo, is within
-the tolerance. Results are merged
-in tile (and window) order by the client, and every task is a pure function of its arguments, so
-the output is the same bytes for any number of workers and any scheduling order, and a task
-lost with a killed worker is simply run again elsewhere.
+The client picks the frame and plans on its own (cuts by exact box masses), then every piece of
+work is one Dask task (tasks.py): the tiles sampled apart, then a coarse step (coarse.py) and
+sweeps of windows over four grids, until every cell of the merged result, checked per tile with
+its halo, is within the tolerance and certified to be its cell on the whole surface. Results
+are merged in tile (and window) order by the client, and every task is a pure function of its
+arguments, so the output is the same bytes for any number of workers and any scheduling order,
+and a task lost with a killed worker is simply run again elsewhere.
 """
 
 import math
@@ -201,10 +202,11 @@ def _stop_event(client):
 
 class _Layout:
     """What the planning gives the phases: the plan, the window grids, the check windows, the
-    coarse lattice and the bounding box."""
+    coarse lattice, and the largest relative error of a tile's mass (plan.tile_mass_error)."""
 
-    def __init__(self, plan, halo, spacing):
+    def __init__(self, plan, halo, spacing, tile_mass_error):
         gap, reach = 0.55 * halo * spacing, halo * spacing
+        self.tile_mass_error = tile_mass_error
         narrowest = tile_plan.narrowest_tile(plan)
         if narrowest <= 4 * gap:  # the two offsets' gaps would meet (plan.py)
             raise TilesError("the tiles are too small for the halo: the narrowest is %.3g wide, "
@@ -228,9 +230,10 @@ def _layout(surface, counts, theta, tiles, halo):
         v = surface.vertices
         bbox = (float(v[:, 0].min()), float(v[:, 0].max()), float(v[:, 1].min()), float(v[:, 1].max()))
         plan = tile_plan.plan_tiles(mesh, bbox, counts, theta, tiles[0], tiles[1])
+        mass_error = tile_plan.tile_mass_error(mesh, plan, theta)
     except (native.NativeError, ValueError) as ex:
         raise TilesError(str(ex)) from None
-    return _Layout(plan, halo, _spacing(area, mass, float(theta.max()) * plan.unit))
+    return _Layout(plan, halo, _spacing(area, mass, float(theta.max()) * plan.unit), mass_error)
 
 
 def _sample_tiles(phase, layout, surface, theta, seed, tolerance, threads):
@@ -308,7 +311,7 @@ def run_tiles(vertices, triangles, group_counts, group_capacity=None, density=No
     surface = tasks.SurfaceData(frame.to_frame(vertices), triangles, density)
     layout = _layout(surface, counts, theta, tiles, halo)
     stats = {"tiles": list(tiles), "n": int(counts.sum()), "tile_counts": layout.plan.counts.tolist(),
-             "frame": frame.name}
+             "frame": frame.name, "tile_mass_error": layout.tile_mass_error}
     own_client = client is None
     cluster = None
     if own_client:

@@ -39,6 +39,9 @@ def test_principal_frame_finds_the_plane_of_a_turned_torus():
     # A rigid motion: the surface in the frame has the user's mass.
     moved = fr.to_frame(turned)
     assert native().Mesh(moved, G).measure()[1] == pytest.approx(native().Mesh(turned, G).measure()[1], rel=1e-12)
+    # The mass's frame: a density rising along the torus's x moves the centre that way.
+    heavy = tf.principal_frame(T, G, density=list(1.0 + 0.5 * (T[:, 0] > 0)))
+    assert heavy.origin[0] > 0.1 and abs(heavy.origin[1]) < 1e-9
     d = turned[1:4] - turned[0]
     assert np.allclose(fr.vector_to_world(moved[1:4] - moved[0]), d, atol=1e-12)
 

@@ -45,6 +45,7 @@ def test_tiled_closed_mesh_is_the_global_solution(torus_run):
     assert np.allclose(masses, result.masses, rtol=1e-9)
     assert result.capacities.sum() == pytest.approx(mesh.measure()[1], rel=1e-12)
     assert result.stats["certificate_margin"] > 1
+    assert result.stats["tile_mass_error"] < 1e-12
     assert result.stats["sweep_errors"][0] > 10 * OPTIONS["tolerance"]
     # On the user's triangles: each position is its face's point at its barycentric coordinates.
     a, b, c = (V[F[result.faces, k]] for k in range(3))

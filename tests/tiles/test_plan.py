@@ -70,3 +70,24 @@ def test_every_point_is_free_in_some_window_grid():
     # The check windows are a partition.
     count = sum(tp.in_box(xy, w.free).astype(int) for w in tp.check_windows(plan, halo))
     assert (count == 1).all()
+
+
+def _step():
+    """Two unit-wide flats at heights 0 and 1 joined by a wall at x = 1 (its mass at x = 1 only)."""
+    V = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0],
+                  [1, 0, 1], [1, 1, 1], [2, 0, 1], [2, 1, 1]], float)
+    F = np.array([[0, 1, 2], [0, 2, 3], [1, 4, 5], [1, 5, 2], [4, 6, 7], [4, 7, 5]], np.int32)
+    return V, F
+
+
+def test_tile_masses_are_exact_unless_a_cut_meets_a_face_in_its_plane(surface):
+    V, F = surface
+    mesh = native().Mesh(V, F)
+    plan = tp.plan_tiles(mesh, (0.0, 10.0, 0.0, 10.0), [500, 70], [1.0, 4.0], 3, 2)
+    assert tp.tile_mass_error(mesh, plan, [1.0, 4.0]) < 1e-12
+    # The step's columns want half its mass each: the cut lands on the wall, which it cannot split.
+    V, F = _step()
+    mesh = native().Mesh(V, F)
+    plan = tp.plan_tiles(mesh, (0.0, 2.0, 0.0, 1.0), [31], [1.0], 2, 1)
+    assert plan.columns[1] == 1.0
+    assert tp.tile_mass_error(mesh, plan, [1.0]) > 0.1
