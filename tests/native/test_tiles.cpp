@@ -2,7 +2,9 @@
 // solver, window solves that reproduce the global diagram, and their C ABI.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -243,4 +245,57 @@ TEST(WindowSolve, CApiChecksAndWritesNothingOnError) {
   EXPECT_LE(err, 1e-9);
   capscatter_mesh_free(c);
   capscatter_mesh_free(m);
+}
+
+// Every point of the surface lies within its owner's reach of it, and within its owner's box
+// reach when it lies over the box; the C ABI refuses a box reach without a box.
+TEST(RpdReach, BoundsEveryPointOfACellAndOfItsPartOverABox) {
+  const Terrain t;
+  const SurfaceMesh m = t.mesh();
+  const std::vector<Vec3> x = positions_of(solved(m, 120).points);
+  const std::vector<double> w = random_weights(x.size(), 0.2 / 120, 3);
+  const std::array<double, 4> box{0.25, 0.7, -kInf, 0.4};
+  RpdOptions ro;
+  ro.want_hessian = false;
+  ro.reach_box = &box;
+  RpdResult r;
+  evaluate_rpd(m, x, w, ro, r);
+  std::mt19937_64 rng(8);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int over_box = 0;
+  for (int k = 0; k < 4000; ++k) {
+    const auto& f = m.faces[k % m.faces.size()];
+    double a = unit(rng), b = unit(rng);
+    if (a + b > 1) a = 1 - a, b = 1 - b;
+    const Vec3 p = m.vertices[f[0]] + a * (m.vertices[f[1]] - m.vertices[f[0]]) + b * (m.vertices[f[2]] - m.vertices[f[0]]);
+    int32_t owner = 0;
+    double best = norm2(p - x[0]) - w[0];
+    for (int32_t i = 1; i < (int32_t)x.size(); ++i) {
+      const double pw = norm2(p - x[i]) - w[i];
+      if (pw < best) best = pw, owner = i;
+    }
+    const double d = norm(p - x[owner]);
+    EXPECT_LE(d, r.reach[owner] * (1 + 1e-12));
+    if (p.x >= box[0] && p.x <= box[1] && p.y <= box[3]) {
+      ++over_box;
+      EXPECT_LE(d, r.box_reach[owner] * (1 + 1e-12));
+    }
+  }
+  EXPECT_GT(over_box, 500);
+  for (size_t i = 0; i < r.reach.size(); ++i) EXPECT_LE(r.box_reach[i], r.reach[i] * (1 + 1e-12));
+  // With a clip cache, a box is refused; so is a box reach without a box in the C ABI.
+  RpdClipCache cache;
+  ro.clip_cache = &cache;
+  EXPECT_THROW(evaluate_rpd(m, x, w, ro, r), Error);
+  capscatter_mesh* cm = nullptr;
+  ASSERT_EQ(capscatter_mesh_create(t.a.V.data(), t.a.nv(), t.a.F.data(), t.a.nt(), t.rho.data(), &cm), CAPSCATTER_OK);
+  double reach[2] = {7, 7}, box_reach[2] = {7, 7};
+  const double sites[6] = {0.3, 0.5, 0.0, 0.6, 0.5, 0.0};
+  EXPECT_EQ(capscatter_rpd_reach(cm, sites, nullptr, 2, nullptr, nullptr, reach, box_reach),
+            CAPSCATTER_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(reach[0], 7);
+  ASSERT_EQ(capscatter_rpd_reach(cm, sites, nullptr, 2, nullptr, box.data(), reach, box_reach), CAPSCATTER_OK);
+  EXPECT_GT(reach[0], 0.3);
+  EXPECT_LE(box_reach[0], reach[0]);
+  capscatter_mesh_free(cm);
 }
