@@ -202,9 +202,10 @@ def _stop_event(client):
 
 class _Layout:
     """What the planning gives the phases: the plan, the window grids, the check windows, the
-    coarse lattice, and the largest relative error of a tile's mass (plan.tile_mass_error)."""
+    coarse lattice (two layers in a frame other than xy: coarse.py), and the largest relative
+    error of a tile's mass (plan.tile_mass_error)."""
 
-    def __init__(self, plan, halo, spacing, tile_mass_error):
+    def __init__(self, plan, halo, spacing, tile_mass_error, layers):
         gap, reach = 0.55 * halo * spacing, halo * spacing
         self.tile_mass_error = tile_mass_error
         narrowest = tile_plan.narrowest_tile(plan)
@@ -219,10 +220,10 @@ class _Layout:
                       ("rows", tile_plan.shifted_windows(plan, False, True, gap, reach)),
                       ("tiles", tile_plan.shifted_windows(plan, False, False, gap, reach))]
         self.checks = tile_plan.check_windows(plan, reach)
-        self.lattice = coarse.Lattice(plan.bbox, 2 * columns, 2 * rows)
+        self.lattice = coarse.Lattice(plan.bbox, 2 * columns, 2 * rows, layers)
 
 
-def _layout(surface, counts, theta, tiles, halo):
+def _layout(surface, counts, theta, tiles, halo, frame):
     native = tasks.binding.native()
     try:
         mesh = native.Mesh(surface.vertices, surface.triangles, surface.density)
@@ -233,7 +234,8 @@ def _layout(surface, counts, theta, tiles, halo):
         mass_error = tile_plan.tile_mass_error(mesh, plan, theta)
     except (native.NativeError, ValueError) as ex:
         raise TilesError(str(ex)) from None
-    return _Layout(plan, halo, _spacing(area, mass, float(theta.max()) * plan.unit), mass_error)
+    return _Layout(plan, halo, _spacing(area, mass, float(theta.max()) * plan.unit), mass_error,
+                   1 if frame.identity else 2)
 
 
 def _sample_tiles(phase, layout, surface, theta, seed, tolerance, threads):
@@ -255,7 +257,7 @@ def _converge(phase, layout, surface, state, tolerance, seam_rounds, max_sweeps,
     errors = [_relative_error(masses, state["targets"])]
     for sweep in range(max_sweeps if errors[-1] > tolerance else 0):
         state["weights"] = state["weights"] + coarse.step(
-            layout.lattice, galerkin, state["positions"][:, :2], state["targets"] - masses)
+            layout.lattice, galerkin, state["positions"], state["targets"] - masses)
         covered = np.zeros(len(state["positions"]), bool)
         for name, windows in layout.grids:
             # The seams' samples are relaxed in the first sweep (the tiles' own are).
@@ -309,7 +311,7 @@ def run_tiles(vertices, triangles, group_counts, group_capacity=None, density=No
     except ValueError as ex:
         raise TilesError(str(ex)) from None
     surface = tasks.SurfaceData(frame.to_frame(vertices), triangles, density)
-    layout = _layout(surface, counts, theta, tiles, halo)
+    layout = _layout(surface, counts, theta, tiles, halo, frame)
     stats = {"tiles": list(tiles), "n": int(counts.sum()), "tile_counts": layout.plan.counts.tolist(),
              "frame": frame.name, "tile_mass_error": layout.tile_mass_error}
     own_client = client is None

@@ -147,7 +147,7 @@ def check_cells(surface, box, sites, weights, own, lattice, threads):
     finally:
         part.close()
     own = np.asarray(own, dtype=bool)
-    galerkin = coarse.galerkin_part(lattice, sites[:, :2], pairs, couplings, own[pairs[:, 0]])
+    galerkin = coarse.galerkin_part(lattice, sites, pairs, couplings, own[pairs[:, 0]])
     return {"masses": masses, "galerkin": galerkin, "report": _report(started)}
 
 

@@ -58,3 +58,30 @@ def test_coarse_step_removes_a_smooth_weight_error(surface):
     coarse_after = np.abs(coarse.restrict(lat, xy, r.capacities - after)).sum()
     assert coarse_after < 0.05 * coarse_before
     assert np.abs(after - r.capacities).sum() < 0.7 * np.abs(masses - r.capacities).sum()
+
+
+def test_two_layers_move_mass_between_the_sides_of_a_closed_surface():
+    """A closed torus in its principal frame with its front cells (w >= 0) heavier than its back
+    ones: the hats of (u, v) alone see no coarse residual, the two-layer lattice removes most
+    of it."""
+    from capscatter_tiles import frame as tf
+    from conftest import standing_torus
+
+    T, G = standing_torus()
+    fr = tf.principal_frame(T, G)
+    mesh = native().Mesh(fr.to_frame(T), G)
+    r = native().sample(mesh, [300], seed=1, tolerance=1e-8)
+    spacing2 = 2 * r.capacities[0] / np.sqrt(3)
+    bumped = r.weights + 0.05 * spacing2 * np.sign(r.positions[:, 2])
+    masses = mesh.rpd(r.positions, bumped)[0]
+    pairs, c = mesh.rpd_hessian(r.positions, bumped)
+    box = (-5.0, 5.0, -5.0, 5.0)
+    before = np.abs(masses - r.capacities).sum()
+    after = {}
+    for layers in (1, 2):
+        lat = coarse.Lattice(box, 4, 4, layers)
+        galerkin = coarse.galerkin_part(lat, r.positions, pairs, c, np.ones(len(pairs), bool))
+        fixed = bumped + coarse.step(lat, galerkin, r.positions, r.capacities - masses)
+        after[layers] = np.abs(mesh.rpd(r.positions, fixed)[0] - r.capacities).sum()
+    assert after[2] < 0.05 * before
+    assert after[1] > 0.9 * before
