@@ -9,7 +9,7 @@ largest |x - x_j| over C_j, capscatter_rpd_reach). Distances in (u, v) never exc
 space, which is all the argument needs of the frame. For an own site i of window k (x_i over
 F_k), D_i is the (u, v) distance from x_i to the outside of G_k and, for another window m,
 d_im = max(D_i, (u, v) distance from x_i to F_m): no point over F_m outside G_k, and no site
-over F_m outside G_k, is nearer to x_i in space.
+over F_m outside G_k, is nearer than d_im to x_i in space.
 
 1. A bound of the diagram's power over each free box. A point x of the surface over F_m lies in
    some computed cell C_j of window m, so the smallest power distance of all samples at x is at
@@ -19,9 +19,9 @@ over F_m outside G_k, is nearer to x_i in space.
 2. The global cell of i lies in S_k. A point x over F_m outside G_k in the global cell has
    pow_i(x) <= P_m, so |x - x_i|^2 <= P_m + w_i; none exists when d_im^2 > P_m + w_i for every
    m != k (points over F_k are in S_k).
-3. No site outside G_k takes a point of C_i. Such a site j lies over some F_m, m != k, at (u, v)
-   distance at least d_im - r_i from every point of C_i, so pow_j(x) >= (d_im - r_i)^2 - W_m,
-   W_m the largest weight over F_m, while pow_i(x) <= r_i^2 - w_i on C_i.
+3. No site outside G_k takes a point of C_i. Such a site j lies over some F_m, m != k, at least
+   d_im from x_i, so at least d_im - r_i from every point x of C_i: pow_j(x) >= (d_im - r_i)^2
+   - W_m, W_m the largest weight over F_m, while pow_i(x) <= r_i^2 - w_i on C_i.
 With 2 and 3 the global cell of i is C_i: the global cell is within S_k and cut by at least the
 window's sites (so within C_i), and nothing outside the window cuts C_i. Every inequality is
 checked with a relative margin far above rounding.
