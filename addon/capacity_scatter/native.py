@@ -80,6 +80,8 @@ class WindowOptions(ctypes.Structure):
         ("max_newton_iterations", ctypes.c_int32),
         ("progress", PROGRESS_FN),
         ("progress_user_data", ctypes.c_void_p),
+        ("randomness", ctypes.c_int32),
+        ("seed", ctypes.c_uint64),
     ]
 
 
@@ -421,15 +423,23 @@ class Mesh:
         opts = RpdOptions()
         lib.capscatter_rpd_options_defaults(ctypes.byref(opts))
         opts.threads = threads
-        count = ctypes.c_int64()
-        args = (self._handle, _ptr(sites, ctypes.c_double), _ptr(w, ctypes.c_double), len(sites),
-                ctypes.byref(opts), ctypes.byref(count))
-        _check(lib, lib.capscatter_rpd_hessian(*args, None, None))
-        pairs = np.empty((count.value, 2), np.int32)
-        values = np.empty(count.value, np.float64)
-        _check(lib, lib.capscatter_rpd_hessian(*args, _ptr(pairs, ctypes.c_int32),
-                                               _ptr(values, ctypes.c_double)))
-        return pairs, values
+        # One evaluation when the guess holds every pair (a surface diagram has about 3 per
+        # site), a second one with the count the first call reports otherwise.
+        guess = 4 * len(sites) + 64
+        for _ in range(2):
+            count = ctypes.c_int64(guess)
+            pairs = np.empty((guess, 2), np.int32)
+            values = np.empty(guess, np.float64)
+            status = lib.capscatter_rpd_hessian(
+                self._handle, _ptr(sites, ctypes.c_double), _ptr(w, ctypes.c_double), len(sites),
+                ctypes.byref(opts), ctypes.byref(count), _ptr(pairs, ctypes.c_int32),
+                _ptr(values, ctypes.c_double))
+            if status == 0:
+                return pairs[:count.value].copy(), values[:count.value].copy()
+            if count.value <= guess:
+                break
+            guess = count.value
+        _check(lib, status)
 
     def rpd_reach(self, sites, weights=None, box=None, threads=0):
         """Reach of every restricted cell (capscatter_rpd_reach): the largest distance [n] from
@@ -522,9 +532,10 @@ def _set_progress(opts, progress):
 
 
 def window_solve(mesh, sites, weights, targets, held, tolerance=None, lloyd_rounds=0, threads=0,
-                 progress=None):
+                 progress=None, randomness=False, seed=0):
     """capscatter_window_solve: the free samples (held == 0) solved among the held ones on the
-    window surface ``mesh``. Returns (positions [n, 3], weights [n], masses [n], max relative
+    window surface ``mesh`` (randomness: the sampler's randomness improvement after the Lloyd
+    rounds, drawn from ``seed``). Returns (positions [n, 3], weights [n], masses [n], max relative
     capacity error of the free samples). Raises NativeError (status 4 on cancel)."""
     lib = mesh._lib
     x = np.ascontiguousarray(sites, dtype=np.float64).reshape(-1, 3)
@@ -536,6 +547,8 @@ def window_solve(mesh, sites, weights, targets, held, tolerance=None, lloyd_roun
     lib.capscatter_window_options_defaults(ctypes.byref(opts))
     opts.threads = int(threads)
     opts.lloyd_rounds = int(lloyd_rounds)
+    opts.randomness = 1 if randomness else 0
+    opts.seed = int(seed)
     if tolerance is not None:
         opts.tolerance = float(tolerance)
     raised = _set_progress(opts, progress)

@@ -115,7 +115,10 @@ CAPSCATTER_API int capscatter_rpd_evaluate(const capscatter_mesh* mesh, const do
  *          in t) / (2 |x_j - x_i| projected onto the plane of t),   i < j, c_ij > 0 only.
  * Then d m_i / d w_j = -c_ij (j != i) and d m_i / d w_i = sum_j c_ij.
  * Call with pairs == NULL to get the count in *n_pairs; then with arrays of that size:
- *  pairs [2*n_pairs] int32 (i, j) with i < j, sorted;  values [n_pairs] float64 c_ij. */
+ *  pairs [2*n_pairs] int32 (i, j) with i < j, sorted;  values [n_pairs] float64 c_ij.
+ * Arrays smaller than the count (*n_pairs on entry) give CAPSCATTER_ERROR_INVALID_ARGUMENT with
+ * the count in *n_pairs and the arrays unspecified, so one call with a guessed size suffices
+ * when the guess is large enough. */
 CAPSCATTER_API int capscatter_rpd_hessian(const capscatter_mesh* mesh, const double* sites,
                                           const double* weights, int32_t n_sites,
                                           const capscatter_rpd_options* options, int64_t* n_pairs,
@@ -329,6 +332,11 @@ typedef struct capscatter_window_options {
   int32_t max_newton_iterations; /* per weight solve, >= 1; default 100 */
   capscatter_progress_fn progress; /* may be NULL; phase "window" */
   void* progress_user_data;
+  int32_t randomness;            /* 0 or 1: after the Lloyd rounds (lloyd_rounds >= 1), the
+                                    sampler's randomness improvement of the free samples (paper
+                                    4.4, with the separation), so relaxed samples look like the
+                                    sampler's; default 0 */
+  uint64_t seed;                 /* [0, 2^31 - 1]: its random numbers; default 0 */
 } capscatter_window_options;
 
 CAPSCATTER_API void capscatter_window_options_defaults(capscatter_window_options* options);

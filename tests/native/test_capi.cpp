@@ -115,6 +115,7 @@ TEST(CApi, HessianPairs) {
   int64_t too_small = 0;
   EXPECT_EQ(capscatter_rpd_hessian(m, x.data(), nullptr, 2, nullptr, &too_small, pairs, values),
             CAPSCATTER_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(too_small, 1);  // the count needed
   ASSERT_EQ(capscatter_rpd_hessian(m, x.data(), nullptr, 2, nullptr, &n_pairs, pairs, values), CAPSCATTER_OK);
   EXPECT_EQ(pairs[0], 0);
   EXPECT_EQ(pairs[1], 1);

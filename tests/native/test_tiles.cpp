@@ -195,6 +195,63 @@ TEST(WindowSolve, WindowCellsAreTheGlobalCells) {
   EXPECT_GT(checked, 40);
 }
 
+// A window over the middle of a regular (no randomness) result: its free samples in hexagonal
+// patches, its held ones around them.
+struct RegularWindow {
+  SurfaceMesh mesh;
+  SurfaceMesh window;
+  std::vector<Vec3> x;
+  std::vector<double> w, t;
+  std::vector<uint8_t> held;
+  RegularWindow() : mesh(Terrain().mesh()) {
+    SamplerInput in;
+    in.group_counts = {500};
+    SamplerOptions opt;
+    opt.seed = 2;
+    opt.randomness = false;
+    const SamplerResult r = run_sampler(mesh, in, opt);
+    const XyBox core{0.3, 0.7, 0.3, 0.7}, halo{0.15, 0.85, 0.15, 0.85};
+    window = from_clip(clip_to_box(mesh, halo));
+    const std::vector<Vec3> x0 = positions_of(r.points);
+    for (size_t i = 0; i < x0.size(); ++i) {
+      if (!in_box(x0[i], halo)) continue;
+      x.push_back(x0[i]);
+      w.push_back(r.weights[i]);
+      t.push_back(r.targets[i]);
+      held.push_back(!in_box(x0[i], core));
+    }
+  }
+  WindowResult solve(bool randomness, uint64_t seed) const {
+    WindowOptions wo;
+    wo.lloyd_rounds = 2;
+    wo.randomness = randomness;
+    wo.seed = seed;
+    return solve_window(window, x, w, t, held, wo);
+  }
+};
+
+TEST(WindowSolve, RandomnessMovesOnlyFreeSamplesAndRepeatsWithItsSeed) {
+  const RegularWindow rw;
+  const WindowResult plain = rw.solve(false, 0), a = rw.solve(true, 1), again = rw.solve(true, 1), b = rw.solve(true, 2);
+  int32_t moved = 0, differs = 0;
+  for (size_t k = 0; k < rw.x.size(); ++k) {
+    if (rw.held[k]) {
+      EXPECT_EQ(a.positions[k].x, rw.x[k].x);
+      EXPECT_EQ(a.positions[k].y, rw.x[k].y);
+      EXPECT_EQ(a.weights[k], rw.w[k]);
+      continue;
+    }
+    moved += norm(a.positions[k] - plain.positions[k]) > 1e-3;
+    differs += norm(a.positions[k] - b.positions[k]) > 1e-3;
+    EXPECT_EQ(a.positions[k].x, again.positions[k].x);
+    EXPECT_EQ(a.weights[k], again.weights[k]);
+  }
+  EXPECT_GT(moved, 10);   // the regular patches were perturbed
+  EXPECT_GT(differs, 10);  // by the seed's own numbers
+  EXPECT_LE(a.max_rel_error, 0.9e-4);
+  EXPECT_LE(b.max_rel_error, 0.9e-4);
+}
+
 TEST(WindowSolve, CApiChecksAndWritesNothingOnError) {
   const Terrain t;
   capscatter_mesh* m = nullptr;
@@ -233,6 +290,15 @@ TEST(WindowSolve, CApiChecksAndWritesNothingOnError) {
   o.tolerance = 1.5;
   EXPECT_EQ(capscatter_window_solve(c, sites, weights, targets, held_none, 2, &o, nullptr, out_w, nullptr, &err),
             CAPSCATTER_ERROR_INVALID_ARGUMENT);
+  capscatter_window_options_defaults(&o);
+  o.randomness = 2;
+  EXPECT_EQ(capscatter_window_solve(c, sites, weights, targets, held_none, 2, &o, nullptr, out_w, nullptr, &err),
+            CAPSCATTER_ERROR_INVALID_ARGUMENT);
+  capscatter_window_options_defaults(&o);
+  o.seed = 2147483648ull;
+  EXPECT_EQ(capscatter_window_solve(c, sites, weights, targets, held_none, 2, &o, nullptr, out_w, nullptr, &err),
+            CAPSCATTER_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(capscatter_last_error()).find("seed"), std::string::npos);
   EXPECT_EQ(out_w[0], 7);
   EXPECT_EQ(err, 7);
   // Two free samples sharing the window's mass: solved, both cells at half of it.

@@ -120,9 +120,12 @@ int capscatter_rpd_hessian(const capscatter_mesh* mesh, const double* sites, con
       *n_pairs = count;
       return;
     }
-    if (*n_pairs < count)
-      fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "pairs/values arrays hold " + std::to_string(*n_pairs) +
+    if (*n_pairs < count) {
+      const int64_t held = *n_pairs;
+      *n_pairs = count;  // so a caller that guessed too small learns the size without asking again
+      fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "pairs/values arrays hold " + std::to_string(held) +
                                                   " entries, " + std::to_string(count) + " needed");
+    }
     if (!values) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "values is NULL");
     int64_t k = 0;
     for_each_pair([&](int32_t i, int32_t s) {

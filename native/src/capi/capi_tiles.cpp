@@ -42,7 +42,13 @@ WindowOptions read_window_options(const capscatter_window_options* given) {
     fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "lloyd_rounds must be in [0, 10000], not " + std::to_string(o.lloyd_rounds));
   if (o.max_newton_iterations < 1)
     fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "max_newton_iterations must be >= 1, not " + std::to_string(o.max_newton_iterations));
+  if (o.randomness != 0 && o.randomness != 1)
+    fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "randomness must be 0 or 1, not " + std::to_string(o.randomness));
+  if (o.seed > 2147483647ull)
+    fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "seed must be in [0, 2^31 - 1], not " + std::to_string(o.seed));
   WindowOptions w;
+  w.randomness = o.randomness != 0;
+  w.seed = o.seed;
   w.threads = o.threads;
   w.tolerance = o.tolerance;
   w.lloyd_rounds = o.lloyd_rounds;
@@ -137,6 +143,8 @@ void capscatter_window_options_defaults(capscatter_window_options* o) {
   o->tolerance = d.tolerance;
   o->lloyd_rounds = d.lloyd_rounds;
   o->max_newton_iterations = d.max_newton_iterations;
+  o->randomness = d.randomness ? 1 : 0;
+  o->seed = d.seed;
 }
 
 int capscatter_window_solve(const capscatter_mesh* window, const double* sites, const double* weights,

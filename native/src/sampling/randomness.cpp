@@ -9,6 +9,13 @@
 
 namespace capscatter {
 
+namespace {
+constexpr double kNoiseSigma = 0.3;         // perturbation: Gaussian sigma / local spacing
+constexpr double kNoiseSeparation = 0.7;    // perturbation: min distance / local spacing
+constexpr double kSeparationTarget = 0.75;  // separation: wanted nearest distance / local spacing
+constexpr int kSeparationPasses = 6;
+}  // namespace
+
 double Rng::normal() {
   const double u1 = uniform_open0();
   const double u2 = uniform();
@@ -226,6 +233,44 @@ PerturbStats separate_close_samples(const SurfaceProjector& projector, const std
     }
   }
   return stats;
+}
+
+std::vector<double> local_spacings(const SurfaceMesh& mesh, const std::vector<double>& targets,
+                                   const std::vector<SurfacePoint>& points) {
+  std::vector<double> out(targets.size());
+  for (size_t i = 0; i < targets.size(); ++i) {
+    double area = targets[i] * mesh.total_area / mesh.total_mass;
+    if (!mesh.uniform_density) {
+      const double rho = density_at(mesh, points[i].face, points[i].u, points[i].v);
+      if (rho > 0) area = targets[i] / rho;
+    }
+    out[i] = std::sqrt(2.0 * area / std::sqrt(3.0));
+  }
+  return out;
+}
+
+RandomnessStats improve_randomness(const SurfaceProjector& projector, std::vector<uint8_t> flags,
+                                   const std::vector<double>& spacing, uint64_t seed,
+                                   std::vector<SurfacePoint>& points, const std::function<void()>& step_done,
+                                   const std::vector<uint8_t>* held) {
+  const size_t n = points.size();
+  std::vector<double> sigma(n), sep(n), target(n);
+  for (size_t i = 0; i < n; ++i) {
+    sigma[i] = kNoiseSigma * spacing[i];
+    sep[i] = kNoiseSeparation * spacing[i];
+    target[i] = kSeparationTarget * spacing[i];
+    if (held && (*held)[i]) {  // never flagged, never too close (so never visited)
+      flags[i] = 0;
+      target[i] = 0;
+    }
+  }
+  RandomnessStats st;
+  Rng rng(derive_seed(seed, 0xa11ce5ull));
+  st.perturbed = perturb_samples(projector, flags, sigma, sep, rng, points, step_done).moved;
+  if (step_done) step_done();
+  Rng separation_rng(derive_seed(seed, 0x5e9a7a7eull));
+  st.separated = separate_close_samples(projector, sigma, target, kSeparationPasses, separation_rng, points, step_done).moved;
+  return st;
 }
 
 }  // namespace capscatter

@@ -20,6 +20,7 @@
 
 #include "base/vec3.h"
 #include "diagram/restricted_power_diagram.h"
+#include "geometry/surface_mesh.h"
 #include "geometry/surface_projection.h"
 
 namespace capscatter {
@@ -76,5 +77,25 @@ PerturbStats perturb_samples(const SurfaceProjector& projector, const std::vecto
 PerturbStats separate_close_samples(const SurfaceProjector& projector, const std::vector<double>& sigma,
                                     const std::vector<double>& min_separation, int passes, Rng& rng,
                                     std::vector<SurfacePoint>& points, const std::function<void()>& step_done = {});
+
+// Local spacing [n] of each sample: that of a hexagonal packing of cells of area t_i / rho(x_i)
+// (targets [n], absolute masses; rho the mesh's density at the sample, its mean when uniform).
+std::vector<double> local_spacings(const SurfaceMesh& mesh, const std::vector<double>& targets,
+                                   const std::vector<SurfacePoint>& points);
+
+struct RandomnessStats {
+  int32_t perturbed = 0;  // perturbation moves accepted
+  int32_t separated = 0;  // separation moves accepted
+};
+
+// The randomness improvement (paper 4.4) with the separation, at the scales the sampler uses:
+// the flagged samples perturbed (Gaussian sigma 0.3 local spacings, kept 0.7 apart), then the
+// samples closer than 0.75 local spacings separated; `spacing` [n] from local_spacings. The two
+// passes draw from streams derived from `seed`. Samples with held[i] set (held may be null)
+// never move. step_done (optional) within the passes and between them.
+RandomnessStats improve_randomness(const SurfaceProjector& projector, std::vector<uint8_t> flags,
+                                   const std::vector<double>& spacing, uint64_t seed,
+                                   std::vector<SurfacePoint>& points, const std::function<void()>& step_done,
+                                   const std::vector<uint8_t>* held = nullptr);
 
 }  // namespace capscatter

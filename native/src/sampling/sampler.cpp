@@ -88,10 +88,6 @@ constexpr double kRoundMoveStop = 0.02;       // stop rounds: RMS move < this * 
 constexpr double kRoundMoveStopRegular = 0.0025;  // ...without the randomness improvement
 constexpr int kAutoRounds = 12;               // automatic max_rounds...
 constexpr int kAutoRoundsRegular = 60;        // ...without the randomness improvement
-constexpr double kNoiseSigma = 0.3;           // randomness: Gaussian sigma / local spacing
-constexpr double kNoiseSeparation = 0.7;      // randomness: min distance / local spacing
-constexpr double kSeparationTarget = 0.75;    // separation: wanted nearest distance / local spacing
-constexpr int kSeparationPasses = 6;
 constexpr double kLocalProjectionReach = 0.1;  // local closest points within this * spacing (surface_projection.h)
 constexpr double kWarmKeepLayout = 0.1;       // warm start: weights only below this max error
 constexpr double kWarmMaxOffset = 1.0;        // warm start: spacings a sample may lie off the surface
@@ -744,19 +740,8 @@ class SamplerRun {
     stats_.feature_corners = features_->corner_count();
   }
 
-  // Local spacing [n] of each sample: that of a hexagonal packing of cells of area t_i / rho(x_i).
-  std::vector<double> local_spacings() const {
-    std::vector<double> out(n_);
-    for (int32_t i = 0; i < n_; ++i) {
-      double area = targets_[i] * mesh_.total_area / mesh_.total_mass;
-      if (!mesh_.uniform_density) {
-        const double rho = density_at(mesh_, points_[i].face, points_[i].u, points_[i].v);
-        if (rho > 0) area = targets_[i] / rho;
-      }
-      out[i] = std::sqrt(2.0 * area / std::sqrt(3.0));
-    }
-    return out;
-  }
+  // Local spacing [n] of each sample (randomness.h).
+  std::vector<double> local_spacings() const { return capscatter::local_spacings(mesh_, targets_, points_); }
 
   // Paper 4.4 and the separation (see the notes): regular regions, detected on the last round's
   // diagram (the final Lloyd move is small), are perturbed before the final weight solve,
@@ -768,26 +753,15 @@ class SamplerRun {
       if (rpd_.n != n_) evaluate();
       note_regularity();
     }
-    std::vector<double> sigma(n_), sep(n_), target(n_);
-    const std::vector<double> spacing = local_spacings();
-    for (int32_t i = 0; i < n_; ++i) {
-      const double local = spacing[i];
-      sigma[i] = kNoiseSigma * local;
-      sep[i] = kNoiseSeparation * local;
-      target[i] = kSeparationTarget * local;
-    }
     // Samples on feature curves keep the curve's own spacing (the final settle_features would
     // put them back on the curve, but not back in order along it).
     if (features_)
       for (int32_t i = 0; i < n_; ++i)
         if (features_->on_curve(i)) regular_flags_[i] = 0;
-    Rng rng(derive_seed(opt_.seed, 0xa11ce5ull));
-    stats_.perturbed = perturb_samples(projector_, regular_flags_, sigma, sep, rng, points_, ropt_.step_done).moved;
-    report();
-    Rng separation_rng(derive_seed(opt_.seed, 0x5e9a7a7eull));
-    stats_.separated =
-        separate_close_samples(projector_, sigma, target, kSeparationPasses, separation_rng, points_, ropt_.step_done)
-            .moved;
+    const RandomnessStats rs =
+        improve_randomness(projector_, regular_flags_, local_spacings(), opt_.seed, points_, ropt_.step_done);
+    stats_.perturbed = rs.perturbed;
+    stats_.separated = rs.separated;
     if (stats_.perturbed > 0 || stats_.separated > 0) rpd_ = RpdResult();  // sites moved
     stats_.t_random += since(tr);
   }

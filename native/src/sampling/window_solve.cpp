@@ -6,6 +6,9 @@
 //    surface; the held samples never move. The final solve reaches kFinalToleranceFactor of the
 //    tolerance, so that an independent evaluation of the same diagram (rounding about 1e-12)
 //    still meets it.
+//  * Randomness (optional). After the rounds the free samples get the sampler's randomness
+//    improvement (randomness.h; regular regions seen by the last round's diagram), so samples
+//    relaxed across a seam end up like those the sampler left inside the tiles.
 //  * A free cell empty at the start (free weights far from the held ones' gauge, e.g. a tile
 //    solved on its own) is recovered once by giving every free sample the mean held weight:
 //    then every free site on the surface owns a neighbourhood of itself.
@@ -17,6 +20,7 @@
 #include "base/error.h"
 #include "base/json.h"
 #include "diagram/power_triangulation.h"
+#include "sampling/randomness.h"
 #include "solver/position_relaxation.h"
 #include "solver/weight_solver.h"
 
@@ -106,12 +110,16 @@ WindowResult solve_window(const SurfaceMesh& mesh, const std::vector<Vec3>& site
       fail(CAPSCATTER_ERROR_NOT_CONVERGED, "window weight solve stopped at max relative capacity error " +
                                                json_number(st.max_rel_error) + " (tolerance " + json_number(tolerance) + ")");
   };
+  std::vector<uint8_t> regular;  // the free samples in regular regions of the last round's diagram
   for (int r = 0; r < options.lloyd_rounds; ++r) {
     solve(std::max(options.tolerance, kRoundTolerance));
+    if (options.randomness && r + 1 == options.lloyd_rounds) regular = detect_regular_regions(rpd, nullptr);
     lloyd_step(projector, rpd, options.threads, points, &free_mask);
     rpd = RpdResult();  // sites moved
     report();
   }
+  if (!regular.empty())
+    improve_randomness(projector, regular, local_spacings(mesh, targets, points), options.seed, points, report, &held);
   solve(kFinalToleranceFactor * options.tolerance);
   out.positions = positions_of(points);
   out.masses.assign(rpd.mass.begin(), rpd.mass.end());

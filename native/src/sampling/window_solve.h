@@ -26,6 +26,8 @@ struct WindowOptions {
   double tolerance = 1e-4;   // max |m_i - t_i| / t_i over the free samples at return
   int lloyd_rounds = 0;      // Lloyd moves of the free samples (each after a loose weight solve)
   int max_newton_iterations = 100;
+  bool randomness = false;   // after the Lloyd rounds, the randomness improvement (randomness.h)
+  uint64_t seed = 0;         // of its random numbers
   ProgressFn progress;       // may cancel (Error(CANCELLED))
 };
 
