@@ -2,7 +2,7 @@
 worker for 1 and 2 LocalCluster workers, sweeps, and seam quality against tile interiors.
 
 usage: build/tiles-venv/bin/python bench/tiles_bench.py [--n 100000] [--tiles 4x4]
-           [--grid 400] [--workers 1,2] [--global-check]
+           [--grid 400] [--workers 1,2] [--global-check] [--single] [--out FILE]
 
 The terrain is a height field of grid x grid quads over a 1 km square (sum of sines, heights
 up to 60 m), density 1, one group. Seam quality compares two families of bands of the same
@@ -12,7 +12,8 @@ count in both): delta_min (smallest pair distance / hexagonal spacing),
 the largest relative capacity error of their cells, and the pair correlation function g(r)
 (bench/pcf.py's estimator on the band's points, the band's area from its share of the samples;
 both families have the same edge effects, so their g(r) compare directly). Every run's bytes
-are compared across worker counts. Writes bench/results/tiles.json and prints the markdown
+are compared across worker counts. With --single the same scatter runs on one machine too
+(`capscatter sample`, 2 threads, same terrain; wall time and peak memory by GNU time). Writes bench/results/tiles.json and prints the markdown
 table of bench/README.md."""
 
 import argparse
@@ -33,6 +34,7 @@ from capscatter_tiles import files, run_tiles  # noqa: E402
 from capscatter_tiles import plan as tile_plan  # noqa: E402
 from capscatter_tiles.binding import native  # noqa: E402
 
+import bench_common as bc  # noqa: E402  (the CLI's path and run_measured: time and peak memory)
 import pcf as pcf_mod  # noqa: E402  (bench/pcf.py: pair distances and the PCF estimator)
 
 
@@ -88,6 +90,28 @@ def band_quality(P, masses, targets, flags, area_per_sample, spacing):
             "pcf_peak_r": float(r[np.argmax(g)])}
 
 
+def single_machine(V, F, n, grid):
+    """The same scatter by `capscatter sample` on this machine (2 threads): wall time, peak
+    memory, the library's own time and worst cell."""
+    bc.require_cli("sample")
+    case = bc.Case("tiles_terrain_%d" % grid, "uniform", V, F)
+    out = os.path.join(bc.TMP, "tiles_single_%d.ply" % n)
+    stats = out + ".json"
+    load = os.getloadavg()[0]
+    r = bc.check(bc.run_measured([bc.CLI, "sample", case.path, "-n", n, "--threads", 2, "-o", out,
+                                  "--stats", stats], timeout=4 * 3600), "capscatter sample n=%d" % n)
+    with open(stats) as f:
+        st = json.load(f)
+    os.remove(out)
+    os.remove(stats)
+    rec = {"wall_seconds": r["wall"], "peak_mb": r["peak_rss_mb"], "library_seconds": st["time_seconds"]["total"],
+           "max_rel_capacity_error": st["max_rel_capacity_error"], "empty_cells": st["empty_cells"],
+           "load_average_start": load}
+    print("one machine (capscatter sample, 2 threads): %.1f s, %.0f MB" % (rec["wall_seconds"], rec["peak_mb"]),
+          flush=True)
+    return rec
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=100000)
@@ -96,17 +120,24 @@ def main():
     ap.add_argument("--workers", default="1,2")
     ap.add_argument("--global-check", action="store_true",
                     help="also evaluate the diagram of all samples on the whole surface here")
+    ap.add_argument("--seam-rounds", type=int, default=None,
+                    help="run_tiles' seam_rounds (default: run_tiles' own)")
+    ap.add_argument("--single", action="store_true",
+                    help="also the same scatter on one machine (capscatter sample, 2 threads)")
     ap.add_argument("--out", default=os.path.join(BENCH, "results", "tiles.json"))
     a = ap.parse_args()
     columns, rows = (int(v) for v in a.tiles.lower().split("x"))
     V, F = terrain(a.grid)
-    record = {"n": a.n, "tiles": [columns, rows], "grid": a.grid, "triangles": len(F),
+    record = {"n": a.n, "tiles": [columns, rows], "grid": a.grid, "seam_rounds": a.seam_rounds, "triangles": len(F),
               "load_average_start": os.getloadavg()[0], "machine": os.uname().nodename,
               "cpu_count": os.cpu_count(), "runs": []}
+    if a.single:
+        record["single_machine"] = single_machine(V, F, a.n, a.grid)
     outputs = []
     for workers in (int(w) for w in a.workers.split(",")):
         t0 = time.perf_counter()
-        result = run_tiles(V, F, [a.n], tiles=(columns, rows), workers=workers)
+        extra = {} if a.seam_rounds is None else {"seam_rounds": a.seam_rounds}
+        result = run_tiles(V, F, [a.n], tiles=(columns, rows), workers=workers, **extra)
         wall = time.perf_counter() - t0
         per = {}
         for t in result.stats["tasks"]:
@@ -160,6 +191,10 @@ def markdown(rec):
         per = "; ".join("%.0f s, %.0f MB" % (w["seconds"], w["peak_mb"]) for w in run["workers_used"])
         lines.append("| %d | %.0f s | %d | %s | %s |" % (run["workers"], run["wall_seconds"], len(run["sweep_errors"]) - 1,
                                                       per, "yes" if rec["same_bytes_for_all_worker_counts"] else "NO"))
+    if "single_machine" in rec:
+        s = rec["single_machine"]
+        lines += ["", "One machine (`capscatter sample`, 2 threads, the same terrain): %.0f s, peak %.0f MB, "
+                  "worst cell %.1e." % (s["wall_seconds"], s["peak_mb"], s["max_rel_capacity_error"])]
     lines += ["", "| band (3 spacings wide) | samples | delta_min | max rel. capacity error | PCF peak (at r) |",
               "|---|---:|---:|---:|---:|"]
     for key, label in (("seams", "along the tile cuts"), ("interiors", "along the tile centre lines")):

@@ -19,6 +19,12 @@ they run at once. A point lies in the gap of at most one of the two x offsets an
 two y offsets, so one of the four grids has it free (with tiles wider than 4 gaps); neighbouring
 grids overlap by half a tile, so the sweeps converge fast. Lengths are multiples of the spacing
 of the largest cells.
+
+Seam bands. A tile sampled on its own relaxes its samples against its cuts, so the first sweep
+also moves (Lloyd) the samples within `band` of a cut, and only those: one window per x cut,
+as tall as the surface, then one per y cut of each column, ended `gap` short of the column's x
+cuts (the x cut's band, run first, covers those ends). Tiles wider than 2 band + halo keep the
+windows of each family apart.
 """
 
 import math
@@ -202,6 +208,22 @@ def shifted_windows(plan, shift_x, shift_y, gap, halo):
             if free[0] < free[1] and free[2] < free[3]:
                 windows.append(Window("window %d.%d" % (d, e), free, grow(free, halo)))
     return windows
+
+
+def seam_bands(plan, band, gap, halo):
+    """The two families of seam windows (module notes): the free boxes within ``band`` of the
+    finite x cuts, then of each column's finite y cuts."""
+    C, R = plan.shape
+    along_x = [Window("seam x %d" % c, (plan.columns[c] - band, plan.columns[c] + band, -INF, INF),
+                      grow((plan.columns[c] - band, plan.columns[c] + band, -INF, INF), halo))
+               for c in range(1, C)]
+    along_y = []
+    for c in range(C):
+        for r in range(1, R):
+            y = plan.rows[c][r]
+            free = shrink((plan.columns[c], plan.columns[c + 1], y - band - gap, y + band + gap), gap)
+            along_y.append(Window("seam y %d.%d" % (c, r), free, grow(free, halo)))
+    return [("seams x", along_x), ("seams y", along_y)]
 
 
 def check_windows(plan, halo):

@@ -36,6 +36,9 @@ class TiledResult:
     checked), groups, faces [n], barycentric [n, 2]; stats (a dict: plan, sweeps, errors, tasks)."""
 
 
+SEAM_BAND = 4.0  # spacings from a cut within which the first sweep relaxes samples (plan.py), at most
+
+
 def _spacing(area, mass, largest_target):
     """Neighbour distance of hexagonal cells of the largest target at the mean density."""
     return math.sqrt(2.0 * (area / mass) * largest_target / math.sqrt(3.0))
@@ -104,18 +107,21 @@ def _window_sites(window, xy):
     return ids, held
 
 
-def _sweep(phase, name, windows, surface, state, tolerance, lloyd_rounds, threads):
-    """One sweep over `windows` (run at once); updates state's positions and weights."""
+def _sweep(phase, name, windows, surface, state, tolerance, lloyd_rounds, threads, seed=None):
+    """One sweep over `windows` (run at once); updates state's positions and weights. With a
+    seed, the Lloyd rounds end with the randomness improvement (a stream per window)."""
     pos, w, t = state["positions"], state["weights"], state["targets"]
     xy = pos[:, :2]
     calls, sites = [], []
-    for win in windows:
+    for k, win in enumerate(windows):
         ids, held = _window_sites(win, xy)
         if not (held == 0).any():
             continue
         sites.append((ids, held))
+        stream = 0 if seed is None else (seed * 1000003 + 7919 * (k + 1)) % 2147483648
         calls.append((win.name, (tasks.solve_window, surface, win.surface, pos[ids], w[ids], t[ids], held,
-                                 tolerance, lloyd_rounds, threads, phase.stop.name)))
+                                 tolerance, lloyd_rounds, threads, seed is not None, stream,
+                                 phase.stop.name)))
     results = phase.run(name, calls) if calls else []
     new_pos, new_w = pos.copy(), w.copy()
     covered = np.zeros(len(pos), bool)
@@ -213,12 +219,15 @@ class _Layout:
             raise TilesError("the tiles are too small for the halo: the narrowest is %.3g wide, "
                              "the windows need more than %.3g (use fewer tiles or a smaller halo)"
                              % (narrowest, 4 * gap))
+        # Narrower bands in tiles too small for them: tiles wider than 2 band + halo (plan.py).
+        band = min(SEAM_BAND * spacing, 0.45 * (narrowest - reach))
         columns, rows = plan.shape
         self.plan = plan
         self.grids = [("corners", tile_plan.shifted_windows(plan, True, True, gap, reach)),
                       ("columns", tile_plan.shifted_windows(plan, True, False, gap, reach)),
                       ("rows", tile_plan.shifted_windows(plan, False, True, gap, reach)),
                       ("tiles", tile_plan.shifted_windows(plan, False, False, gap, reach))]
+        self.seams = tile_plan.seam_bands(plan, band, gap, reach)
         self.checks = tile_plan.check_windows(plan, reach)
         self.lattice = coarse.Lattice(plan.bbox, 2 * columns, 2 * rows, layers)
 
@@ -250,7 +259,7 @@ def _sample_tiles(phase, layout, surface, theta, seed, tolerance, threads):
     return state
 
 
-def _converge(phase, layout, surface, state, tolerance, seam_rounds, max_sweeps, threads):
+def _converge(phase, layout, surface, state, tolerance, seam_rounds, max_sweeps, threads, seed):
     """Coarse step and sweeps until every cell is within the tolerance; returns the checked
     masses and the largest error before the first sweep and after each."""
     masses, galerkin = _check(phase, "check", layout.checks, surface, state, layout.lattice, threads)
@@ -258,11 +267,12 @@ def _converge(phase, layout, surface, state, tolerance, seam_rounds, max_sweeps,
     for sweep in range(max_sweeps if errors[-1] > tolerance else 0):
         state["weights"] = state["weights"] + coarse.step(
             layout.lattice, galerkin, state["positions"], state["targets"] - masses)
+        if sweep == 0 and seam_rounds > 0:  # the tiles relaxed their own samples, not across cuts
+            for f, (name, windows) in enumerate(layout.seams):
+                _sweep(phase, name, windows, surface, state, tolerance, seam_rounds, threads, seed=seed + f)
         covered = np.zeros(len(state["positions"]), bool)
         for name, windows in layout.grids:
-            # The seams' samples are relaxed in the first sweep (the tiles' own are).
-            rounds = seam_rounds if sweep == 0 and name != "tiles" else 0
-            covered |= _sweep(phase, "%s %d" % (name, sweep), windows, surface, state, tolerance, rounds, threads)
+            covered |= _sweep(phase, "%s %d" % (name, sweep), windows, surface, state, tolerance, 0, threads)
         if not covered.all():
             raise TilesError("%d samples lie in no window's free part: the tiles are too small for "
                              "the halo (use fewer tiles or a smaller halo)" % int((~covered).sum()))
@@ -286,9 +296,9 @@ def run_tiles(vertices, triangles, group_counts, group_capacity=None, density=No
     grid of ``tiles`` = (columns, rows) tiles of the (u, v) plane of ``frame`` (frame.py: "xy",
     "principal", or "auto": xy for a height field, else principal).
 
-    halo: window halo in spacings of the largest cells; seam_rounds: Lloyd moves of the seam
-    samples in the first sweep; max_sweeps: sweeps before giving up (TilesError); threads: the
-    library's threads per task. Work goes to ``client``, else a client of ``scheduler`` (an
+    halo: window halo in spacings of the largest cells; seam_rounds: Lloyd moves, in the first
+    sweep, of the samples within SEAM_BAND spacings of a cut; max_sweeps: sweeps before giving
+    up (TilesError); threads: the library's threads per task. Work goes to ``client``, else a client of ``scheduler`` (an
     address), else a new LocalCluster of ``workers`` processes. ``progress(phase, window, done,
     total)`` is called as a phase's tasks are submitted (window None, done 0) and as each ends;
     returning True cancels, as does setting the ``cancel`` event (a threading.Event, looked up
@@ -325,7 +335,7 @@ def run_tiles(vertices, triangles, group_counts, group_capacity=None, density=No
         surface_f = client.scatter(surface, broadcast=True, hash=False)
         state = _sample_tiles(phase, layout, surface_f, theta, seed, tolerance, threads)
         masses, stats["sweep_errors"] = _converge(phase, layout, surface_f, state, tolerance, seam_rounds,
-                                                  max_sweeps, threads)
+                                                  max_sweeps, threads, seed)
         stats["certificate_margin"] = _certify(phase, layout.checks, surface_f, state, threads)
         parts = _partition(layout.checks, state["positions"])
         located = phase.run("locate", [(w.name, (tasks.locate, surface_f, state["positions"][ids], threads))

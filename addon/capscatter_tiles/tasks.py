@@ -117,17 +117,19 @@ def sample_tile(surface, box, counts, capacities, seed, tolerance, threads, stop
             "report": _report(started)}
 
 
-def solve_window(surface, box, sites, weights, targets, held, tolerance, lloyd_rounds, threads, stop=None):
-    """capscatter_window_solve on the surface over ``box``: positions, weights and masses of the
-    window's sites (held ones unchanged), the free samples' largest relative error, the report.
-    stop: the name of the run's stop event (module notes) or None."""
+def solve_window(surface, box, sites, weights, targets, held, tolerance, lloyd_rounds, threads,
+                 randomness=False, seed=0, stop=None):
+    """capscatter_window_solve on the surface over ``box`` (randomness and seed as there):
+    positions, weights and masses of the window's sites (held ones unchanged), the free
+    samples' largest relative error, the report. stop: the name of the run's stop event
+    (module notes) or None."""
     started = time.perf_counter()
     native = binding.native()
     part = native_mesh(surface).clip_box(box)
     try:
         pos, w, m, err = _stoppable(lambda progress: native.window_solve(
             part, sites, weights, targets, held, tolerance=tolerance, lloyd_rounds=lloyd_rounds,
-            threads=threads, progress=progress), stop)
+            threads=threads, progress=progress, randomness=randomness, seed=seed), stop)
     finally:
         part.close()
     return {"positions": pos, "weights": w, "masses": m, "max_rel_error": err,

@@ -91,3 +91,24 @@ def test_tile_masses_are_exact_unless_a_cut_meets_a_face_in_its_plane(surface):
     plan = tp.plan_tiles(mesh, (0.0, 2.0, 0.0, 1.0), [31], [1.0], 2, 1)
     assert plan.columns[1] == 1.0
     assert tp.tile_mass_error(mesh, plan, [1.0]) > 0.1
+
+
+def test_seam_bands_free_exactly_the_points_near_a_cut():
+    columns = [-tp.INF, 3.0, 6.5, tp.INF]
+    rows = [[-tp.INF, 4.0, tp.INF], [-tp.INF, 5.5, tp.INF], [-tp.INF, 5.0, tp.INF]]
+    plan = tp.TilePlan(columns, rows, np.ones((3, 2, 1), np.int64), 1.0, (0.0, 10.0, 0.0, 10.0))
+    band, gap, halo = 0.6, 0.4, 0.7
+    xy = np.random.default_rng(2).random((20000, 2)) * 10
+    column = np.searchsorted(columns, xy[:, 0], side="right") - 1
+    row_cut = np.array([rows[c][1] for c in column])
+    near_x = np.min(np.abs(xy[:, 0:1] - np.array([3.0, 6.5])), axis=1) < band
+    near = near_x | (np.abs(xy[:, 1] - row_cut) < band)
+    free = np.zeros(len(xy), bool)
+    for _, windows in tp.seam_bands(plan, band, gap, halo):
+        for w in windows:
+            inside = tp.in_box(xy, w.free)
+            free |= inside
+            for other in windows:
+                if other is not w:
+                    assert not (inside & tp.in_box(xy, other.surface)).any()
+    assert (free == near).all()
