@@ -105,6 +105,7 @@ def single_machine(V, F, n, grid):
     os.remove(out)
     os.remove(stats)
     rec = {"wall_seconds": r["wall"], "peak_mb": r["peak_rss_mb"], "library_seconds": st["time_seconds"]["total"],
+           "time_seconds": st["time_seconds"], "rpd_evaluations": st["rpd_evaluations"],
            "max_rel_capacity_error": st["max_rel_capacity_error"], "empty_cells": st["empty_cells"],
            "load_average_start": load}
     print("one machine (capscatter sample, 2 threads): %.1f s, %.0f MB" % (rec["wall_seconds"], rec["peak_mb"]),
