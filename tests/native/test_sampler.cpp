@@ -198,6 +198,43 @@ TEST(WeightSolver, ConvergesOnTwoDistantComponents) {
   expect_newton_converges(make(ab), n, 0, 1e-8, x);
 }
 
+// WeightSolverOptions::min_step: a solve that has to damp its steps (most sites crowded into a
+// corner of the plane, equal targets, from W = 0) converges without it; with it, it stops at
+// the first accepted step below min_step, not converged, in a state that is the evaluation of
+// the weights it returns, with every cell non-empty. A min_step below every step changes nothing.
+TEST(WeightSolver, MinStepGivesUpOnADampedStep) {
+  const SurfaceMesh mesh = make(plane(24));
+  const int n = 120;
+  std::vector<Vec3> x = random_sites(mesh, n, 4);
+  for (int i = 0; i < 100; ++i) x[i] = Vec3(0.25 * x[i].x, 0.25 * x[i].y, 0.0);
+  const std::vector<double> t(n, mesh.total_mass / n);
+  WeightSolverOptions o;
+  o.tolerance = 1e-8;
+  std::vector<double> w_free, w_tiny, w_stop;
+  RpdResult r_free, r_tiny, r_stop;
+  const WeightSolverStats free = solve_weights(mesh, x, t, o, nullptr, w_free, r_free);
+  ASSERT_TRUE(free.converged) << free.max_rel_error;
+  o.min_step = 1e-300;
+  const WeightSolverStats tiny = solve_weights(mesh, x, t, o, nullptr, w_tiny, r_tiny);
+  EXPECT_TRUE(tiny.converged);
+  EXPECT_EQ(tiny.iterations, free.iterations);
+  EXPECT_EQ(w_tiny, w_free);
+  o.min_step = 1;  // every damped step counts as a stall
+  const WeightSolverStats stop = solve_weights(mesh, x, t, o, nullptr, w_stop, r_stop);
+  EXPECT_FALSE(stop.converged);
+  EXPECT_GE(stop.iterations, 1);
+  EXPECT_LT(stop.iterations, free.iterations);
+  EXPECT_GT(stop.max_rel_error, o.tolerance);
+  const RpdResult check = eval(mesh, x, w_stop);
+  double worst = 0;
+  for (int i = 0; i < n; ++i) {
+    EXPECT_GT(check.mass[i], 0) << i;
+    EXPECT_EQ(check.mass[i], r_stop.mass[i]) << i;
+    worst = std::max(worst, std::abs(check.mass[i] - t[i]) / t[i]);
+  }
+  EXPECT_EQ(worst, stop.max_rel_error);
+}
+
 static void expect_on_surface(const SurfaceMesh& mesh, const SamplerResult& r) {
   for (const SurfacePoint& p : r.points) {
     ASSERT_GE(p.face, 0);

@@ -548,7 +548,7 @@ class SamplerRun {
       note_regularity();
       phase_ = "positions";
       const auto tp = Clock::now();
-      const PositionConstraint constrain = feature_constraint(0);
+      const PositionConstraint constrain = feature_move(0).constrain;
       const LloydStepStats s = lloyd_step(projector_, rpd_, opt_.threads, points_);
       if (constrain) constrain(points_);
       rpd_ = RpdResult();  // sites moved: the diagram must be recomputed
@@ -567,7 +567,7 @@ class SamplerRun {
     const auto tp = Clock::now();
     const LloydStepStats step =
         combined_round(projector_, rpd_, targets_, trust, opt_.threads, mask, plan_.warm, points_, weights_,
-                       feature_constraint(0), ropt_.step_done);
+                       feature_move(0).constrain, ropt_.step_done);
     rpd_ = RpdResult();  // sites moved: the diagram must be recomputed
     stats_.t_positions += since(tp);
     ++stats_.rounds;
@@ -675,19 +675,24 @@ class SamplerRun {
     return ring;
   }
 
-  // With feature curves, at the evaluated state (rpd_ current): the move that puts the samples
-  // whose cells the curves cross onto them, corner_clearance local spacings from the corners
-  // (FeatureConstraint::constrain), and the pinned ones onto their corners (applied after a
-  // Lloyd move, to the moved samples). Without: none.
-  PositionConstraint feature_constraint(double corner_clearance) {
+  // With feature curves, at the evaluated state (rpd_ current): the samples whose cells the
+  // curves cross (flags, FeatureConstraint::crossed_cells) and the move that puts them onto the
+  // curves, corner_clearance local spacings from the corners (FeatureConstraint::constrain), and
+  // the pinned ones onto their corners (applied after a Lloyd move, to the moved samples).
+  // Without: no flags and no move.
+  struct FeatureMove {
+    std::shared_ptr<const std::vector<uint8_t>> flags;
+    PositionConstraint constrain;
+  };
+  FeatureMove feature_move(double corner_clearance) {
     if (!features_) return {};
     auto spacing = std::make_shared<std::vector<double>>(local_spacings());
     auto flags = std::make_shared<std::vector<uint8_t>>(features_->crossed_cells(rpd_, points_, weights_, *spacing));
     FeatureConstraint* features = features_.get();
     for (double& c : *spacing) c *= corner_clearance;
-    return [features, flags, spacing](std::vector<SurfacePoint>& points) {
-      features->constrain(*flags, *spacing, points);
-    };
+    return {flags, [features, flags, spacing](std::vector<SurfacePoint>& points) {
+              features->constrain(*flags, *spacing, points);
+            }};
   }
 
   // Feature curves: kSettleSteps evaluations of the layout the rounds and the randomness
@@ -699,13 +704,9 @@ class SamplerRun {
     phase_ = "features";
     for (int step = 0; step < kSettleSteps; ++step) {
       evaluate();
-      const std::vector<double> spacing = local_spacings();
-      const std::vector<uint8_t> flags = features_->crossed_cells(rpd_, points_, weights_, spacing);
-      for (int32_t i = 0; i < n_; ++i)
-        if (flags[i]) points_[i] = projector_.project_near(rpd_.centroid(i, points_[i].position), points_[i]);
-      std::vector<double> clearance = spacing;
-      for (double& c : clearance) c *= kCornerClearance;
-      features_->constrain(flags, clearance, points_);
+      const FeatureMove move = feature_move(kCornerClearance);
+      lloyd_step(projector_, rpd_, opt_.threads, points_, move.flags.get());
+      move.constrain(points_);
       rpd_ = RpdResult();  // sites moved
     }
     count_feature_samples();
@@ -722,7 +723,7 @@ class SamplerRun {
     ++repairs_;
     if (trace_enabled()) std::fprintf(stderr, "[capscatter] sampler: final solve stalled, feature repair\n");
     phase_ = "features";
-    const PositionConstraint constrain = feature_constraint(kCornerClearance);
+    const PositionConstraint constrain = feature_move(kCornerClearance).constrain;
     lloyd_step(projector_, rpd_, opt_.threads, points_);
     constrain(points_);
     rpd_ = RpdResult();  // sites moved
