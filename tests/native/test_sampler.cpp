@@ -199,9 +199,10 @@ TEST(WeightSolver, ConvergesOnTwoDistantComponents) {
 }
 
 // WeightSolverOptions::min_step: a solve that has to damp its steps (most sites crowded into a
-// corner of the plane, equal targets, from W = 0) converges without it; with it, it stops at
-// the first accepted step below min_step, not converged, in a state that is the evaluation of
-// the weights it returns, with every cell non-empty. A min_step below every step changes nothing.
+// corner of the plane, equal targets, from W = 0: its first accepted step is 1/16 of the Newton
+// step) converges without it, and with a min_step at or below every step it accepts, to the
+// same bits; with a min_step above that first step the line search stops there, not
+// converged, at the state it started from (W = 0 and its evaluation), every cell non-empty.
 TEST(WeightSolver, MinStepGivesUpOnADampedStep) {
   const SurfaceMesh mesh = make(plane(24));
   const int n = 120;
@@ -210,21 +211,27 @@ TEST(WeightSolver, MinStepGivesUpOnADampedStep) {
   const std::vector<double> t(n, mesh.total_mass / n);
   WeightSolverOptions o;
   o.tolerance = 1e-8;
-  std::vector<double> w_free, w_tiny, w_stop;
-  RpdResult r_free, r_tiny, r_stop;
+  std::vector<double> w_free;
+  RpdResult r_free;
   const WeightSolverStats free = solve_weights(mesh, x, t, o, nullptr, w_free, r_free);
   ASSERT_TRUE(free.converged) << free.max_rel_error;
-  o.min_step = 1e-300;
-  const WeightSolverStats tiny = solve_weights(mesh, x, t, o, nullptr, w_tiny, r_tiny);
-  EXPECT_TRUE(tiny.converged);
-  EXPECT_EQ(tiny.iterations, free.iterations);
-  EXPECT_EQ(w_tiny, w_free);
-  o.min_step = 1;  // every damped step counts as a stall
+  for (double below : {1e-300, 1.0 / 16}) {
+    o.min_step = below;
+    std::vector<double> w;
+    RpdResult r;
+    const WeightSolverStats st = solve_weights(mesh, x, t, o, nullptr, w, r);
+    EXPECT_TRUE(st.converged) << below;
+    EXPECT_EQ(st.iterations, free.iterations) << below;
+    EXPECT_EQ(w, w_free) << below;
+  }
+  o.min_step = 0.1;
+  std::vector<double> w_stop;
+  RpdResult r_stop;
   const WeightSolverStats stop = solve_weights(mesh, x, t, o, nullptr, w_stop, r_stop);
   EXPECT_FALSE(stop.converged);
-  EXPECT_GE(stop.iterations, 1);
-  EXPECT_LT(stop.iterations, free.iterations);
-  EXPECT_GT(stop.max_rel_error, o.tolerance);
+  EXPECT_EQ(stop.iterations, 0);
+  EXPECT_LT(stop.evaluations, free.evaluations);
+  EXPECT_EQ(w_stop, std::vector<double>(n, 0.0));
   const RpdResult check = eval(mesh, x, w_stop);
   double worst = 0;
   for (int i = 0; i < n; ++i) {
@@ -233,6 +240,43 @@ TEST(WeightSolver, MinStepGivesUpOnADampedStep) {
     worst = std::max(worst, std::abs(check.mass[i] - t[i]) / t[i]);
   }
   EXPECT_EQ(worst, stop.max_rel_error);
+}
+
+// glued_direction: dw_i = dw_j for every glued pair (a chain of two pairs is one unknown), and
+// L dw = t - m on that subspace: the rows of an unglued site exactly, the sum of the rows of
+// each glued set; without pairs it is newton_direction's solve.
+TEST(WeightSolver, GluedDirectionKeepsThePairsAndSolvesTheRest) {
+  const SurfaceMesh mesh = make(sphere(3));
+  const int n = 40;
+  const auto x = random_sites(mesh, n, 5);
+  std::vector<double> w(n), t(n, mesh.total_mass / n), g(n);
+  Rng rng(9);
+  for (auto& wi : w) wi = 0.02 * (rng.uniform() - 0.5);
+  const RpdResult r = eval(mesh, x, w);
+  for (int i = 0; i < n; ++i) g[i] = t[i] - r.mass[i];
+  const std::vector<SitePair> glued = {{3, 11}, {11, 17}, {25, 30}};
+  const std::vector<double> dw = glued_direction(r, g, nullptr, glued, 1e-13, -1);
+  EXPECT_EQ(dw[3], dw[11]);
+  EXPECT_EQ(dw[11], dw[17]);
+  EXPECT_EQ(dw[25], dw[30]);
+  EXPECT_NE(dw[3], dw[25]);
+  std::vector<double> Ldw(n, 0.0);
+  double scale = 0;
+  for (int i = 0; i < n; ++i) {
+    for (int s = r.adj_offset[i]; s < r.adj_offset[i + 1]; ++s) Ldw[i] += r.coupling[s] * (dw[i] - dw[r.adj_index[s]]);
+    scale = std::max(scale, std::abs(g[i]));
+  }
+  for (int i = 0; i < n; ++i)
+    if (i != 3 && i != 11 && i != 17 && i != 25 && i != 30) EXPECT_NEAR(Ldw[i], g[i], 1e-9 * scale) << i;
+  EXPECT_NEAR(Ldw[3] + Ldw[11] + Ldw[17], g[3] + g[11] + g[17], 1e-9 * scale);
+  EXPECT_NEAR(Ldw[25] + Ldw[30], g[25] + g[30], 1e-9 * scale);
+  EXPECT_GT(std::abs(Ldw[25] - g[25]), 1e-6 * scale);  // the pair's own rows are not met
+  std::vector<double> plain;
+  newton_direction(r, t, CouplingLaplacian(r), 1e-13, -1, plain);
+  const std::vector<double> none = glued_direction(r, g, nullptr, {}, 1e-13, -1);
+  double size = 0;
+  for (double d : plain) size = std::max(size, std::abs(d));
+  for (int i = 0; i < n; ++i) EXPECT_NEAR(none[i], plain[i], 1e-9 * size) << i;
 }
 
 static void expect_on_surface(const SurfaceMesh& mesh, const SamplerResult& r) {

@@ -490,9 +490,11 @@ class SamplerRun {
   // Damped Newton on the weights to `tolerance`, recovering from empty starting cells: first
   // the weights are forgotten (with W = 0 every site on S owns a neighbourhood of itself), then
   // the sites that still own nothing (duplicates) are moved apart. `for_rounds`: the combined
-  // rounds go on from the result, which then carries coupling moments.
+  // rounds go on from the result, which then carries coupling moments. `keep_kinks` (the final
+  // solve and its repairs, with feature curves): the samples on the curves are the solver's
+  // kink sites (WeightSolverOptions::kink_sites); the rounds' capped solves go on without.
   WeightSolverStats newton(double tolerance, int max_iterations = -1, bool for_rounds = false,
-                           double min_step = 0) {
+                           double min_step = 0, bool keep_kinks = false) {
     phase_ = "weights";
     const auto tw = Clock::now();
     WeightSolverOptions wo;
@@ -505,6 +507,11 @@ class SamplerRun {
     wo.want_moment_derivative = for_rounds;
     wo.step_done = ropt_.step_done;
     wo.min_step = min_step;
+    std::vector<uint8_t> on_curves;  // the sites on edges and corners of S (WeightSolverOptions::kink_sites)
+    if (features_ && keep_kinks) {
+      for (int32_t i = 0; i < n_; ++i) on_curves.push_back(features_->on_curve(i));
+      wo.kink_sites = &on_curves;
+    }
     const Checkpoint checkpoint = [this] { this->checkpoint(); };
     WeightSolverStats st;
     for (int attempt = 0;; ++attempt) {
@@ -727,7 +734,8 @@ class SamplerRun {
     lloyd_step(projector_, rpd_, opt_.threads, points_);
     constrain(points_);
     rpd_ = RpdResult();  // sites moved
-    const WeightSolverStats st = newton(kFinalToleranceFactor * opt_.tolerance, -1, false, stall_step());
+    const WeightSolverStats st =
+        newton(kFinalToleranceFactor * opt_.tolerance, -1, false, stall_step(), /*keep_kinks=*/true);
     count_feature_samples();
     return st;
   }
@@ -773,7 +781,8 @@ class SamplerRun {
   void final_solve() {
     const int before = stats_.evaluations;
     // With feature curves a stall has a remedy (repair_features): it is given up on early.
-    WeightSolverStats fin = newton(kFinalToleranceFactor * opt_.tolerance, -1, false, stall_step());
+    WeightSolverStats fin =
+        newton(kFinalToleranceFactor * opt_.tolerance, -1, false, stall_step(), /*keep_kinks=*/true);
     while (features_ && !fin.converged && repairs_ < kFeatureRepairs && rpd_.n == n_ && !has_empty_cell())
       fin = repair_features();
     stats_.final_solve_evaluations = stats_.evaluations - before;

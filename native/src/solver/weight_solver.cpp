@@ -28,6 +28,7 @@
 
 #include <Eigen/Sparse>
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -63,6 +64,12 @@ namespace {
 // linear solve more exact than that only costs iterations (the figures behind it are in
 // bench/README.md, "Weight solver").
 constexpr double kNewtonContraction = 0.1;
+
+// At most this many pairs of sites are kept at a jump of the masses in one solve (kink_pair),
+// those whose jump would cut the Newton step below kKinkStep (a jump farther away the line
+// search steps short of, as of any other nonlinearity).
+constexpr size_t kMaxKinks = 64;
+constexpr double kKinkStep = 1e-3;
 
 // Connected components of the coupling graph (edges with c_ij > 0); returns the count.
 // Held sites (optional) join nothing.
@@ -236,6 +243,46 @@ void newton_direction(const RpdResult& rpd, const std::vector<double>& targets,
       if ((*held)[i]) dw[i] = 0;
 }
 
+std::vector<double> glued_direction(const RpdResult& rpd, const std::vector<double>& gradient,
+                                    const std::vector<uint8_t>* held, const std::vector<SitePair>& glued,
+                                    double tolerance, int max_iterations,
+                                    const std::function<void()>& step_done) {
+  const int32_t n = rpd.n;
+  UnionFind sets(n);
+  for (const SitePair& p : glued) sets.unite(p[0], p[1]);
+  std::vector<int32_t> unknown(n), label(n, -1);
+  int32_t m = 0;
+  for (int32_t i = 0; i < n; ++i) {
+    const int32_t r = sets.find(i);
+    if (label[r] < 0) label[r] = m++;
+    unknown[i] = label[r];
+  }
+  std::vector<std::vector<int32_t>> members(m);
+  for (int32_t i = 0; i < n; ++i) members[unknown[i]].push_back(i);
+  RpdResult reduced;  // the coupling graph of the unknowns, all CouplingLaplacian reads
+  reduced.n = m;
+  reduced.adj_offset.assign(m + 1, 0);
+  std::vector<uint8_t> reduced_held(held ? m : 0, 0);
+  std::vector<double> rhs(m, 0.0);
+  for (int32_t u = 0; u < m; ++u) {
+    for (int32_t i : members[u]) {
+      rhs[u] += gradient[i];
+      if (held && (*held)[i]) reduced_held[u] = 1;
+      for (int32_t s = rpd.adj_offset[i]; s < rpd.adj_offset[i + 1]; ++s)
+        if (unknown[rpd.adj_index[s]] != u) {
+          reduced.adj_index.push_back(unknown[rpd.adj_index[s]]);
+          reduced.coupling.push_back(rpd.coupling[s]);
+        }
+    }
+    reduced.adj_offset[u + 1] = (int32_t)reduced.adj_index.size();
+  }
+  const CouplingLaplacian laplacian(reduced, held ? &reduced_held : nullptr, step_done);
+  std::vector<double> x, dw(n);
+  laplacian.solve(rhs, x, tolerance, max_iterations);
+  for (int32_t i = 0; i < n; ++i) dw[i] = x[unknown[i]];
+  return dw;
+}
+
 namespace {
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -328,12 +375,42 @@ bool merge_step(const std::vector<double>& weights, const std::vector<int32_t>& 
   return false;
 }
 
+// Whether the trial step alpha dw puts a free cell i below the KMT threshold while, along it, a
+// free neighbour j of i (in `rpd`) reaches w_j - w_i = |x_j - x_i|^2 within kKinkStep of the full
+// step dw (the first to reach it, as (i, j) in `pair`). Reason: beyond that value the power of j
+// is below that of i on the whole plane through x_i normal to x_j - x_i, so a face of i's cell
+// lying in that plane (x_i on an edge or corner of S, x_j straight out of that face: a sample on
+// a feature curve leaving the face at a right angle) changes owner at once. The masses jump
+// there, and a direction that raises w_j - w_i past it empties the cell at any step beyond that
+// point: the line search only creeps towards it.
+bool kink_pair(const RpdResult& rpd, const RpdResult& trial, const std::vector<Vec3>& sites,
+               const std::vector<double>& weights, const std::vector<double>& dw, double alpha, double threshold,
+               const std::vector<uint8_t>* held, const std::vector<uint8_t>& kink_sites, SitePair& pair) {
+  int32_t i = -1;
+  for (int32_t k = 0; k < rpd.n; ++k)
+    if (!is_held(held, k) && (i < 0 || trial.mass[k] < trial.mass[i])) i = k;
+  if (i < 0 || !kink_sites[i] || !(trial.mass[i] < threshold)) return false;
+  double first = kKinkStep;
+  bool found = false;
+  for (int32_t s = rpd.adj_offset[i]; s < rpd.adj_offset[i + 1]; ++s) {
+    const int32_t j = rpd.adj_index[s];
+    const double d2 = norm2(sites[j] - sites[i]), gap = d2 - (weights[j] - weights[i]), rate = dw[j] - dw[i];
+    if (is_held(held, j) || !(gap > 0) || !(alpha * rate >= gap)) continue;
+    if (gap / rate <= first) first = gap / rate, pair = {i, j}, found = true;
+  }
+  return found;
+}
+
 // Damped Newton step (KMT, see weight_solver.h): L dw = t - m by CG, then halving from twice
 // the last accepted step until the trial keeps every cell above `threshold` and decreases the
-// gradient enough. On success (wtrial, trial) is the new state and last_alpha its step.
+// gradient enough, or until the step is below min_step. On success (wtrial, trial) is the new
+// state and last_alpha its step. kinks (in/out): the pairs found at a jump of the masses (kink_pair) so far in the solve; the
+// direction keeps the weight difference of those it would raise (glued_direction), and a trial
+// that meets a new one adds it and is tried again along the new direction.
 bool newton_step(const RpdResult& rpd, const std::vector<double>& targets, const std::vector<double>& weights,
                  const CouplingLaplacian& laplacian, const GradientSplit& g, double tolerance, double threshold,
                  const std::vector<uint8_t>* held, TrialEvaluator& evaluate, double& last_alpha,
+                 double min_step, const std::vector<uint8_t>* kink_sites, std::vector<SitePair>& kinks,
                  std::vector<double>& wtrial, RpdResult& trial) {
   const int32_t n = rpd.n, ncomp = laplacian.component_count();
   WeightSolverStats& stats = evaluate.stats;
@@ -349,18 +426,35 @@ bool newton_step(const RpdResult& rpd, const std::vector<double>& targets, const
   const double forcing = std::min(1e-2, std::max(1e-10, 0.05 * next / e));
   std::vector<double> dw;
   laplacian.solve(g.gradient, dw, forcing, -1);
+  std::vector<SitePair> glued;
+  for (const SitePair& p : kinks)
+    if (dw[p[1]] > dw[p[0]]) glued.push_back(p);
+  if (!glued.empty()) dw = glued_direction(rpd, g.gradient, held, glued, forcing, -1, evaluate.options.step_done);
   stats.solve_seconds += seconds_since(t0);
   if (evaluate.options.step_done) evaluate.options.step_done();
   const double pnorm = std::sqrt(g.within2), gnorm = gradient_norm(rpd, targets, held);
   // Start from twice the last accepted step: on strongly nonlinear states (thin parts of a
   // mesh) the full step keeps failing, and each rejected trial costs one evaluation.
   double alpha = std::min(1.0, 2 * last_alpha);
-  for (int k = 0; k < 40; ++k, alpha *= 0.5) {
+  for (int k = 0; k < 40 && alpha >= min_step; ++k, alpha *= 0.5) {
     for (int32_t i = 0; i < n; ++i) wtrial[i] = weights[i] + alpha * dw[i];
     evaluate(wtrial, trial);
     if (trace_enabled())
       std::fprintf(stderr, "[capscatter] newton: error %.3g, step %.3g, smallest cell / threshold %.3g\n",
                    stats.max_rel_error, alpha, smallest_free_mass(trial, held) / threshold);
+    SitePair kink;
+    if (kink_sites && kink_pair(rpd, trial, evaluate.sites, weights, dw, alpha, threshold, held, *kink_sites, kink) &&
+        std::find(glued.begin(), glued.end(), kink) == glued.end()) {
+      const bool known = std::find(kinks.begin(), kinks.end(), kink) != kinks.end();
+      if (!known && kinks.size() >= kMaxKinks) continue;
+      if (!known) kinks.push_back(kink);
+      glued.push_back(kink);
+      const auto ts = std::chrono::steady_clock::now();
+      dw = glued_direction(rpd, g.gradient, held, glued, forcing, -1, evaluate.options.step_done);
+      stats.solve_seconds += seconds_since(ts);
+      alpha *= 2;  // the same step length again, along the new direction
+      continue;
+    }
     if (smallest_free_mass(trial, held) < threshold) continue;
     // KMT decrease test, on the part of the gradient Newton acts on (equal to the full gradient
     // when the coupling graph is connected).
@@ -406,6 +500,7 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
   const double area_per_site = mesh.total_area / std::max(1, n);
   RpdResult trial;
   double last_alpha = 1;
+  std::vector<SitePair> kinks;
   std::vector<double> wtrial(n);
   for (;;) {
     capacity_errors(rpd, targets, &stats.max_rel_error, nullptr, held);
@@ -422,17 +517,12 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
       if (accepted) ++stats.component_merges;
     } else {
       accepted = newton_step(rpd, targets, weights, laplacian, g, options.tolerance, threshold, held, evaluate,
-                             last_alpha, wtrial, trial);
+                             last_alpha, options.min_step, options.kink_sites, kinks, wtrial, trial);
     }
     if (!accepted) return stats;
     std::swap(rpd, trial);
     weights.swap(wtrial);
     ++stats.iterations;
-    if (last_alpha < options.min_step) {
-      capacity_errors(rpd, targets, &stats.max_rel_error, nullptr, held);
-      stats.converged = stats.max_rel_error <= options.tolerance;
-      return stats;
-    }
   }
 }
 

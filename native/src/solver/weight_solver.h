@@ -8,6 +8,7 @@
 // which keeps every cell non-empty and converges globally (quadratically near the solution).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -38,9 +39,15 @@ struct WeightSolverOptions {
   // takes the difference from (or gives it to) the held cells. Errors, the smallest-cell test
   // and the merge steps look at free sites only.
   const std::vector<uint8_t>* held = nullptr;
-  // > 0: give up (not converged) after accepting a Newton step shorter than this fraction of
-  // the full one, a stall the caller has a remedy for (0: go on to max_iterations).
+  // > 0: give up (not converged, at the last accepted state) when the line search finds no step
+  // of at least this fraction of the full one, a stall the caller has a remedy for (0: halve
+  // on, and go on to max_iterations).
   double min_step = 0;
+  // Optional [n]: 1 = a site on an edge or corner of S (a feature curve). A Newton step whose
+  // trial empties the cell of such a site i at the value w_j - w_i = |x_j - x_i|^2 of a
+  // neighbour j (a jump of the masses, weight_solver.cpp) keeps that difference from then on
+  // while the direction would raise it.
+  const std::vector<uint8_t>* kink_sites = nullptr;
 };
 
 struct WeightSolverStats {
@@ -99,6 +106,18 @@ class CouplingLaplacian {
 void newton_direction(const RpdResult& rpd, const std::vector<double>& targets,
                       const CouplingLaplacian& laplacian, double tolerance, int max_iterations,
                       std::vector<double>& dw, const std::vector<uint8_t>* held = nullptr);
+
+// A pair of sites (i, j) whose weight difference w_j - w_i a Newton direction keeps.
+using SitePair = std::array<int32_t, 2>;
+
+// The Newton direction dw [n] at the evaluated state `rpd` with dw_i = dw_j for every pair of
+// `glued`: L dw = gradient [n] (t - m, 0 at held sites) solved on that subspace, each connected
+// set of glued sites one unknown (their rows and columns of L added), CG as in
+// CouplingLaplacian::solve. No pair may hold a held site (`held` as in newton_direction).
+std::vector<double> glued_direction(const RpdResult& rpd, const std::vector<double>& gradient,
+                                    const std::vector<uint8_t>* held, const std::vector<SitePair>& glued,
+                                    double tolerance, int max_iterations,
+                                    const std::function<void()>& step_done = {});
 
 // Solve for the weights (in/out) of the sites; on entry `rpd` may hold the evaluation at
 // (sites, weights) (rpd.n == sites.size()), otherwise it is computed. On return `rpd` is the
