@@ -9,6 +9,7 @@
 
 #include "base/error.h"
 #include "capscatter.h"
+#include "diagram/restricted_power_diagram.h"
 #include "geometry/feature_graph.h"
 #include "geometry/feature_skeleton.h"
 #include "sampling/feature_constraint.h"
@@ -207,6 +208,46 @@ TEST(FeatureSampling, CubeEdgesKeepTheirSamples) {
   EXPECT_GT(on_edges, 0.8 * 12 / h);
   EXPECT_LT(on_edges, 1.25 * 12 / h + 8);
   EXPECT_NE(a.stats_json.find("\"feature_corners\": 8"), std::string::npos) << a.stats_json;
+}
+
+// fill_curve_gaps: a straight curve between two rows of samples 0.45 spacings off it on either
+// side, staggered by half of their 0.9-spacing pitch, lies in cells that each hold 0.45 spacings
+// of it and no sample within 0.3: by chord and reach none goes onto it. The stretches longer
+// than kFeatureGapRun spacings give their longest chord's cell to it, so along the curve no
+// stretch of cells off it is longer than that.
+TEST(FeatureConstraintCells, StretchesOfShortChordsGiveACellToTheCurve) {
+  const SurfaceMesh m = build(grid_square(20));
+  std::vector<MeshEdge> edges;  // y = 0.5 from x = 0.2 to 0.8 (grid vertices 21 apart)
+  for (int i = 4; i < 16; ++i) edges.push_back({10 * 21 + i, 10 * 21 + i + 1});
+  const FeatureGraph graph = make_feature_graph(m, edges);
+  const SurfaceProjector projector(m);
+  const FeatureConstraint features(projector, graph);
+  const double h = 0.1, pitch = 0.9 * h;
+  std::vector<SurfacePoint> points;
+  for (int row = 0; row < 7; ++row)
+    for (int side : {-1, 1})
+      for (int k = 0; k * pitch < 1; ++k) {
+        const double x = (k + (side > 0 ? 0.25 : 0.75) + 0.5 * row) * pitch;
+        const double y = 0.5 + side * (0.45 + 0.8 * row) * h;
+        if (x < 1 && y > 0 && y < 1) points.push_back(projector.project(Vec3(std::fmod(x, 1.0), y, 0)));
+      }
+  std::vector<Vec3> x = positions_of(points);
+  RpdResult rpd;
+  evaluate_rpd(m, x, {}, RpdOptions(), rpd);
+  const std::vector<double> spacing(points.size(), h);
+  const std::vector<uint8_t> flags = features.crossed_cells(rpd, points, {}, spacing);
+  int flagged = 0;
+  for (uint8_t f : flags) flagged += f;
+  EXPECT_GE(flagged, 2);
+  double run = 0, longest = 0;
+  for (double t = 0.2; t <= 0.8; t += 1e-4) {  // the owners along the curve (weights 0: nearest)
+    size_t owner = 0;
+    for (size_t i = 1; i < x.size(); ++i)
+      if (norm2(x[i] - Vec3(t, 0.5, 0)) < norm2(x[owner] - Vec3(t, 0.5, 0))) owner = i;
+    run = flags[owner] ? 0 : run + 1e-4;
+    longest = std::max(longest, run);
+  }
+  EXPECT_LE(longest, kFeatureGapRun * h + 1e-3);
 }
 
 TEST(FeatureSampling, MoreCornersThanSamplesIsAnError) {

@@ -42,10 +42,12 @@ int32_t owner_of(const PowerSites& s, const Vec3& p, int32_t start) {
 }
 
 // Adds to chord[i] the length of segment (a, b) inside each cell i it crosses, starting from the
-// owner `c` of a, and returns the owner of b. Along p(t) = a + t (b - a), power_j - power_c
-// changes at the constant rate 2 (x_c - x_j) . (b - a); the segment leaves cell c where the first
-// such difference reaches 0.
-int32_t walk_segment(const PowerSites& s, const Vec3& a, const Vec3& b, int32_t c, std::vector<double>& chord) {
+// owner `c` of a, and returns the owner of b; with `pieces`, also appends (cell, length) in
+// order along the segment (a cell continuing the last piece extends it). Along
+// p(t) = a + t (b - a), power_j - power_c changes at the constant rate 2 (x_c - x_j) . (b - a);
+// the segment leaves cell c where the first such difference reaches 0.
+int32_t walk_segment(const PowerSites& s, const Vec3& a, const Vec3& b, int32_t c, std::vector<double>& chord,
+                     std::vector<std::pair<int32_t, double>>* pieces = nullptr) {
   const Vec3 d = b - a;
   const double length = norm(d);
   double t = 0;
@@ -61,7 +63,12 @@ int32_t walk_segment(const PowerSites& s, const Vec3& a, const Vec3& b, int32_t 
       const double tj = t + std::max(0.0, s.power(j, p) - pc) / -rate;
       if (tj < exit) exit = tj, next = j;
     }
-    chord[c] += (std::min(exit, 1.0) - t) * length;
+    const double piece = (std::min(exit, 1.0) - t) * length;
+    chord[c] += piece;
+    if (pieces) {
+      if (!pieces->empty() && pieces->back().first == c) pieces->back().second += piece;
+      else pieces->emplace_back(c, piece);
+    }
     if (next < 0 || exit >= 1) return c;
     c = next;
     t = exit;
@@ -115,7 +122,50 @@ std::vector<uint8_t> FeatureConstraint::crossed_cells(const RpdResult& rpd, cons
     flags[i] = chord[i] >= kFeatureChord * spacing[i] ||
                norm(skeleton_.project(x).position - x) < kFeatureReach * spacing[i];
   }
+  std::vector<uint8_t> held = flags;  // the cells whose samples hold the curve
+  for (int32_t i : pinned_) held[i] = 1;
+  std::vector<double> scratch(rpd.n, 0.0);  // the chords again (not read)
+  for (size_t c = 0; c < curves_.length.size(); ++c) {
+    std::vector<std::pair<int32_t, double>> pieces;
+    for (int32_t k : curves_.edges[c]) {
+      const MeshEdge& e = graph_.edges[k];
+      const bool forward = curves_.edge_arc[k][0] <= curves_.edge_arc[k][1];
+      const Vec3 &a = mesh_.vertices[e[forward ? 0 : 1]], &b = mesh_.vertices[e[forward ? 1 : 0]];
+      start = walk_segment(sites, a, b, owner_of(sites, a, start), scratch, &pieces);
+    }
+    fill_curve_gaps(pieces, spacing, held, flags);
+  }
   return flags;
+}
+
+void FeatureConstraint::fill_curve_gaps(const std::vector<std::pair<int32_t, double>>& pieces,
+                                        const std::vector<double>& spacing, std::vector<uint8_t>& held,
+                                        std::vector<uint8_t>& flags) const {
+  for (;;) {
+    int32_t best = -1;
+    double best_chord = 0;
+    size_t first = 0;
+    while (first < pieces.size() && best < 0) {
+      while (first < pieces.size() && held[pieces[first].first]) ++first;
+      size_t last = first;
+      double run = 0, reach = 0;
+      std::vector<std::pair<int32_t, double>> cells;  // (cell, its chord in the run)
+      for (; last < pieces.size() && !held[pieces[last].first]; ++last) {
+        const auto& [i, length] = pieces[last];
+        run += length;
+        reach = std::max(reach, spacing[i]);
+        auto it = std::find_if(cells.begin(), cells.end(), [&](const auto& q) { return q.first == i; });
+        if (it == cells.end()) cells.emplace_back(i, length);
+        else it->second += length;
+      }
+      if (run > kFeatureGapRun * reach)
+        for (const auto& [i, length] : cells)
+          if (length > best_chord) best_chord = length, best = i;
+      first = last;
+    }
+    if (best < 0) return;
+    held[best] = flags[best] = 1;
+  }
 }
 
 FeatureSkeleton::EdgePoint FeatureConstraint::clear_of_corners(FeatureSkeleton::EdgePoint p, double clearance) const {

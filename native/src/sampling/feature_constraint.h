@@ -47,6 +47,9 @@ namespace capscatter {
 // a curve (a sample that near would crowd it).
 constexpr double kFeatureChord = 0.5;
 constexpr double kFeatureReach = 0.3;
+// Along a curve, a stretch longer than kFeatureGapRun local spacings that only cells not going
+// onto the curve cross gives its longest chord's cell to the curve as well (fill_curve_gaps).
+constexpr double kFeatureGapRun = 1.4;
 // Samples on a curve keep this many local spacings (arc length) from the corners ending it.
 constexpr double kCornerClearance = 0.7;
 
@@ -59,9 +62,10 @@ class FeatureConstraint {
   // Throws INVALID_ARGUMENT when the graph has more corners than there are samples.
   void pin_corners(std::vector<SurfacePoint>& points);
 
-  // Flags [n]: 1 for the sites whose cells the feature edges cross as kFeatureChord and
-  // kFeatureReach say (spacing[i]: the local spacing of sample i), for the diagram `rpd` of
-  // `points` with `weights` (empty: 0). Needs rpd's regular-triangulation adjacency.
+  // Flags [n]: 1 for the sites whose cells the feature edges cross as kFeatureChord,
+  // kFeatureReach and kFeatureGapRun say (spacing[i]: the local spacing of sample i), for the
+  // diagram `rpd` of `points` with `weights` (empty: 0). Needs rpd's regular-triangulation
+  // adjacency.
   std::vector<uint8_t> crossed_cells(const RpdResult& rpd, const std::vector<SurfacePoint>& points,
                                      const std::vector<double>& weights, const std::vector<double>& spacing) const;
 
@@ -80,6 +84,15 @@ class FeatureConstraint {
   // p moved along its curve to at least `clearance` (arc length) from the corners ending the
   // curve, or to the curve's middle when it is shorter than 2 clearances; loops are left alone.
   FeatureSkeleton::EdgePoint clear_of_corners(FeatureSkeleton::EdgePoint p, double clearance) const;
+
+  // pieces: the cells along one curve in order with their lengths on it. While a stretch of
+  // cells that do not hold the curve (held[i] = 0: neither flagged nor pinned) is longer than
+  // kFeatureGapRun times the largest local spacing among them, the cell with the longest chord in
+  // it is flagged (and holds the curve from then on). Reason: two cells sharing a stretch of a
+  // curve, each with less than kFeatureChord of it, leave a gap of twice a spacing between the
+  // samples on the curve.
+  void fill_curve_gaps(const std::vector<std::pair<int32_t, double>>& pieces, const std::vector<double>& spacing,
+                       std::vector<uint8_t>& held, std::vector<uint8_t>& flags) const;
 
   const SurfaceMesh& mesh_;
   const FeatureGraph& graph_;
