@@ -90,6 +90,34 @@ def band_quality(P, masses, targets, flags, area_per_sample, spacing):
             "pcf_peak_r": float(r[np.argmax(g)])}
 
 
+def seam_quality(V, F, n, columns, rows, result, global_check):
+    """The seam bands against the centre-line bands (module notes), and with global_check the
+    diagram of all samples on the whole surface: the fields of the record."""
+    record = {}
+    mesh = native().Mesh(V, F)
+    area, mass = mesh.measure()
+    xs, ys = V[:, 0], V[:, 1]
+    plan = tile_plan.plan_tiles(mesh, (xs.min(), xs.max(), ys.min(), ys.max()), np.array([n]),
+                                np.array([1.0]), columns, rows)
+    spacing = math.sqrt(2 * area / (math.sqrt(3) * n))
+    P = result.positions
+    masses = result.masses
+    if global_check:
+        masses = mesh.rpd(P, result.weights)[0]
+        record["global_max_rel_capacity_error"] = float(np.max(np.abs(masses - result.capacities) / result.capacities))
+        record["global_vs_check_max_rel_difference"] = float(np.max(np.abs(masses - result.masses) / result.capacities))
+    (sx, sy), (mx, my) = seam_and_centre_lines(plan)
+    width = 3 * spacing
+    record["seams"] = band_quality(P, masses, result.capacities, bands(P[:, :2], sx, sy, width), area / n, spacing)
+    record["interiors"] = band_quality(P, masses, result.capacities, bands(P[:, :2], mx, my, width), area / n, spacing)
+    gs, gi = np.array(record["seams"]["pcf_g"]), np.array(record["interiors"]["pcf_g"])
+    r = np.array(record["seams"]["pcf_r"])
+    sel = r >= 0.5
+    record["pcf_max_abs_difference"] = float(np.max(np.abs(gs[sel] - gi[sel])))
+    record["pcf_l1_relative_difference"] = float(np.abs(gs[sel] - gi[sel]).sum() / np.abs(gi[sel]).sum())
+    return record
+
+
 def single_machine(V, F, n, grid):
     """The same scatter by `capscatter sample` on this machine (2 threads): wall time, peak
     memory, the library's own time and worst cell."""
@@ -118,7 +146,7 @@ def main():
     ap.add_argument("--n", type=int, default=100000)
     ap.add_argument("--tiles", default="4x4")
     ap.add_argument("--grid", type=int, default=400)
-    ap.add_argument("--workers", default="1,2")
+    ap.add_argument("--workers", default="1,2", help="worker counts of the tiled runs ('' for none)")
     ap.add_argument("--global-check", action="store_true",
                     help="also evaluate the diagram of all samples on the whole surface here")
     ap.add_argument("--seam-rounds", type=int, default=None,
@@ -135,7 +163,7 @@ def main():
     if a.single:
         record["single_machine"] = single_machine(V, F, a.n, a.grid)
     outputs = []
-    for workers in (int(w) for w in a.workers.split(",")):
+    for workers in (int(w) for w in a.workers.split(",") if w):
         t0 = time.perf_counter()
         extra = {} if a.seam_rounds is None else {"seam_rounds": a.seam_rounds}
         result = run_tiles(V, F, [a.n], tiles=(columns, rows), workers=workers, **extra)
@@ -154,28 +182,9 @@ def main():
         print("workers %d: %.1f s, sweeps %d, errors %s" % (workers, wall, len(result.stats["sweep_errors"]) - 1,
                                                            ", ".join("%.2g" % e for e in result.stats["sweep_errors"])),
               flush=True)
-    record["same_bytes_for_all_worker_counts"] = all(o == outputs[0] for o in outputs)
-    mesh = native().Mesh(V, F)
-    area, mass = mesh.measure()
-    xs, ys = V[:, 0], V[:, 1]
-    plan = tile_plan.plan_tiles(mesh, (xs.min(), xs.max(), ys.min(), ys.max()), np.array([a.n]),
-                                np.array([1.0]), columns, rows)
-    spacing = math.sqrt(2 * area / (math.sqrt(3) * a.n))
-    P = result.positions
-    masses = result.masses
-    if a.global_check:
-        masses = mesh.rpd(P, result.weights)[0]
-        record["global_max_rel_capacity_error"] = float(np.max(np.abs(masses - result.capacities) / result.capacities))
-        record["global_vs_check_max_rel_difference"] = float(np.max(np.abs(masses - result.masses) / result.capacities))
-    (sx, sy), (mx, my) = seam_and_centre_lines(plan)
-    width = 3 * spacing
-    record["seams"] = band_quality(P, masses, result.capacities, bands(P[:, :2], sx, sy, width), area / a.n, spacing)
-    record["interiors"] = band_quality(P, masses, result.capacities, bands(P[:, :2], mx, my, width), area / a.n, spacing)
-    gs, gi = np.array(record["seams"]["pcf_g"]), np.array(record["interiors"]["pcf_g"])
-    r = np.array(record["seams"]["pcf_r"])
-    sel = r >= 0.5
-    record["pcf_max_abs_difference"] = float(np.max(np.abs(gs[sel] - gi[sel])))
-    record["pcf_l1_relative_difference"] = float(np.abs(gs[sel] - gi[sel]).sum() / np.abs(gi[sel]).sum())
+    if outputs:
+        record["same_bytes_for_all_worker_counts"] = all(o == outputs[0] for o in outputs)
+        record.update(seam_quality(V, F, a.n, columns, rows, result, a.global_check))
     os.makedirs(os.path.dirname(a.out), exist_ok=True)
     with open(a.out, "w") as f:
         json.dump(record, f, indent=1)
@@ -185,9 +194,10 @@ def main():
 def markdown(rec):
     lines = ["n = %d on a %d-triangle terrain, %d x %d tiles; load average %.1f at the start (2 cores, "
              "shared: wall times are noisy)" % (rec["n"], rec["triangles"], rec["tiles"][0], rec["tiles"][1],
-                                                 rec["load_average_start"]), "",
-             "| workers | wall | sweeps | per worker: task time, peak memory | same bytes |",
-             "|---:|---:|---:|---|---|"]
+                                                 rec["load_average_start"])]
+    if rec["runs"]:
+        lines += ["", "| workers | wall | sweeps | per worker: task time, peak memory | same bytes |",
+                  "|---:|---:|---:|---|---|"]
     for run in rec["runs"]:
         per = "; ".join("%.0f s, %.0f MB" % (w["seconds"], w["peak_mb"]) for w in run["workers_used"])
         lines.append("| %d | %.0f s | %d | %s | %s |" % (run["workers"], run["wall_seconds"], len(run["sweep_errors"]) - 1,
@@ -196,6 +206,8 @@ def markdown(rec):
         s = rec["single_machine"]
         lines += ["", "One machine (`capscatter sample`, 2 threads, the same terrain): %.0f s, peak %.0f MB, "
                   "worst cell %.1e." % (s["wall_seconds"], s["peak_mb"], s["max_rel_capacity_error"])]
+    if not rec["runs"]:
+        return "\n".join(lines)
     lines += ["", "| band (3 spacings wide) | samples | delta_min | max rel. capacity error | PCF peak (at r) |",
               "|---|---:|---:|---:|---:|"]
     for key, label in (("seams", "along the tile cuts"), ("interiors", "along the tile centre lines")):
