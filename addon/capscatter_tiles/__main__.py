@@ -9,7 +9,7 @@ import threading
 
 from . import files
 from .frame import FRAMES
-from .runner import TilesError, run_tiles
+from .runner import TilesCancelled, TilesError, run_tiles
 
 
 def _groups(text):
@@ -20,11 +20,6 @@ def _groups(text):
         caps.append(float(cap))
         counts.append(int(count))
     return caps, counts
-
-
-def _interrupt(signum, frame):
-    """SIGTERM (how a job system stops a job) cancels the run as Ctrl-C does."""
-    raise KeyboardInterrupt
 
 
 def _tiles(text):
@@ -67,19 +62,24 @@ def main(argv=None):
                 print("%s: %s done (%d/%d)" % (phase, window, done, total), file=sys.stderr, flush=True)
         return False
 
+    # Ctrl-C and SIGTERM (how a job system stops a job) set the run's cancel event rather than
+    # raising KeyboardInterrupt wherever the main thread happens to be (Dask's own code may
+    # catch it); the runner looks at the event while it waits and stops the running tasks.
+    cancel = threading.Event()
     if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGTERM, _interrupt)
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, lambda *_: cancel.set())
 
     try:
         vertices, triangles = files.read_off(a.mesh)
         result = run_tiles(vertices, triangles, counts, caps, tiles=a.tiles, seed=a.seed,
                            tolerance=a.tolerance, halo=a.halo, max_sweeps=a.max_sweeps,
                            threads=a.threads, frame=a.frame,
-                           scheduler=a.scheduler, workers=a.workers, progress=progress)
+                           scheduler=a.scheduler, workers=a.workers, progress=progress, cancel=cancel)
         files.write_atomic(a.output, files.sample_ply_bytes(result))
         if a.stats:
             files.write_atomic(a.stats, json.dumps(result.stats, indent=1).encode())
-    except KeyboardInterrupt:
+    except (TilesCancelled, KeyboardInterrupt):
         print("capscatter_tiles: cancelled (nothing written)", file=sys.stderr)
         return 130
     except (TilesError, ValueError, OSError) as ex:
