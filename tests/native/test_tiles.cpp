@@ -252,6 +252,29 @@ TEST(WindowSolve, RandomnessMovesOnlyFreeSamplesAndRepeatsWithItsSeed) {
   EXPECT_LE(b.max_rel_error, 0.9e-4);
 }
 
+TEST(WindowSolve, ARoundSolveThatStopsShortGoesOnToItsMove) {
+  // A free sample moved next to another (as where two tiles met) and one Newton iteration per
+  // solve: the round's loose solve stops short of 5%, with no empty cell, and goes on to the
+  // Lloyd move, so the error is the final solve's.
+  const RegularWindow rw;
+  std::vector<Vec3> x = rw.x;
+  std::vector<size_t> free;
+  for (size_t k = 0; k < x.size(); ++k)
+    if (!rw.held[k]) free.push_back(k);
+  ASSERT_GE(free.size(), 2u);
+  x[free[1]] = x[free[0]] + Vec3(1e-6, 0, 0);
+  WindowOptions wo;
+  wo.lloyd_rounds = 1;
+  wo.max_newton_iterations = 1;
+  try {
+    solve_window(rw.window, x, rw.w, rw.t, rw.held, wo);
+    FAIL() << "one Newton iteration cannot reach the final tolerance";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.status(), CAPSCATTER_ERROR_NOT_CONVERGED);
+    EXPECT_EQ(std::string(e.what()).find("tolerance 0.05"), std::string::npos) << e.what();
+  }
+}
+
 TEST(WindowSolve, CApiChecksAndWritesNothingOnError) {
   const Terrain t;
   capscatter_mesh* m = nullptr;

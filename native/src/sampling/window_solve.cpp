@@ -2,8 +2,9 @@
 //
 // Implementation notes
 //  * Rounds. Each Lloyd round solves the free weights loosely (kRoundTolerance, as the paper's
-//    schedule) and moves the free samples to their cells' barycenters, projected onto the window
-//    surface; the held samples never move. The final solve reaches kFinalToleranceFactor of the
+//    schedule; a solve that stops short goes on to the move unless a free cell is empty) and
+//    moves the free samples to their cells' barycenters, projected onto the window surface; the
+//    held samples never move. The final solve reaches kFinalToleranceFactor of the
 //    tolerance, so that an independent evaluation of the same diagram (rounding about 1e-12)
 //    still meets it.
 //  * Randomness (optional). After the rounds the free samples get the sampler's randomness
@@ -98,7 +99,10 @@ WindowResult solve_window(const SurfaceMesh& mesh, const std::vector<Vec3>& site
   wo.step_done = report;
   const Checkpoint checkpoint = [&] { ++out.evaluations; report(); };
   RpdResult rpd;
-  auto solve = [&](double tolerance) {
+  // A round's loose solve may stop short (as the sampler's rounds do: two samples nearly on top
+  // of each other where tiles met, which the Lloyd move then parts); its diagram must have no
+  // empty free cell. The final solve must converge.
+  auto solve = [&](double tolerance, bool final) {
     wo.tolerance = tolerance;
     WeightSolverStats st = solve_weights(mesh, positions_of(points), targets, wo, checkpoint, out.weights, rpd);
     if (!st.converged && st.iterations == 0 && has_empty_free_cell(rpd, held)) {
@@ -106,13 +110,13 @@ WindowResult solve_window(const SurfaceMesh& mesh, const std::vector<Vec3>& site
       rpd = RpdResult();
       st = solve_weights(mesh, positions_of(points), targets, wo, checkpoint, out.weights, rpd);
     }
-    if (!st.converged)
+    if (!st.converged && (final || has_empty_free_cell(rpd, held)))
       fail(CAPSCATTER_ERROR_NOT_CONVERGED, "window weight solve stopped at max relative capacity error " +
                                                json_number(st.max_rel_error) + " (tolerance " + json_number(tolerance) + ")");
   };
   std::vector<uint8_t> regular;  // the free samples in regular regions of the last round's diagram
   for (int r = 0; r < options.lloyd_rounds; ++r) {
-    solve(std::max(options.tolerance, kRoundTolerance));
+    solve(std::max(options.tolerance, kRoundTolerance), false);
     if (options.randomness && r + 1 == options.lloyd_rounds) regular = detect_regular_regions(rpd, nullptr);
     lloyd_step(projector, rpd, options.threads, points, &free_mask);
     rpd = RpdResult();  // sites moved
@@ -120,7 +124,7 @@ WindowResult solve_window(const SurfaceMesh& mesh, const std::vector<Vec3>& site
   }
   if (!regular.empty())
     improve_randomness(projector, regular, local_spacings(mesh, targets, points), options.seed, points, report, &held);
-  solve(kFinalToleranceFactor * options.tolerance);
+  solve(kFinalToleranceFactor * options.tolerance, true);
   out.positions = positions_of(points);
   out.masses.assign(rpd.mass.begin(), rpd.mass.end());
   capacity_errors(rpd, targets, &out.max_rel_error, nullptr, &held);
