@@ -36,6 +36,10 @@ class TiledResult:
     checked), groups, faces [n], barycentric [n, 2]; stats (a dict: plan, sweeps, errors, tasks)."""
 
 
+# The check windows reach this many times as far as the sweep windows: each is evaluated on its
+# own, so no gap keeps them apart, and the certificate (certificate.py) needs the cells' distance
+# to the window's edge with a margin.
+CHECK_REACH = 2.0
 SEAM_BAND = 4.0  # spacings from a cut within which the first sweep relaxes samples (plan.py), at most
 
 
@@ -228,7 +232,7 @@ class _Layout:
                       ("rows", tile_plan.shifted_windows(plan, False, True, gap, reach)),
                       ("tiles", tile_plan.shifted_windows(plan, False, False, gap, reach))]
         self.seams = tile_plan.seam_bands(plan, band, gap, reach)
-        self.checks = tile_plan.check_windows(plan, reach)
+        self.checks = tile_plan.check_windows(plan, CHECK_REACH * reach)
         self.lattice = coarse.Lattice(plan.bbox, 2 * columns, 2 * rows, layers)
 
 
