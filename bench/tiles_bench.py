@@ -198,10 +198,12 @@ def markdown(rec):
     if rec["runs"]:
         lines += ["", "| workers | wall | sweeps | per worker: task time, peak memory | same bytes |",
                   "|---:|---:|---:|---|---|"]
+    same = ("one run" if len(rec["runs"]) < 2
+            else "yes" if rec.get("same_bytes_for_all_worker_counts") else "NO")
     for run in rec["runs"]:
         per = "; ".join("%.0f s, %.0f MB" % (w["seconds"], w["peak_mb"]) for w in run["workers_used"])
         lines.append("| %d | %.0f s | %d | %s | %s |" % (run["workers"], run["wall_seconds"], len(run["sweep_errors"]) - 1,
-                                                      per, "yes" if rec["same_bytes_for_all_worker_counts"] else "NO"))
+                                                      per, same))
     if "single_machine" in rec:
         s = rec["single_machine"]
         lines += ["", "One machine (`capscatter sample`, 2 threads, the same terrain): %.0f s, peak %.0f MB, "

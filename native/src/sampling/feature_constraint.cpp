@@ -151,10 +151,11 @@ void FeatureConstraint::fill_curve_gaps(const std::vector<std::pair<int32_t, dou
       double run = 0, reach = 0;
       std::vector<std::pair<int32_t, double>> cells;  // (cell, its chord in the run)
       for (; last < pieces.size() && !held[pieces[last].first]; ++last) {
-        const auto& [i, length] = pieces[last];
+        const int32_t i = pieces[last].first;  // (a lambda may not capture a structured binding in C++17)
+        const double length = pieces[last].second;
         run += length;
         reach = std::max(reach, spacing[i]);
-        auto it = std::find_if(cells.begin(), cells.end(), [&](const auto& q) { return q.first == i; });
+        auto it = std::find_if(cells.begin(), cells.end(), [i](const auto& q) { return q.first == i; });
         if (it == cells.end()) cells.emplace_back(i, length);
         else it->second += length;
       }
