@@ -240,7 +240,7 @@ std::vector<double> local_spacings(const SurfaceMesh& mesh, const std::vector<do
   std::vector<double> out(targets.size());
   for (size_t i = 0; i < targets.size(); ++i) {
     double area = targets[i] * mesh.total_area / mesh.total_mass;
-    if (!mesh.uniform_density) {
+    if (!mesh.uniform_density && points[i].face >= 0) {
       const double rho = density_at(mesh, points[i].face, points[i].u, points[i].v);
       if (rho > 0) area = targets[i] / rho;
     }

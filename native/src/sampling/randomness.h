@@ -79,7 +79,8 @@ PerturbStats separate_close_samples(const SurfaceProjector& projector, const std
                                     std::vector<SurfacePoint>& points, const std::function<void()>& step_done = {});
 
 // Local spacing [n] of each sample: that of a hexagonal packing of cells of area t_i / rho(x_i)
-// (targets [n], absolute masses; rho the mesh's density at the sample, its mean when uniform).
+// (targets [n], absolute masses; rho the mesh's density at the sample, its mean when uniform or
+// when the point has no face, as a window's held sites).
 std::vector<double> local_spacings(const SurfaceMesh& mesh, const std::vector<double>& targets,
                                    const std::vector<SurfacePoint>& points);
 
