@@ -27,6 +27,14 @@ def terrain(n=30, size=10.0):
     return V, np.array(F, dtype=np.int32)
 
 
+def write_off(path, V, F):
+    """The surface as ASCII OFF at path, every digit of the vertices kept."""
+    with open(path, "w") as f:
+        f.write("OFF\n%d %d 0\n" % (len(V), len(F)))
+        f.writelines("%.17g %.17g %.17g\n" % tuple(v) for v in V)
+        f.writelines("3 %d %d %d\n" % tuple(t) for t in F)
+
+
 @pytest.fixture(scope="session")
 def surface():
     return terrain()

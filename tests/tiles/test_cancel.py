@@ -15,7 +15,7 @@ from dask.distributed import Client, LocalCluster
 
 from capscatter_tiles import TilesCancelled, run_tiles
 
-from conftest import ADDON, terrain
+from conftest import ADDON, terrain, write_off
 
 BIG = [120000]  # two tiles of 60000 samples: each many seconds on its own
 PROMPT = 10.0   # seconds a cancelled run may take to end (a tile task takes far longer)
@@ -61,10 +61,7 @@ def test_cancel_event_stops_the_running_task():
 def test_interrupted_command_line_writes_nothing(tmp_path):
     V, F = terrain()
     mesh = tmp_path / "t.off"
-    with open(mesh, "w") as f:
-        f.write("OFF\n%d %d 0\n" % (len(V), len(F)))
-        f.writelines("%.17g %.17g %.17g\n" % tuple(v) for v in V)
-        f.writelines("3 %d %d %d\n" % tuple(t) for t in F)
+    write_off(mesh, V, F)
     out = tmp_path / "out.ply"
     env = dict(os.environ, PYTHONPATH=ADDON)
     proc = subprocess.Popen([sys.executable, "-m", "capscatter_tiles", str(mesh), "-n", str(BIG[0]), "--tiles", "2x1",

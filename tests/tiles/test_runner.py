@@ -18,7 +18,7 @@ from dask.distributed import Client, LocalCluster
 from capscatter_tiles import TilesCancelled, TilesError, files, run_tiles
 from capscatter_tiles.binding import native
 
-from conftest import ADDON, ROOT
+from conftest import ADDON, ROOT, write_off
 
 COUNTS, CAPS = [400, 60], [1.0, 4.0]
 OPTIONS = dict(tiles=(2, 2), seed=3, tolerance=1e-4)
@@ -56,10 +56,7 @@ def test_ply_has_the_columns_of_capscatter_sample(surface, reference, tmp_path):
     _, data = reference
     V, F = surface
     mesh = tmp_path / "t.off"
-    with open(mesh, "w") as f:
-        f.write("OFF\n%d %d 0\n" % (len(V), len(F)))
-        f.writelines("%.17g %.17g %.17g\n" % tuple(v) for v in V)
-        f.writelines("3 %d %d %d\n" % tuple(t) for t in F)
+    write_off(mesh, V, F)
     out = tmp_path / "s.ply"
     subprocess.run([os.path.join(ROOT, "build", "bin", "capscatter"), "sample", str(mesh), "-n", "20",
                     "-o", str(out)], check=True, capture_output=True)
