@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -273,6 +274,45 @@ TEST(WindowSolve, ARoundSolveThatStopsShortGoesOnToItsMove) {
     EXPECT_EQ(e.status(), CAPSCATTER_ERROR_NOT_CONVERGED);
     EXPECT_EQ(std::string(e.what()).find("tolerance 0.05"), std::string::npos) << e.what();
   }
+}
+
+TEST(WindowSolve, AFreeCellHiddenByAHeavyHeldSiteIsRecovered) {
+  // One held site next to the free core gets a weight that hides its nearest free neighbour,
+  // also when every free weight is the mean held weight; with the largest held weight every
+  // free cell starts non-empty, and the solve converges.
+  const RegularWindow rw;
+  std::vector<double> w = rw.w;
+  size_t h = 0;
+  double best = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < rw.x.size(); ++i)
+    for (size_t j = 0; j < rw.x.size(); ++j)
+      if (rw.held[i] && !rw.held[j] && norm(rw.x[i] - rw.x[j]) < best) {
+        best = norm(rw.x[i] - rw.x[j]);
+        h = i;
+      }
+  w[h] += 9.0 * best * best;
+  auto empty_free_cells = [&](const std::vector<double>& weights) {
+    RpdResult rpd;
+    evaluate_rpd(rw.window, rw.x, weights, RpdOptions(), rpd);
+    int32_t empty = 0;
+    for (size_t i = 0; i < rw.x.size(); ++i) empty += !rw.held[i] && !(rpd.mass[i] > 0);
+    return empty;
+  };
+  ASSERT_GT(empty_free_cells(w), 0);
+  std::vector<double> mean = w;
+  double sum = 0;
+  int32_t count = 0;
+  for (size_t i = 0; i < w.size(); ++i)
+    if (rw.held[i]) { sum += w[i]; ++count; }
+  for (size_t i = 0; i < w.size(); ++i)
+    if (!rw.held[i]) mean[i] = sum / count;
+  ASSERT_GT(empty_free_cells(mean), 0) << "the mean held weight would have recovered it";
+  WindowOptions wo;
+  wo.lloyd_rounds = 1;
+  const WindowResult r = solve_window(rw.window, rw.x, w, rw.t, rw.held, wo);
+  EXPECT_LE(r.max_rel_error, 0.9e-4);
+  for (size_t i = 0; i < rw.x.size(); ++i)
+    if (!rw.held[i]) EXPECT_GT(r.masses[i], 0.0);
 }
 
 TEST(WindowSolve, CApiChecksAndWritesNothingOnError) {

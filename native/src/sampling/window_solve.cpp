@@ -11,12 +11,16 @@
 //    improvement (randomness.h; regular regions seen by the last round's diagram), so samples
 //    relaxed across a seam end up like those the sampler left inside the tiles.
 //  * A free cell empty at the start (free weights far from the held ones' gauge, e.g. a tile
-//    solved on its own) is recovered once by giving every free sample the mean held weight:
-//    then every free site on the surface owns a neighbourhood of itself.
+//    solved on its own, or held samples of larger capacities and so larger weights) is
+//    recovered once by giving every free sample the largest held weight W: a free site x_i then
+//    has power -W at itself, and every other site j power |x_i - x_j|^2 - w_j > -W there (w_j <=
+//    W, x_j != x_i), so each free site on the surface owns a neighbourhood of itself. A mean
+//    held weight does not: a held site of larger weight nearby can still hide a free one.
 #include "sampling/window_solve.h"
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "base/error.h"
 #include "base/json.h"
@@ -56,15 +60,14 @@ bool has_empty_free_cell(const RpdResult& rpd, const std::vector<uint8_t>& held)
   return false;
 }
 
-// Free weights := the mean held weight (0 without held samples).
+// Free weights := the largest held weight (0 without held samples).
 void reset_free_weights(const std::vector<uint8_t>& held, std::vector<double>& w) {
-  double sum = 0;
-  int64_t count = 0;
+  double top = -std::numeric_limits<double>::infinity();
   for (size_t i = 0; i < w.size(); ++i)
-    if (held[i]) { sum += w[i]; ++count; }
-  const double mean = count ? sum / count : 0.0;
+    if (held[i]) top = std::max(top, w[i]);
+  if (!std::isfinite(top)) top = 0.0;
   for (size_t i = 0; i < w.size(); ++i)
-    if (!held[i]) w[i] = mean;
+    if (!held[i]) w[i] = top;
 }
 
 }  // namespace
