@@ -21,10 +21,13 @@ grids overlap by half a tile, so the sweeps converge fast. Lengths are multiples
 of the largest cells.
 
 Seam bands. A tile sampled on its own relaxes its samples against its cuts, so the first sweep
-also moves (Lloyd) the samples within `band` of a cut, and only those: one window per x cut,
-as tall as the surface, then one per y cut of each column, ended `gap` short of the column's x
-cuts (the x cut's band, run first, covers those ends). Tiles wider than 2 band + halo keep the
-windows of each family apart.
+also moves (Lloyd) the samples within `band` of a cut, and only those, in three families of
+windows, each a tile long at most so that its held weights stay close together: along each x
+cut, one window per row, ended `gap` short of the middle of each crossing with the two columns'
+y cuts; along each column's y cuts, ended `gap` short of the column's x cuts; then one window
+around each crossing, `band` beyond both y cuts meeting there (crossings closer than the halo
+share one window). Every point within `band` of a cut is free in one of them (with gap < band).
+Tiles wider than 2 band + halo keep the windows of each family apart.
 """
 
 import math
@@ -210,20 +213,49 @@ def shifted_windows(plan, shift_x, shift_y, gap, halo):
     return windows
 
 
+def _crossing(plan, c, r):
+    """(lowest, highest) y of the r-th y cuts of the two columns beside x cut c."""
+    a, b = plan.rows[c - 1][r], plan.rows[c][r]
+    return min(a, b), max(a, b)
+
+
+def _merged_spans(spans, apart):
+    """Spans (lo, hi), ascending by lo, with those closer than ``apart`` joined."""
+    out = []
+    for lo, hi in spans:
+        if out and lo - out[-1][1] <= apart:
+            out[-1] = (out[-1][0], max(out[-1][1], hi))
+        else:
+            out.append((lo, hi))
+    return out
+
+
 def seam_bands(plan, band, gap, halo):
-    """The two families of seam windows (module notes): the free boxes within ``band`` of the
-    finite x cuts, then of each column's finite y cuts."""
+    """The three families of seam windows (module notes): the free boxes within ``band`` of each
+    finite x cut, a tile long, ended ``gap`` short of the crossings with the y cuts; within
+    ``band`` of each column's finite y cuts, ended ``gap`` short of the column's x cuts; and the
+    crossings, ``band`` (at least ``gap``) beyond the two y cuts meeting an x cut there."""
     C, R = plan.shape
-    along_x = [Window("seam x %d" % c, (plan.columns[c] - band, plan.columns[c] + band, -INF, INF),
-                      grow((plan.columns[c] - band, plan.columns[c] + band, -INF, INF), halo))
-               for c in range(1, C)]
+    reach = max(band, gap)
+    along_x, crossings = [], []
+    for c in range(1, C):
+        x = plan.columns[c]
+        middles = [-INF] + [0.5 * sum(_crossing(plan, c, r)) for r in range(1, R)] + [INF]
+        for r in range(R):
+            free = (x - band, x + band, middles[r] + gap, middles[r + 1] - gap)
+            if free[2] < free[3]:
+                along_x.append(Window("seam x %d.%d" % (c, r), free, grow(free, halo)))
+        spans = [(lo - reach, hi + reach) for lo, hi in (_crossing(plan, c, r) for r in range(1, R))]
+        for k, (lo, hi) in enumerate(_merged_spans(spans, halo)):
+            free = (x - band, x + band, lo, hi)
+            crossings.append(Window("seam crossing %d.%d" % (c, k), free, grow(free, halo)))
     along_y = []
     for c in range(C):
         for r in range(1, R):
             y = plan.rows[c][r]
             free = shrink((plan.columns[c], plan.columns[c + 1], y - band - gap, y + band + gap), gap)
             along_y.append(Window("seam y %d.%d" % (c, r), free, grow(free, halo)))
-    return [("seams x", along_x), ("seams y", along_y)]
+    return [("seams x", along_x), ("seams y", along_y), ("seam crossings", crossings)]
 
 
 def check_windows(plan, halo):

@@ -93,22 +93,50 @@ def test_tile_masses_are_exact_unless_a_cut_meets_a_face_in_its_plane(surface):
     assert tp.tile_mass_error(mesh, plan, [1.0]) > 0.1
 
 
-def test_seam_bands_free_exactly_the_points_near_a_cut():
-    columns = [-tp.INF, 3.0, 6.5, tp.INF]
-    rows = [[-tp.INF, 4.0, tp.INF], [-tp.INF, 5.5, tp.INF], [-tp.INF, 5.0, tp.INF]]
-    plan = tp.TilePlan(columns, rows, np.ones((3, 2, 1), np.int64), 1.0, (0.0, 10.0, 0.0, 10.0))
-    band, gap, halo = 0.6, 0.4, 0.7
-    xy = np.random.default_rng(2).random((20000, 2)) * 10
-    column = np.searchsorted(columns, xy[:, 0], side="right") - 1
-    row_cut = np.array([rows[c][1] for c in column])
-    near_x = np.min(np.abs(xy[:, 0:1] - np.array([3.0, 6.5])), axis=1) < band
-    near = near_x | (np.abs(xy[:, 1] - row_cut) < band)
+def _seam_coverage(plan, band, gap, halo, cuts_x, seed):
+    """Asserts that the seam windows free exactly the points within ``band`` of a cut and that
+    no window of a family sees another's free points; returns the families."""
+    xy = np.random.default_rng(seed).random((20000, 2)) * 10
+    column = np.searchsorted(plan.columns, xy[:, 0], side="right") - 1
+    near_x = np.min(np.abs(xy[:, 0:1] - np.array(cuts_x)), axis=1) < band
+    near_y = np.zeros(len(xy), bool)
+    for c in range(plan.shape[0]):
+        here = column == c
+        for y in plan.rows[c][1:-1]:
+            near_y[here] |= np.abs(xy[here, 1] - y) < band
     free = np.zeros(len(xy), bool)
-    for _, windows in tp.seam_bands(plan, band, gap, halo):
+    families = tp.seam_bands(plan, band, gap, halo)
+    for _, windows in families:
         for w in windows:
             inside = tp.in_box(xy, w.free)
             free |= inside
             for other in windows:
                 if other is not w:
                     assert not (inside & tp.in_box(xy, other.surface)).any()
-    assert (free == near).all()
+    assert (free == (near_x | near_y)).all()
+    return dict(families)
+
+
+def test_seam_bands_free_exactly_the_points_near_a_cut():
+    columns = [-tp.INF, 3.0, 6.5, tp.INF]
+    rows = [[-tp.INF, 4.0, tp.INF], [-tp.INF, 5.5, tp.INF], [-tp.INF, 5.0, tp.INF]]
+    plan = tp.TilePlan(columns, rows, np.ones((3, 2, 1), np.int64), 1.0, (0.0, 10.0, 0.0, 10.0))
+    _seam_coverage(plan, 0.6, 0.4, 0.7, [3.0, 6.5], seed=2)
+
+
+def test_seam_windows_along_x_cuts_are_a_tile_long_and_crossings_have_their_own():
+    # Three rows whose y cuts differ between the columns; at x = 3 the two crossings' windows
+    # would come within a halo of each other, so they share one.
+    columns = [-tp.INF, 3.0, 6.5, tp.INF]
+    rows = [[-tp.INF, 3.0, 5.4, tp.INF], [-tp.INF, 4.0, 7.0, tp.INF], [-tp.INF, 2.5, 8.5, tp.INF]]
+    plan = tp.TilePlan(columns, rows, np.ones((3, 3, 1), np.int64), 1.0, (0.0, 10.0, 0.0, 10.0))
+    band, gap, halo = 0.5, 0.3, 0.5
+    families = _seam_coverage(plan, band, gap, halo, [3.0, 6.5], seed=3)
+    for c, x in ((1, 3.0), (2, 6.5)):
+        pieces = [w for w in families["seams x"] if w.free[0] == x - band]
+        assert len(pieces) == 3
+        middles = [0.5 * (rows[c - 1][r] + rows[c][r]) for r in (1, 2)]
+        for w in pieces:  # a piece never spans a crossing
+            assert not any(w.free[2] <= m <= w.free[3] for m in middles)
+    crossings = [w.free[2:] for w in families["seam crossings"]]
+    assert crossings == [(2.5, 7.5), (2.0, 4.5), (6.5, 9.0)]
