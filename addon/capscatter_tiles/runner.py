@@ -40,6 +40,10 @@ class TiledResult:
 # own, so no gap keeps them apart, and the certificate (certificate.py) needs the cells' distance
 # to the window's edge with a margin.
 CHECK_REACH = 2.0
+# A check that cannot be certified is evaluated again in windows grown by this much beyond the
+# factor of distance the certificate lacked, at most CHECK_RETRIES times, before it is an error.
+CHECK_GROWTH = 1.25
+CHECK_RETRIES = 2
 SEAM_BAND = 4.0  # spacings from a cut within which the first sweep relaxes samples (plan.py), at most
 
 
@@ -161,10 +165,10 @@ def _check(phase, name, windows, surface, state, lattice, threads):
 
 
 def _certify(phase, windows, surface, state, threads):
-    """The certificate of the checked cells (certificate.py), from every check window: raises
-    TilesError unless every sample's cell is certified to be its cell in the diagram of all
-    samples on the whole surface; returns the least ratio of a distance the certificate has to
-    the one it needs (above 1)."""
+    """The certificate of the checked cells (certificate.py), from every check window: flags [n]
+    of the samples whose cell is certified to be its cell in the diagram of all samples on the
+    whole surface, and the least ratio of a distance the certificate has to the one it needs
+    (above 1 when every flag is set)."""
     pos, w = state["positions"], state["weights"]
     xy = pos[:, :2]
     calls, parts = [], []
@@ -178,13 +182,34 @@ def _certify(phase, windows, surface, state, threads):
         calls.append((win.name, (tasks.cell_reach, surface, win.surface, win.free, pos[ids], w[ids],
                                  own.astype(np.uint8), threads)))
     results = phase.run("certify", calls)
-    flags, least = certificate.certify_windows([(win.free, win.surface) for win in windows], parts, results,
-                                               xy, w)
-    if not flags.all():
-        raise TilesError("%d cells of the merged result cannot be certified to be cells of the whole "
-                         "surface's diagram in their check windows (the certificate lacks a factor "
-                         "%.3g of distance): use a larger halo" % (int((~flags).sum()), 1.0 / least))
-    return least
+    return certificate.certify_windows([(win.free, win.surface) for win in windows], parts, results, xy, w)
+
+
+def _certified(phase, layout, surface, state, masses, tolerance, threads):
+    """The checked masses, certified (``_certify``); where the certificate fails, the check and
+    its certificate are done again in check windows grown by CHECK_GROWTH beyond the factor of
+    distance that was lacking (the masses must then still meet the tolerance), at most
+    CHECK_RETRIES times. Returns the masses, the certificate's margin and the check windows'
+    reach in halos; raises TilesError when the cells cannot be certified or a grown check finds
+    a cell off the tolerance."""
+    reach, windows = CHECK_REACH, layout.checks
+    for attempt in range(CHECK_RETRIES + 1):
+        if attempt:
+            masses = _check(phase, "check (grown)", windows, surface, state, layout.lattice, threads)[0]
+            error = _relative_error(masses, state["targets"])
+            if error > tolerance:
+                raise TilesError("a check in windows grown to %.3g halos finds max relative capacity "
+                                 "error %.3g (tolerance %g): the sweeps' windows were too small for "
+                                 "the cells (use a larger halo)" % (reach, error, tolerance))
+        flags, least = _certify(phase, windows, surface, state, threads)
+        if flags.all():
+            return masses, least, reach
+        reach *= CHECK_GROWTH / least
+        windows = tile_plan.check_windows(layout.plan, reach * layout.halo_length)
+    raise TilesError("%d cells of the merged result cannot be certified to be cells of the whole "
+                     "surface's diagram in their check windows, grown %d times (the certificate "
+                     "lacks a factor %.3g of distance): use a larger halo"
+                     % (int((~flags).sum()), CHECK_RETRIES, 1.0 / least))
 
 
 def _relative_error(masses, targets):
@@ -212,8 +237,8 @@ def _stop_event(client):
 
 class _Layout:
     """What the planning gives the phases: the plan, the window grids, the check windows, the
-    coarse lattice (two layers in a frame other than xy: coarse.py), and the largest relative
-    error of a tile's mass (plan.tile_mass_error)."""
+    coarse lattice (two layers in a frame other than xy: coarse.py), the largest relative
+    error of a tile's mass (plan.tile_mass_error), and the halo's length."""
 
     def __init__(self, plan, halo, spacing, tile_mass_error, layers):
         gap, reach = 0.55 * halo * spacing, halo * spacing
@@ -232,6 +257,7 @@ class _Layout:
                       ("rows", tile_plan.shifted_windows(plan, False, True, gap, reach)),
                       ("tiles", tile_plan.shifted_windows(plan, False, False, gap, reach))]
         self.seams = tile_plan.seam_bands(plan, band, gap, reach)
+        self.halo_length = reach
         self.checks = tile_plan.check_windows(plan, CHECK_REACH * reach)
         self.lattice = coarse.Lattice(plan.bbox, 2 * columns, 2 * rows, layers)
 
@@ -340,7 +366,8 @@ def run_tiles(vertices, triangles, group_counts, group_capacity=None, density=No
         state = _sample_tiles(phase, layout, surface_f, theta, seed, tolerance, threads)
         masses, stats["sweep_errors"] = _converge(phase, layout, surface_f, state, tolerance, seam_rounds,
                                                   max_sweeps, threads, seed)
-        stats["certificate_margin"] = _certify(phase, layout.checks, surface_f, state, threads)
+        masses, stats["certificate_margin"], stats["check_reach"] = _certified(
+            phase, layout, surface_f, state, masses, tolerance, threads)
         parts = _partition(layout.checks, state["positions"])
         located = phase.run("locate", [(w.name, (tasks.locate, surface_f, state["positions"][ids], threads))
                                        for w, ids in parts])

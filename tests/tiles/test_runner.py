@@ -140,3 +140,24 @@ def test_cancel_and_bad_input(surface):
         V, F = surface
         with pytest.raises(TilesError, match="tile .* gets no sample"):
             run_tiles(V, F, [2], tiles=(4, 1), client=client)
+
+
+def test_a_check_that_cannot_be_certified_is_done_again_in_grown_windows(surface, monkeypatch):
+    # Check windows reaching 0.6 halos are too small for the certificate of some cells: the
+    # check is evaluated again in windows grown beyond the factor that was lacking, and the
+    # result is a certified global solution (the sweeps are the same, so are the samples).
+    from capscatter_tiles import runner
+    monkeypatch.setattr(runner, "CHECK_REACH", 0.6)
+    with LocalCluster(n_workers=1, threads_per_worker=1, host="127.0.0.1", dashboard_address="127.0.0.1:0") as cluster, \
+            Client(cluster) as client:
+        result = _run(surface, client=client)
+    assert result.stats["check_reach"] > 0.6 and result.stats["certificate_margin"] > 1
+    V, F = surface
+    masses = native().Mesh(V, F).rpd(result.positions, result.weights)[0]
+    assert (np.abs(masses - result.capacities) / result.capacities).max() <= OPTIONS["tolerance"]
+    assert np.allclose(masses, result.masses, rtol=1e-9)
+    monkeypatch.setattr(runner, "CHECK_RETRIES", 0)
+    with LocalCluster(n_workers=1, threads_per_worker=1, host="127.0.0.1", dashboard_address="127.0.0.1:0") as cluster, \
+            Client(cluster) as client:
+        with pytest.raises(TilesError, match="cannot be certified"):
+            _run(surface, client=client)
