@@ -141,6 +141,20 @@ def single_machine(V, F, n, grid):
     return rec
 
 
+def phase_clock(started):
+    """A progress callback for run_tiles that prints each phase as it starts (stderr) and the
+    list it records them in: [name, seconds since ``started``, tasks]."""
+    phases = []
+
+    def progress(phase, window, done, total):
+        if window is None:
+            phases.append([phase, time.perf_counter() - started, total])
+            print("[%8.1f s] %s: %d tasks" % (phases[-1][1], phase, total), file=sys.stderr, flush=True)
+        return False
+
+    return progress, phases
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=100000)
@@ -166,7 +180,8 @@ def main():
     for workers in (int(w) for w in a.workers.split(",") if w):
         t0 = time.perf_counter()
         extra = {} if a.seam_rounds is None else {"seam_rounds": a.seam_rounds}
-        result = run_tiles(V, F, [a.n], tiles=(columns, rows), workers=workers, **extra)
+        progress, phases = phase_clock(t0)
+        result = run_tiles(V, F, [a.n], tiles=(columns, rows), workers=workers, progress=progress, **extra)
         wall = time.perf_counter() - t0
         per = {}
         for t in result.stats["tasks"]:
@@ -176,7 +191,7 @@ def main():
             w["peak_mb"] = max(w["peak_mb"], t["peak_kb"] / 1024.0)
         outputs.append(files.sample_ply_bytes(result))
         record["runs"].append({"workers": workers, "wall_seconds": wall, "workers_used": list(per.values()),
-                               "sweep_errors": result.stats["sweep_errors"],
+                               "sweep_errors": result.stats["sweep_errors"], "phases": phases,
                                "client_peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
                                "load_average_end": os.getloadavg()[0]})
         print("workers %d: %.1f s, sweeps %d, errors %s" % (workers, wall, len(result.stats["sweep_errors"]) - 1,
