@@ -67,10 +67,7 @@ int capscatter_rpd_evaluate(const capscatter_mesh* mesh, const double* sites, co
     ro.want_hessian = false;
     ro.want_energy = energy != nullptr;
     std::vector<Vec3> x;
-    std::vector<double> w;
-    read_sites(m, sites, weights, n_sites, x, w);
-    RpdResult r;
-    evaluate_rpd(m, x, w, ro, r);
+    const RpdResult r = evaluate_sites(m, sites, weights, n_sites, ro, x);
     require_finite_output(r.mass.data(), n_sites, "mass of cell");
     for (int32_t i = 0; i < n_sites; ++i) {
       const Vec3 b = r.centroid(i, x[i]);
@@ -103,10 +100,7 @@ int capscatter_rpd_hessian(const capscatter_mesh* mesh, const double* sites, con
     if (!n_pairs) fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "n_pairs is NULL");
     RpdOptions ro = read_rpd_options(options);
     std::vector<Vec3> x;
-    std::vector<double> w;
-    read_sites(m, sites, weights, n_sites, x, w);
-    RpdResult r;
-    evaluate_rpd(m, x, w, ro, r);
+    const RpdResult r = evaluate_sites(m, sites, weights, n_sites, ro, x);
     // The pairs i < j with c_ij > 0, row by row.
     require_finite_output(r.coupling.data(), static_cast<int64_t>(r.coupling.size()), "Hessian coupling");
     auto for_each_pair = [&r, n_sites](auto&& f) {

@@ -25,6 +25,15 @@ void read_sites(const SurfaceMesh& mesh, const double* sites, const double* weig
   check_sites(mesh, x.data(), weights, n, "site");
 }
 
+RpdResult evaluate_sites(const SurfaceMesh& mesh, const double* sites, const double* weights, int32_t n,
+                         const RpdOptions& ro, std::vector<Vec3>& x) {
+  std::vector<double> w;
+  read_sites(mesh, sites, weights, n, x, w);
+  RpdResult r;
+  evaluate_rpd(mesh, x, w, ro, r);
+  return r;
+}
+
 void require_finite_output(const double* v, int64_t count, const char* what) {
   for (int64_t i = 0; i < count; ++i)
     if (!std::isfinite(v[i]))

@@ -21,6 +21,11 @@ std::vector<Vec3> read_points(const double* xyz, int64_t n);
 void read_sites(const SurfaceMesh& mesh, const double* sites, const double* weights, int32_t n,
                 std::vector<Vec3>& x, std::vector<double>& w);
 
+// The restricted power diagram of a caller's sites (read_sites: the same checks) on `mesh`
+// with the options `ro`; x: the sites read.
+RpdResult evaluate_sites(const SurfaceMesh& mesh, const double* sites, const double* weights, int32_t n,
+                         const RpdOptions& ro, std::vector<Vec3>& x);
+
 // Every number handed out is finite (the input ranges guarantee it; this keeps the promise):
 // INTERNAL naming `what` and the index otherwise.
 void require_finite_output(const double* v, int64_t count, const char* what);

@@ -123,10 +123,7 @@ int capscatter_rpd_reach(const capscatter_mesh* mesh, const double* sites, const
       ro.reach_box = &b;
     }
     std::vector<Vec3> x;
-    std::vector<double> w;
-    read_sites(m, sites, weights, n_sites, x, w);
-    RpdResult r;
-    evaluate_rpd(m, x, w, ro, r);
+    const RpdResult r = evaluate_sites(m, sites, weights, n_sites, ro, x);
     require_finite_output(r.reach.data(), n_sites, "reach of cell");
     if (out_reach) std::copy(r.reach.begin(), r.reach.end(), out_reach);
     if (box) require_finite_output(r.box_reach.data(), n_sites, "reach of cell over the box");
