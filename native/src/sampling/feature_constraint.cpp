@@ -116,8 +116,9 @@ std::vector<uint8_t> FeatureConstraint::crossed_cells(const RpdResult& rpd, cons
     const Vec3 &a = mesh_.vertices[e[0]], &b = mesh_.vertices[e[1]];
     start = walk_segment(sites, a, b, owner_of(sites, a, start), chord);
   }
+  // The reach rule holds whether the cell meets a curve or not: a sample lying on a curve
+  // whose cell the weights have moved off it is still on it.
   for (int32_t i = 0; i < rpd.n; ++i) {
-    if (!(chord[i] > 0)) continue;
     const Vec3& x = points[i].position;
     flags[i] = chord[i] >= kFeatureChord * spacing[i] ||
                norm(skeleton_.project(x).position - x) < kFeatureReach * spacing[i];
@@ -141,27 +142,37 @@ std::vector<uint8_t> FeatureConstraint::crossed_cells(const RpdResult& rpd, cons
 void FeatureConstraint::fill_curve_gaps(const std::vector<std::pair<int32_t, double>>& pieces,
                                         const std::vector<double>& spacing, std::vector<uint8_t>& held,
                                         std::vector<uint8_t>& flags) const {
+  // Where the sample of held piece k will sit, as the arc length from the piece's start: its
+  // middle (a Lloyd step puts the sample near the middle of its chord), or the curve's end for
+  // a corner's piece there (the pinned sample stays on its corner).
+  const auto anchor = [&](size_t k) {
+    const bool pinned = std::find(pinned_.begin(), pinned_.end(), pieces[k].first) != pinned_.end();
+    if (pinned && k == 0) return 0.0;
+    if (pinned && k + 1 == pieces.size()) return pieces[k].second;
+    return 0.5 * pieces[k].second;
+  };
   for (;;) {
     int32_t best = -1;
-    double best_chord = 0;
+    double best_offset = 0;
     size_t first = 0;
     while (first < pieces.size() && best < 0) {
       while (first < pieces.size() && held[pieces[first].first]) ++first;
+      if (first == pieces.size()) break;
       size_t last = first;
+      // The gap the held samples on either side will leave: the run plus their pieces' parts
+      // beyond their anchors; mid[k]: the middle of piece k from the gap's start.
+      const double before = first > 0 ? pieces[first - 1].second - anchor(first - 1) : 0.0;
       double run = 0, reach = 0;
-      std::vector<std::pair<int32_t, double>> cells;  // (cell, its chord in the run)
+      std::vector<std::pair<int32_t, double>> mid;
       for (; last < pieces.size() && !held[pieces[last].first]; ++last) {
-        const int32_t i = pieces[last].first;  // (a lambda may not capture a structured binding in C++17)
-        const double length = pieces[last].second;
-        run += length;
-        reach = std::max(reach, spacing[i]);
-        auto it = std::find_if(cells.begin(), cells.end(), [i](const auto& q) { return q.first == i; });
-        if (it == cells.end()) cells.emplace_back(i, length);
-        else it->second += length;
+        mid.emplace_back(pieces[last].first, before + run + 0.5 * pieces[last].second);
+        run += pieces[last].second;
+        reach = std::max(reach, spacing[pieces[last].first]);
       }
-      if (run > kFeatureGapRun * reach)
-        for (const auto& [i, length] : cells)
-          if (length > best_chord) best_chord = length, best = i;
+      const double span = before + run + (last < pieces.size() ? anchor(last) : 0.0);
+      if (span > kFeatureGapRun * reach)
+        for (const auto& [i, at] : mid)
+          if (best < 0 || std::abs(at - 0.5 * span) < best_offset) best_offset = std::abs(at - 0.5 * span), best = i;
       first = last;
     }
     if (best < 0) return;
@@ -169,32 +180,97 @@ void FeatureConstraint::fill_curve_gaps(const std::vector<std::pair<int32_t, dou
   }
 }
 
+FeatureSkeleton::EdgePoint FeatureConstraint::at_arc(int32_t c, double arc) const {
+  const std::vector<double>& start = curves_.edge_start[c];
+  const size_t j = std::max<size_t>(1, std::upper_bound(start.begin(), start.end(), arc) - start.begin()) - 1;
+  const int32_t k = curves_.edges[c][j];
+  const std::array<double, 2>& ka = curves_.edge_arc[k];
+  return {k, std::clamp((arc - ka[0]) / (ka[1] - ka[0]), 0.0, 1.0)};
+}
+
+double FeatureConstraint::arc_of(FeatureSkeleton::EdgePoint p) const {
+  const std::array<double, 2>& arc = curves_.edge_arc[p.edge];
+  return (1 - p.t) * arc[0] + p.t * arc[1];
+}
+
 FeatureSkeleton::EdgePoint FeatureConstraint::clear_of_corners(FeatureSkeleton::EdgePoint p, double clearance) const {
   const int32_t c = curves_.edge_curve[p.edge];
   if (!curves_.between_corners[c]) return p;
-  const std::array<double, 2>& arc = curves_.edge_arc[p.edge];
-  const double at = (1 - p.t) * arc[0] + p.t * arc[1], length = curves_.length[c];
+  const double at = arc_of(p), length = curves_.length[c];
   const double lo = std::min(clearance, 0.5 * length), hi = std::max(length - clearance, 0.5 * length);
   const double want = std::clamp(at, lo, hi);
   if (want == at) return p;
-  const std::vector<double>& start = curves_.edge_start[c];
-  const size_t j = std::max<size_t>(1, std::upper_bound(start.begin(), start.end(), want) - start.begin()) - 1;
-  const int32_t k = curves_.edges[c][j];
-  const std::array<double, 2>& ka = curves_.edge_arc[k];
-  return {k, std::clamp((want - ka[0]) / (ka[1] - ka[0]), 0.0, 1.0)};
+  return at_arc(c, want);
+}
+
+void FeatureConstraint::even_out(const std::vector<double>& spacing, const std::vector<double>& clearance,
+                                 std::vector<SurfacePoint>& points) const {
+  const size_t curves = curves_.length.size();
+  std::vector<std::vector<std::pair<double, int32_t>>> along(curves);  // (arc, sample) per curve
+  for (size_t i = 0; i < points.size(); ++i)
+    if (on_curve_[i] && placed_[i].edge >= 0)
+      along[curves_.edge_curve[placed_[i].edge]].emplace_back(arc_of(placed_[i]), (int32_t)i);
+  for (size_t c = 0; c < curves; ++c) {
+    std::vector<std::pair<double, int32_t>>& row = along[c];
+    if (row.empty()) continue;
+    std::sort(row.begin(), row.end());
+    const size_t m = row.size();
+    const double length = curves_.length[c];
+    const bool loop = !curves_.between_corners[c];
+    // gap[k]: before row[k] (k = m: after the last; on a loop k = 0 is the gap from the last).
+    std::vector<double> gap(loop ? m : m + 1);
+    double total = 0;
+    for (size_t k = 0; k < gap.size(); ++k) {
+      const int32_t left = row[k == 0 ? (loop ? m - 1 : 0) : k - 1].second, right = row[k == m ? m - 1 : k].second;
+      total += gap[k] = spacing[left] + spacing[right];
+    }
+    for (double& g : gap) g *= length / total;
+    if (!loop && m > 1) {
+      // The end gaps no shorter than the clearances (the rest shared out as before), so that
+      // keeping the corner clearance afterwards moves no sample onto its neighbour.
+      const double lo = std::min(clearance[row[0].second], 0.5 * length);
+      const double hi = std::min(clearance[row[m - 1].second], 0.5 * length);
+      const double ends = std::max(gap[0], lo) + std::max(gap[m], hi), inner = length - gap[0] - gap[m];
+      if (ends < length && inner > 0) {
+        const double scale = (length - ends) / inner;
+        gap[0] = std::max(gap[0], lo), gap[m] = std::max(gap[m], hi);
+        for (size_t k = 1; k < m; ++k) gap[k] *= scale;
+      }
+    }
+    // On a loop the samples keep their mean arc length (up to the wrap).
+    double at = 0;
+    if (loop) {
+      double shift = 0, cum = 0;
+      for (size_t k = 0; k < m; ++k) {
+        if (k > 0) cum += gap[k];
+        shift += row[k].first - cum;
+      }
+      at = shift / m;
+    }
+    for (size_t k = 0; k < m; ++k) {
+      at += loop ? (k > 0 ? gap[k] : 0.0) : gap[k];
+      const double wrapped = loop ? at - length * std::floor(at / length) : at;
+      const int32_t i = row[k].second;
+      const FeatureSkeleton::EdgePoint p = clear_of_corners(at_arc((int32_t)c, wrapped), clearance[i]);
+      points[i] = skeleton_.on_edge(p.edge, p.t);
+    }
+  }
 }
 
 void FeatureConstraint::constrain(const std::vector<uint8_t>& flags, const std::vector<double>& clearance,
                                   std::vector<SurfacePoint>& points) {
   on_curve_ = flags;
+  placed_.assign(points.size(), FeatureSkeleton::EdgePoint{-1, 0.0});
   for (size_t i = 0; i < points.size(); ++i)
     if (flags[i]) {
       const FeatureSkeleton::EdgePoint p = clear_of_corners(skeleton_.closest(points[i].position), clearance[i]);
       points[i] = skeleton_.on_edge(p.edge, p.t);
+      placed_[i] = p;
     }
   for (size_t c = 0; c < pinned_.size(); ++c) {
     points[pinned_[c]] = skeleton_.corner((int32_t)c);
     on_curve_[pinned_[c]] = 1;
+    placed_[pinned_[c]].edge = -1;
   }
 }
 

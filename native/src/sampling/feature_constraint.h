@@ -44,7 +44,7 @@ namespace capscatter {
 
 // A crossed cell's sample goes onto the curve when the curves' chord through the cell is at least
 // kFeatureChord local spacings, or when the sample lies within kFeatureReach local spacings of
-// a curve (a sample that near would crowd it).
+// a curve, whether its cell meets one or not (a sample that near would crowd it).
 constexpr double kFeatureChord = 0.5;
 constexpr double kFeatureReach = 0.3;
 // Along a curve, a stretch longer than kFeatureGapRun local spacings that only cells not going
@@ -75,6 +75,18 @@ class FeatureConstraint {
   void constrain(const std::vector<uint8_t>& flags, const std::vector<double>& clearance,
                  std::vector<SurfacePoint>& points);
 
+  // After constrain(): the samples it put on each curve (not the corners' samples), in their
+  // order along it, spread over the curve so that each gap is in proportion to the mean local
+  // spacing (spacing[i]) of the two samples it joins (a corner's end counting its neighbour's;
+  // the gaps at the corners no shorter than clearance[i], which constrain() keeps; a loop's
+  // samples keep their mean arc length). Reason: the
+  // Lloyd step leaves each sample near the middle of its cell's chord of the curve, and the
+  // chords of the cells along a curve differ with the weights of the cells around them (a
+  // cell that just joined the curve holds a short one), so its gaps vary beyond [0.6, 1.6]
+  // spacings where the count on the curve gives a mean gap well inside.
+  void even_out(const std::vector<double>& spacing, const std::vector<double>& clearance,
+                std::vector<SurfacePoint>& points) const;
+
   // Whether sample i was put on a curve or corner by the last constrain().
   bool on_curve(int32_t i) const { return (size_t)i < on_curve_.size() && on_curve_[i]; }
 
@@ -84,6 +96,9 @@ class FeatureConstraint {
   // p moved along its curve to at least `clearance` (arc length) from the corners ending the
   // curve, or to the curve's middle when it is shorter than 2 clearances; loops are left alone.
   FeatureSkeleton::EdgePoint clear_of_corners(FeatureSkeleton::EdgePoint p, double clearance) const;
+  // The point at arc length `arc` of curve c, and the arc length of a point on its curve.
+  FeatureSkeleton::EdgePoint at_arc(int32_t c, double arc) const;
+  double arc_of(FeatureSkeleton::EdgePoint p) const;
 
   // pieces: the cells along one curve in order with their lengths on it. While a stretch of
   // cells that do not hold the curve (held[i] = 0: neither flagged nor pinned) is longer than
@@ -100,6 +115,7 @@ class FeatureConstraint {
   FeatureCurves curves_;
   std::vector<int32_t> pinned_;  // [corners] the sample on each corner
   std::vector<uint8_t> on_curve_;  // [n] see on_curve
+  std::vector<FeatureSkeleton::EdgePoint> placed_;  // [n] where constrain() put a flagged sample (edge -1: not)
 };
 
 }  // namespace capscatter

@@ -696,9 +696,12 @@ class SamplerRun {
     auto spacing = std::make_shared<std::vector<double>>(local_spacings());
     auto flags = std::make_shared<std::vector<uint8_t>>(features_->crossed_cells(rpd_, points_, weights_, *spacing));
     FeatureConstraint* features = features_.get();
-    for (double& c : *spacing) c *= corner_clearance;
-    return {flags, [features, flags, spacing](std::vector<SurfacePoint>& points) {
-              features->constrain(*flags, *spacing, points);
+    auto clearance = std::make_shared<std::vector<double>>(*spacing);
+    for (double& c : *clearance) c *= corner_clearance;
+    const bool even = corner_clearance > 0;
+    return {flags, [features, flags, spacing, clearance, even](std::vector<SurfacePoint>& points) {
+              features->constrain(*flags, *clearance, points);
+              if (even) features->even_out(*spacing, *clearance, points);
             }};
   }
 
