@@ -250,6 +250,63 @@ TEST(FeatureConstraintCells, StretchesOfShortChordsGiveACellToTheCurve) {
   EXPECT_LE(longest, kFeatureGapRun * h + 1e-3);
 }
 
+// The reach rule holds for a sample lying on a curve whose cell does not meet it: with a weight
+// far below its neighbours' it owns nothing, and it still goes onto the curve (it would crowd it).
+TEST(FeatureConstraintCells, ASampleOnACurveWithoutItsCellStaysOnIt) {
+  const SurfaceMesh m = build(grid_square(20));
+  std::vector<MeshEdge> edges;  // y = 0.5 from x = 0.2 to 0.8
+  for (int i = 4; i < 16; ++i) edges.push_back({10 * 21 + i, 10 * 21 + i + 1});
+  const FeatureGraph graph = make_feature_graph(m, edges);
+  const SurfaceProjector projector(m);
+  const FeatureConstraint features(projector, graph);
+  std::vector<SurfacePoint> points;
+  for (int j = 0; j < 10; ++j)
+    for (int i = 0; i < 10; ++i) points.push_back(projector.project(Vec3(0.05 + 0.1 * i, 0.03 + 0.1 * j, 0)));
+  points.push_back(projector.project(Vec3(0.52, 0.5, 0)));  // on the curve
+  std::vector<double> weights(points.size(), 0.0);
+  weights.back() = -1;
+  RpdResult rpd;
+  evaluate_rpd(m, positions_of(points), weights, RpdOptions(), rpd);
+  ASSERT_EQ(rpd.mass.back(), 0.0);
+  const std::vector<uint8_t> flags = features.crossed_cells(rpd, points, weights, std::vector<double>(points.size(), 0.1));
+  EXPECT_EQ(flags.back(), 1);
+}
+
+// even_out: the samples constrain() put on a curve between two corners, however unevenly, end
+// at equal gaps (equal local spacings) in their order; with more of them than the corner
+// clearance allows at equal gaps, the end gaps are the clearance and the inner ones equal.
+TEST(FeatureConstraintCells, EvenOutSpreadsACurvesSamplesBetweenItsCorners) {
+  const SurfaceMesh m = build(grid_square(20));
+  std::vector<MeshEdge> edges;  // y = 0.5 from x = 0.2 to 0.8; its ends are corners
+  for (int i = 4; i < 16; ++i) edges.push_back({10 * 21 + i, 10 * 21 + i + 1});
+  const FeatureGraph graph = make_feature_graph(m, edges);
+  const SurfaceProjector projector(m);
+  for (const std::vector<double>& xs : {std::vector<double>{0.3, 0.33, 0.6, 0.75},
+                                        std::vector<double>{0.25, 0.3, 0.31, 0.4, 0.5, 0.52, 0.7, 0.78}}) {
+    FeatureConstraint features(projector, graph);
+    std::vector<SurfacePoint> points{projector.project(Vec3(0.2, 0.5, 0)), projector.project(Vec3(0.8, 0.5, 0))};
+    for (double x : xs) points.push_back(projector.project(Vec3(x, 0.5, 0)));
+    points.push_back(projector.project(Vec3(0.5, 0.2, 0)));  // off the curve, not flagged
+    features.pin_corners(points);
+    std::vector<uint8_t> flags(points.size(), 1);
+    flags.back() = 0;
+    const double h = 0.1;
+    const std::vector<double> spacing(points.size(), h), clearance(points.size(), kCornerClearance * h);
+    features.constrain(flags, clearance, points);
+    features.even_out(spacing, clearance, points);
+    const size_t k = xs.size();
+    const double equal = 0.6 / (k + 1), end = std::max(equal, kCornerClearance * h);
+    const double inner = (0.6 - 2 * end) / (k - 1);
+    for (size_t j = 0; j < k; ++j) {
+      EXPECT_NEAR(points[2 + j].position.x, 0.2 + end + j * inner, 1e-12) << "sample " << j << " of " << k;
+      EXPECT_EQ(points[2 + j].position.y, 0.5);
+    }
+    EXPECT_EQ(points[0].position.x, 0.2);
+    EXPECT_EQ(points[1].position.x, 0.8);
+    EXPECT_EQ(points.back().position.y, 0.2);
+  }
+}
+
 TEST(FeatureSampling, MoreCornersThanSamplesIsAnError) {
   const SurfaceMesh m = build(grid_cube(2));
   SamplerInput in;

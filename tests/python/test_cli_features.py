@@ -84,11 +84,25 @@ def test_fandisk_feature_criteria_at_5000(tmp_path, lib, meshes):
     assert m["on_curve_samples"] == st["feature_samples"], m
     assert m["max_curve_distance"] <= 1e-15, m           # on the curves up to rounding
     assert m["crowding_samples"] == 0, m                  # none off the curves within 0.3 spacings
-    # Spacing along the curves within [0.6, 1.6] spacings: all but the gaps next to corners
-    # (bench/README.md, "Feature-preserving sampling"), and those within [0.3, 2].
-    assert m["gaps_outside"] <= 0.01 * m["gaps"], m
-    assert all(at_corner for _, _, _, at_corner in m["outside"]), m
-    assert 0.3 <= m["gap_min"] and m["gap_max"] <= 2.0, m
+    # Spacing along the curves within [0.6, 1.6] spacings, corners included.
+    assert m["gaps_outside"] == 0, m
+
+
+def test_cad_part_feature_criteria_at_5000(tmp_path, lib, meshes):
+    """The generated CAD part at 5000 samples, features at 40 degrees (the chamfer's edges too):
+    the same criteria as fandisk's, on straight edges between corners and on the boss's loops."""
+    mesh = meshes["cad"]
+    out, stats = tmp_path / "c.ply", tmp_path / "c.json"
+    run("sample", mesh, "-n", 5000, "--feature-angle", 40, "--seed", 0, "-o", out, "--stats", stats, check=True)
+    V, F = ref.read_off(mesh)
+    s = ref.read_ply_points(out)
+    X = np.stack([s["x"], s["y"], s["z"]], 1)
+    m = fc.measure(V, F, fc.feature_edges(lib, V, F, 40), X, uniform_spacing(V, F, len(X)))
+    st = json.loads(stats.read_text())
+    assert st["max_rel_capacity_error"] <= 1e-4 and st["empty_cells"] == 0, st
+    assert m["on_curve_samples"] == st["feature_samples"], m
+    assert m["max_curve_distance"] <= 1e-15 and m["crowding_samples"] == 0, m
+    assert m["gaps_outside"] == 0, m
 
 
 @pytest.mark.parametrize("name,angle,n,extra", [
