@@ -31,6 +31,16 @@ def uniform_spacing(V, F, n):
     return np.full(n, np.sqrt(2 * ref.mesh_area(V, F) / (np.sqrt(3) * n)))
 
 
+def off_to_on_curve(V, E, X, h):
+    """The smallest distance, in spacings h, from a sample off the curves to one on them."""
+    diag = float(np.linalg.norm(V.max(0) - V.min(0)))
+    d, _, _ = fc.segment_distances(X, V[E[:, 0]], V[E[:, 1]])
+    on = d <= fc.ON_CURVE * diag
+    P, Q = X[on], X[~on]
+    return min(float(np.linalg.norm(Q[s:s + 256, None] - P[None], axis=2).min())
+               for s in range(0, len(Q), 256)) / h
+
+
 def test_flag_and_file_errors(tmp_path, meshes):
     mesh = meshes["joint"]
     out = tmp_path / "o.ply"
@@ -86,6 +96,9 @@ def test_fandisk_feature_criteria_at_5000(tmp_path, lib, meshes):
     assert m["crowding_samples"] == 0, m                  # none off the curves within 0.3 spacings
     # Spacing along the curves within [0.6, 1.6] spacings, corners included.
     assert m["gaps_outside"] == 0, m
+    # The separation holds across the curves too (sampler.cpp, separate_from_curves).
+    E = fc.feature_edges(lib, V, F, 60)
+    assert off_to_on_curve(V, E, X, uniform_spacing(V, F, len(X))[0]) >= 0.6
 
 
 def test_cad_part_feature_criteria_at_5000(tmp_path, lib, meshes):
@@ -103,6 +116,8 @@ def test_cad_part_feature_criteria_at_5000(tmp_path, lib, meshes):
     assert m["on_curve_samples"] == st["feature_samples"], m
     assert m["max_curve_distance"] <= 1e-15 and m["crowding_samples"] == 0, m
     assert m["gaps_outside"] == 0, m
+    E = fc.feature_edges(lib, V, F, 40)
+    assert off_to_on_curve(V, E, X, uniform_spacing(V, F, len(X))[0]) >= 0.6
 
 
 @pytest.mark.parametrize("name,angle,n,extra", [

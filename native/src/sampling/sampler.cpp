@@ -41,7 +41,9 @@
 //    cross onto them right after its Lloyd move; before the final solve, two Lloyd steps of the
 //    samples whose cells the curves cross, constrained to the curves (settle_features), put back
 //    the samples the randomness improvement moved off or along them (and keep them the corner
-//    clearance of feature_constraint.h away from the corners), and the final solve then makes
+//    clearance of feature_constraint.h away from the corners, and spread evenly along them:
+//    FeatureConstraint::even_out; between the two, the separation moves the samples off the
+//    curves away from those the first step put on them), and the final solve then makes
 //    the capacities exact for those positions. When it stalls, up to kFeatureRepairs
 //    Lloyd steps of all samples (constrained) and solves follow (repair_features says why).
 //  * Determinism: all random draws happen sequentially from seeded streams; parallel parts
@@ -718,8 +720,23 @@ class SamplerRun {
       lloyd_step(projector_, rpd_, opt_.threads, points_, move.flags.get());
       move.constrain(points_);
       rpd_ = RpdResult();  // sites moved
+      if (step + 1 < kSettleSteps) separate_from_curves();
     }
     count_feature_samples();
+  }
+
+  // Between the settle steps: the separation of the randomness improvement (no perturbation)
+  // for the samples off the curves, those on them held. Reason: the constrained step moves the
+  // curves' samples along them (FeatureConstraint::even_out) without looking at the samples
+  // beside the curve, and leaves pairs across it closer than the separation keeps elsewhere; a
+  // sample the separation brings within kFeatureReach of a curve goes onto it in the next step.
+  void separate_from_curves() {
+    if (!opt_.randomness || plan_.warm) return;
+    std::vector<uint8_t> held(n_);
+    for (int32_t i = 0; i < n_; ++i) held[i] = features_->on_curve(i);
+    const RandomnessStats rs = improve_randomness(projector_, std::vector<uint8_t>(n_, 0), local_spacings(),
+                                                  derive_seed(opt_.seed, 0xfea7ull), points_, ropt_.step_done, &held);
+    stats_.separated += rs.separated;
   }
 
   // Feature curves: after a final solve that stalled (rpd_ its last state), one Lloyd step of
