@@ -250,19 +250,22 @@ TEST(FeatureConstraintCells, StretchesOfShortChordsGiveACellToTheCurve) {
   EXPECT_LE(longest, kFeatureGapRun * h + 1e-3);
 }
 
-// The reach rule holds for a sample lying on a curve whose cell does not meet it: with a weight
-// far below its neighbours' it owns nothing, and it still goes onto the curve (it would crowd it).
+// The reach rule holds for a sample the last constraint put on a curve whose cell no longer
+// meets it: with a weight far below its neighbours' it owns nothing, and it stays on the curve.
 TEST(FeatureConstraintCells, ASampleOnACurveWithoutItsCellStaysOnIt) {
   const SurfaceMesh m = build(grid_square(20));
   std::vector<MeshEdge> edges;  // y = 0.5 from x = 0.2 to 0.8
   for (int i = 4; i < 16; ++i) edges.push_back({10 * 21 + i, 10 * 21 + i + 1});
   const FeatureGraph graph = make_feature_graph(m, edges);
   const SurfaceProjector projector(m);
-  const FeatureConstraint features(projector, graph);
+  FeatureConstraint features(projector, graph);
   std::vector<SurfacePoint> points;
   for (int j = 0; j < 10; ++j)
     for (int i = 0; i < 10; ++i) points.push_back(projector.project(Vec3(0.05 + 0.1 * i, 0.03 + 0.1 * j, 0)));
   points.push_back(projector.project(Vec3(0.52, 0.5, 0)));  // on the curve
+  std::vector<uint8_t> put(points.size(), 0);
+  put.back() = 1;
+  features.constrain(put, std::vector<double>(points.size(), 0.0), points);  // (no corners pinned)
   std::vector<double> weights(points.size(), 0.0);
   weights.back() = -1;
   RpdResult rpd;

@@ -116,9 +116,10 @@ std::vector<uint8_t> FeatureConstraint::crossed_cells(const RpdResult& rpd, cons
     const Vec3 &a = mesh_.vertices[e[0]], &b = mesh_.vertices[e[1]];
     start = walk_segment(sites, a, b, owner_of(sites, a, start), chord);
   }
-  // The reach rule holds whether the cell meets a curve or not: a sample lying on a curve
-  // whose cell the weights have moved off it is still on it.
+  // The reach rule also holds for a sample the last constraint put on a curve whose cell the
+  // weights have since moved off it: it is still on it (or within reach).
   for (int32_t i = 0; i < rpd.n; ++i) {
+    if (!(chord[i] > 0) && !on_curve(i)) continue;
     const Vec3& x = points[i].position;
     flags[i] = chord[i] >= kFeatureChord * spacing[i] ||
                norm(skeleton_.project(x).position - x) < kFeatureReach * spacing[i];

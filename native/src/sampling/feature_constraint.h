@@ -44,7 +44,8 @@ namespace capscatter {
 
 // A crossed cell's sample goes onto the curve when the curves' chord through the cell is at least
 // kFeatureChord local spacings, or when the sample lies within kFeatureReach local spacings of
-// a curve, whether its cell meets one or not (a sample that near would crowd it).
+// a curve (a sample that near would crowd it; also when its cell no longer meets the curve but
+// the last constrain() put it on one).
 constexpr double kFeatureChord = 0.5;
 constexpr double kFeatureReach = 0.3;
 // Along a curve, a stretch longer than kFeatureGapRun local spacings that only cells not going
