@@ -144,12 +144,14 @@ def test_unseen_meshes_exact_nonempty_deterministic(tmp_path, lib, meshes, name,
         assert c["max_curve_distance"] <= 1e-15 and c["on_curve_samples"] > 0, c
 
 
-@pytest.mark.parametrize("n,seed", [(2000, 1), (2000, 7), (3000, 1)])
+@pytest.mark.parametrize("n,seed", [(2000, 1), (2000, 4), (2000, 7), (3000, 1), (3000, 4)])
 def test_joint_corners_converge(tmp_path, lib, meshes, n, seed):
     """CGAL's joint at 2000 and 3000 samples, features at 60 degrees: at its box-like corners a
     curve leaves a face along the face's normal, where the masses jump (weight_solver.cpp,
     kink_pair); seeds whose final solve meets such a jump (2000: 1 and 7, repaired by the corner
-    clearance and the repair steps; 3000: 1, whose solve must keep the pair at the jump) must end
+    clearance and the repair steps; 3000: 1, whose solve must keep the pair at the jump; 2000 and
+    3000: 4, a corner at a reflex vertex, converging after the feature repairs since the curves'
+    samples are spread evenly and the samples beside them separated from them) must end
     with every cell within the tolerance, no empty cell, the curves' samples on them and none but
     a corner's within 0.6 spacings of a corner along its curve."""
     mesh = meshes["joint"]
