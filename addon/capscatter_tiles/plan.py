@@ -22,7 +22,7 @@ of the largest cells.
 
 Seam bands. A tile sampled on its own relaxes its samples against its cuts, so the first sweep
 also moves (Lloyd) the samples within `band` of a cut, and only those, in three families of
-windows, each a tile long at most so that its held weights stay close together: along each x
+windows, each about a tile long so that its held weights stay close together: along each x
 cut, one window per row, ended `gap` short of the middle of each crossing with the two columns'
 y cuts; along each column's y cuts, ended `gap` short of the column's x cuts; then one window
 around each crossing, `band` beyond both y cuts meeting there (crossings closer than the halo
@@ -232,7 +232,7 @@ def _merged_spans(spans, apart):
 
 def seam_bands(plan, band, gap, halo):
     """The three families of seam windows (module notes): the free boxes within ``band`` of each
-    finite x cut, a tile long, ended ``gap`` short of the crossings with the y cuts; within
+    finite x cut, a row long, ended ``gap`` short of the crossings with the y cuts; within
     ``band`` of each column's finite y cuts, ended ``gap`` short of the column's x cuts; and the
     crossings, ``band`` (at least ``gap``) beyond the two y cuts meeting an x cut there."""
     C, R = plan.shape
