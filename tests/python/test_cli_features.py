@@ -81,43 +81,37 @@ def lib():
     return load_library()
 
 
-def test_fandisk_feature_criteria_at_5000(tmp_path, lib, meshes):
-    mesh = meshes["fandisk"]
-    out, stats = tmp_path / "f.ply", tmp_path / "f.json"
-    run("sample", mesh, "-n", 5000, "--feature-angle", 60, "-o", out, "--stats", stats, check=True)
+def assert_feature_criteria(tmp_path, lib, mesh, angle, *extra):
+    """`capscatter sample MESH -n 5000 --feature-angle ANGLE` meets the feature criteria: every
+    cell within the tolerance and none empty; the samples on the curves lie on them; none off
+    them within 0.3 spacings of a curve, nor within 0.6 spacings of a curve's sample; every gap
+    along the curves, corners included, within [0.6, 1.6] spacings."""
+    out, stats = tmp_path / "s.ply", tmp_path / "s.json"
+    run("sample", mesh, "-n", 5000, "--feature-angle", angle, *extra, "-o", out, "--stats", stats, check=True)
     V, F = ref.read_off(mesh)
     s = ref.read_ply_points(out)
     X = np.stack([s["x"], s["y"], s["z"]], 1)
-    m = fc.measure(V, F, fc.feature_edges(lib, V, F, 60), X, uniform_spacing(V, F, len(X)))
+    E = fc.feature_edges(lib, V, F, angle)
+    h = uniform_spacing(V, F, len(X))
+    m = fc.measure(V, F, E, X, h)
     st = json.loads(stats.read_text())
     assert st["max_rel_capacity_error"] <= 1e-4 and st["empty_cells"] == 0, st
     assert m["on_curve_samples"] == st["feature_samples"], m
     assert m["max_curve_distance"] <= 1e-15, m           # on the curves up to rounding
     assert m["crowding_samples"] == 0, m                  # none off the curves within 0.3 spacings
-    # Spacing along the curves within [0.6, 1.6] spacings, corners included.
     assert m["gaps_outside"] == 0, m
     # The separation holds across the curves too (sampler.cpp, separate_from_curves).
-    E = fc.feature_edges(lib, V, F, 60)
-    assert off_to_on_curve(V, E, X, uniform_spacing(V, F, len(X))[0]) >= 0.6
+    assert off_to_on_curve(V, E, X, h[0]) >= 0.6
+
+
+def test_fandisk_feature_criteria_at_5000(tmp_path, lib, meshes):
+    assert_feature_criteria(tmp_path, lib, meshes["fandisk"], 60)
 
 
 def test_cad_part_feature_criteria_at_5000(tmp_path, lib, meshes):
     """The generated CAD part at 5000 samples, features at 40 degrees (the chamfer's edges too):
     the same criteria as fandisk's, on straight edges between corners and on the boss's loops."""
-    mesh = meshes["cad"]
-    out, stats = tmp_path / "c.ply", tmp_path / "c.json"
-    run("sample", mesh, "-n", 5000, "--feature-angle", 40, "--seed", 0, "-o", out, "--stats", stats, check=True)
-    V, F = ref.read_off(mesh)
-    s = ref.read_ply_points(out)
-    X = np.stack([s["x"], s["y"], s["z"]], 1)
-    m = fc.measure(V, F, fc.feature_edges(lib, V, F, 40), X, uniform_spacing(V, F, len(X)))
-    st = json.loads(stats.read_text())
-    assert st["max_rel_capacity_error"] <= 1e-4 and st["empty_cells"] == 0, st
-    assert m["on_curve_samples"] == st["feature_samples"], m
-    assert m["max_curve_distance"] <= 1e-15 and m["crowding_samples"] == 0, m
-    assert m["gaps_outside"] == 0, m
-    E = fc.feature_edges(lib, V, F, 40)
-    assert off_to_on_curve(V, E, X, uniform_spacing(V, F, len(X))[0]) >= 0.6
+    assert_feature_criteria(tmp_path, lib, meshes["cad"], 40, "--seed", 0)
 
 
 @pytest.mark.parametrize("name,angle,n,extra", [
