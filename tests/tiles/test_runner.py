@@ -29,12 +29,17 @@ def _run(surface, **kw):
     return run_tiles(V, F, COUNTS, CAPS, **dict(OPTIONS, **kw))
 
 
+def _run_on_one_worker(surface, **kw):
+    """_run on a LocalCluster of one worker process."""
+    with LocalCluster(n_workers=1, threads_per_worker=1, host="127.0.0.1", dashboard_address="127.0.0.1:0") as cluster, \
+            Client(cluster) as client:
+        return _run(surface, client=client, **kw)
+
+
 @pytest.fixture(scope="module")
 def reference(surface):
     """One worker process: the bytes every other run must reproduce."""
-    with LocalCluster(n_workers=1, threads_per_worker=1, host="127.0.0.1", dashboard_address="127.0.0.1:0") as cluster, \
-            Client(cluster) as client:
-        result = _run(surface, client=client)
+    result = _run_on_one_worker(surface)
     return result, files.sample_ply_bytes(result)
 
 
@@ -148,16 +153,12 @@ def test_a_check_that_cannot_be_certified_is_done_again_in_grown_windows(surface
     # result is a certified global solution (the sweeps are the same, so are the samples).
     from capscatter_tiles import runner
     monkeypatch.setattr(runner, "CHECK_REACH", 0.6)
-    with LocalCluster(n_workers=1, threads_per_worker=1, host="127.0.0.1", dashboard_address="127.0.0.1:0") as cluster, \
-            Client(cluster) as client:
-        result = _run(surface, client=client)
+    result = _run_on_one_worker(surface)
     assert result.stats["check_reach"] > 0.6 and result.stats["certificate_margin"] > 1
     V, F = surface
     masses = native().Mesh(V, F).rpd(result.positions, result.weights)[0]
     assert (np.abs(masses - result.capacities) / result.capacities).max() <= OPTIONS["tolerance"]
     assert np.allclose(masses, result.masses, rtol=1e-9)
     monkeypatch.setattr(runner, "CHECK_RETRIES", 0)
-    with LocalCluster(n_workers=1, threads_per_worker=1, host="127.0.0.1", dashboard_address="127.0.0.1:0") as cluster, \
-            Client(cluster) as client:
-        with pytest.raises(TilesError, match="cannot be certified"):
-            _run(surface, client=client)
+    with pytest.raises(TilesError, match="cannot be certified"):
+        _run_on_one_worker(surface)
