@@ -290,7 +290,7 @@ TEST(FeatureConstraintCells, EvenOutSpreadsACurvesSamplesBetweenItsCorners) {
     std::vector<SurfacePoint> points{projector.project(Vec3(0.2, 0.5, 0)), projector.project(Vec3(0.8, 0.5, 0))};
     for (double x : xs) points.push_back(projector.project(Vec3(x, 0.5, 0)));
     points.push_back(projector.project(Vec3(0.5, 0.2, 0)));  // off the curve, not flagged
-    features.pin_corners(points);
+    features.pin_corners(points, std::vector<double>(points.size(), 0.1));
     std::vector<uint8_t> flags(points.size(), 1);
     flags.back() = 0;
     const double h = 0.1;
@@ -308,6 +308,48 @@ TEST(FeatureConstraintCells, EvenOutSpreadsACurvesSamplesBetweenItsCorners) {
     EXPECT_EQ(points[1].position.x, 0.8);
     EXPECT_EQ(points.back().position.y, 0.2);
   }
+}
+
+// Corners closer than kCornerMerge local spacings share one sample: on y = 0.5 from x = 0.2 to
+// 0.8 with a step of 0.05 up at x = 0.8 (spacing 0.1), the turn at (0.8, 0.5) (two edges) is the
+// group's centre and the step's end (one edge) joins it; the step is not constrained, and the
+// clearance at the long curve's end counts from the centre.
+TEST(FeatureConstraintCells, CornersCloserThanTheMergeRadiusShareOneSample) {
+  const SurfaceMesh m = build(grid_square(20));
+  std::vector<MeshEdge> edges;
+  for (int i = 4; i < 16; ++i) edges.push_back({10 * 21 + i, 10 * 21 + i + 1});
+  edges.push_back({10 * 21 + 16, 11 * 21 + 16});  // (0.8, 0.5) - (0.8, 0.55)
+  const FeatureGraph graph = make_feature_graph(m, edges);
+  ASSERT_EQ(graph.corners.size(), 3u);
+  const SurfaceProjector projector(m);
+  FeatureConstraint features(projector, graph);
+  std::vector<SurfacePoint> points;
+  for (int j = 0; j < 10; ++j)
+    for (int i = 0; i < 10; ++i) points.push_back(projector.project(Vec3(0.05 + 0.1 * i, 0.03 + 0.1 * j, 0)));
+  const double h = 0.1;
+  const std::vector<double> spacing(points.size(), h);
+  features.pin_corners(points, spacing);
+  EXPECT_EQ(features.corner_count(), 2);
+  EXPECT_EQ(features.graph_corner_count(), 3);
+  int32_t at_step_end = 0, at_turn = 0;
+  for (const SurfacePoint& p : points) {
+    at_step_end += norm(p.position - Vec3(0.8, 0.55, 0)) < 1e-12;
+    at_turn += norm(p.position - Vec3(0.8, 0.5, 0)) < 1e-12;
+  }
+  EXPECT_EQ(at_step_end, 0);
+  EXPECT_EQ(at_turn, 1);
+  // A sample beside the step only: not flagged, not projected.
+  points[0] = projector.project(Vec3(0.815, 0.53, 0));
+  RpdResult rpd;
+  evaluate_rpd(m, positions_of(points), std::vector<double>(points.size(), 0.0), RpdOptions(), rpd);
+  const std::vector<uint8_t> flags = features.crossed_cells(rpd, points, {}, spacing);
+  EXPECT_EQ(flags[0], 0);
+  // The clearance from the long curve's end at the centre is kCornerClearance spacings.
+  std::vector<uint8_t> put(points.size(), 0);
+  put[1] = 1;
+  points[1] = projector.project(Vec3(0.78, 0.5, 0));
+  features.constrain(put, std::vector<double>(points.size(), kCornerClearance * h), points);
+  EXPECT_NEAR(points[1].position.x, 0.8 - kCornerClearance * h, 1e-12);
 }
 
 TEST(FeatureSampling, MoreCornersThanSamplesIsAnError) {

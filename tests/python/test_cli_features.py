@@ -21,7 +21,7 @@ from cli_common import cgal_mesh, load_library, run, write_off  # noqa: E402
 @pytest.fixture(scope="module")
 def meshes(tmp_path_factory):
     d = tmp_path_factory.mktemp("meshes")
-    out = {name: cgal_mesh(d, name + ".off") for name in ("fandisk", "joint", "anchor")}
+    out = {name: cgal_mesh(d, name + ".off") for name in ("fandisk", "joint", "anchor", "couplingdown", "b9_mesh")}
     out["cad"] = str(d / "cad.off")
     write_off(out["cad"], *cad_part())
     return out
@@ -162,3 +162,37 @@ def test_joint_corners_converge(tmp_path, lib, meshes, n, seed):
     c = fc.measure(V, F, E, X, uniform_spacing(V, F, len(X)))
     assert c["max_curve_distance"] <= 1e-15 and c["on_curve_samples"] > 0, c
     assert not [g for g in c["outside"] if g[3] and g[0] < 0.6], c  # no short gap at a corner
+
+
+@pytest.mark.parametrize("name,n,seed", [("couplingdown", 1000, 0), ("couplingdown", 1000, 1),
+                                         ("couplingdown", 1000, 2), ("couplingdown", 1000, 3),
+                                         ("b9_mesh", 1000, 0)])
+def test_close_corners_share_a_sample(tmp_path, lib, meshes, name, n, seed):
+    """Corners closer than kCornerMerge (0.7) local spacings share one sample (feature_constraint.h):
+    CGAL's couplingdown at 1000 samples has two pairs of corners half a spacing apart (short
+    steps at 60 degrees; each pair pinned apart, every seed ended NOT_CONVERGED), b9_mesh 2103
+    corners, more than the samples (refused). Now: every cell within the tolerance, no empty
+    cell, the same bytes for 1 and 2 threads, fewer corners holding a sample than the graph has,
+    and no two of them closer than 0.7 spacings."""
+    mesh = meshes[name]
+    a, b, st = tmp_path / "a.ply", tmp_path / "b.ply", tmp_path / "a.json"
+    for out, threads in ((a, 1), (b, 2)):
+        run("sample", mesh, "-n", n, "--feature-angle", 60, "--seed", seed, "--threads", threads,
+            "-o", out, "--stats", st, check=True)
+    assert a.read_bytes() == b.read_bytes()
+    r = run("metrics", mesh, a, "--json")
+    assert r.returncode == 0, r.stderr
+    m = json.loads(r.stdout)
+    assert m["empty_cells"] == 0 and m["max_rel_capacity_error"] <= 1e-4, m
+    V, F = ref.read_off(mesh)
+    E = fc.feature_edges(lib, V, F, 60)
+    corners = np.array(sorted(fc.corners(V, E)[0]))
+    stats = json.loads(st.read_text())
+    assert 0 < stats["feature_corners"] < len(corners), stats
+    s = ref.read_ply_points(a)
+    X = np.stack([s["x"], s["y"], s["z"]], 1)
+    d = np.linalg.norm(X[:, None, :] - V[corners][None], axis=2)
+    pinned = X[(d.min(1) == 0)]
+    assert len(pinned) == stats["feature_corners"]
+    gaps = np.linalg.norm(pinned[:, None] - pinned[None], axis=2) + np.eye(len(pinned)) * 1e9
+    assert gaps.min() >= 0.69 * uniform_spacing(V, F, n)[0], gaps.min()

@@ -4,9 +4,11 @@
 
 #include <algorithm>
 #include <limits>
+#include <numeric>
 #include <string>
 
 #include "base/error.h"
+#include "base/json.h"
 
 namespace capscatter {
 
@@ -79,25 +81,91 @@ int32_t walk_segment(const PowerSites& s, const Vec3& a, const Vec3& b, int32_t 
 }  // namespace
 
 FeatureConstraint::FeatureConstraint(const SurfaceProjector& projector, const FeatureGraph& graph)
-    : mesh_(projector.mesh()), graph_(graph), skeleton_(projector, graph), curves_(feature_curves(mesh_, graph)) {}
+    : mesh_(projector.mesh()),
+      graph_(graph),
+      skeleton_(projector, graph),
+      curves_(feature_curves(mesh_, graph)),
+      covered_(curves_.length.size(), 0),
+      end_offset_(curves_.length.size(), {0.0, 0.0}) {}
 
-void FeatureConstraint::pin_corners(std::vector<SurfacePoint>& points) {
+void FeatureConstraint::pin_corners(std::vector<SurfacePoint>& points, const std::vector<double>& spacing) {
   const int32_t n = (int32_t)points.size(), corners = (int32_t)graph_.corners.size();
-  if (corners > n)
-    fail(CAPSCATTER_ERROR_INVALID_ARGUMENT,
-         "the feature curves have " + std::to_string(corners) + " corners (curve ends and junctions) but only " +
-             std::to_string(n) + " samples are asked for: each corner takes one sample");
-  std::vector<uint8_t> taken(n, 0);
-  pinned_.assign(corners, -1);
-  for (int32_t c = 0; c < corners; ++c) {
-    const SurfacePoint at = skeleton_.corner(c);
+  if (spacing.size() != points.size()) fail(CAPSCATTER_ERROR_INTERNAL, "corner spacings of another sample count");
+  const auto nearest = [&](const Vec3& at, const std::vector<uint8_t>* taken) {
+    int32_t best_i = -1;
     double best = std::numeric_limits<double>::infinity();
     for (int32_t i = 0; i < n; ++i) {
-      const double d = norm2(points[i].position - at.position);
-      if (!taken[i] && d < best) best = d, pinned_[c] = i;
+      const double d = norm2(points[i].position - at);
+      if ((!taken || !(*taken)[i]) && d < best) best = d, best_i = i;
     }
-    taken[pinned_[c]] = 1;
-    points[pinned_[c]] = at;
+    return best_i;
+  };
+  std::vector<double> corner_spacing(corners, 0.0);
+  for (int32_t c = 0; c < corners && n > 0; ++c)
+    corner_spacing[c] = spacing[nearest(mesh_.vertices[graph_.corners[c]], nullptr)];
+  group_corners(corner_spacing);
+  const int32_t groups = (int32_t)pinned_corner_.size();
+  if (groups > n)
+    fail(CAPSCATTER_ERROR_INVALID_ARGUMENT,
+         "the feature curves have " + std::to_string(groups) + " corners (curve ends and junctions, counting those closer than " +
+             json_number(kCornerMerge) + " local spacings as one) but only " + std::to_string(n) +
+             " samples are asked for: each corner takes one sample");
+  std::vector<uint8_t> taken(n, 0);
+  pinned_.assign(groups, -1);
+  for (int32_t g = 0; g < groups; ++g) {
+    const SurfacePoint at = skeleton_.corner(pinned_corner_[g]);
+    pinned_[g] = nearest(at.position, &taken);
+    taken[pinned_[g]] = 1;
+    points[pinned_[g]] = at;
+  }
+}
+
+void FeatureConstraint::group_corners(const std::vector<double>& corner_spacing) {
+  const int32_t corners = (int32_t)graph_.corners.size();
+  std::vector<int32_t> corner_of(mesh_.vertices.size(), -1), degree(corners, 0);
+  for (int32_t c = 0; c < corners; ++c) corner_of[graph_.corners[c]] = c;
+  for (const MeshEdge& e : graph_.edges)
+    for (int32_t v : e)
+      if (corner_of[v] >= 0) ++degree[corner_of[v]];
+  const auto at = [&](int32_t c) -> const Vec3& { return mesh_.vertices[graph_.corners[c]]; };
+  std::vector<int32_t> order(corners), by_x(corners);
+  std::iota(order.begin(), order.end(), 0);
+  std::iota(by_x.begin(), by_x.end(), 0);
+  std::sort(order.begin(), order.end(),
+            [&](int32_t a, int32_t b) { return degree[a] != degree[b] ? degree[a] > degree[b] : a < b; });
+  std::sort(by_x.begin(), by_x.end(), [&](int32_t a, int32_t b) {
+    return at(a)[0] != at(b)[0] ? at(a)[0] < at(b)[0] : a < b;
+  });
+  std::vector<double> xs(corners);
+  for (int32_t k = 0; k < corners; ++k) xs[k] = at(by_x[k])[0];
+  std::vector<int32_t> centre(corners, -1);
+  for (int32_t c : order) {
+    if (centre[c] >= 0) continue;
+    centre[c] = c;
+    const double r = kCornerMerge * corner_spacing[c];
+    const auto lo = std::lower_bound(xs.begin(), xs.end(), at(c)[0] - r) - xs.begin();
+    const auto hi = std::upper_bound(xs.begin(), xs.end(), at(c)[0] + r) - xs.begin();
+    for (auto k = lo; k < hi; ++k)
+      if (centre[by_x[k]] < 0 && norm(at(by_x[k]) - at(c)) < r) centre[by_x[k]] = c;
+  }
+  pinned_corner_.clear();
+  for (int32_t c = 0; c < corners; ++c)
+    if (centre[c] == c) pinned_corner_.push_back(c);
+  const size_t curves = curves_.length.size();
+  covered_.assign(curves, 0);
+  end_offset_.assign(curves, {0.0, 0.0});
+  for (size_t c = 0; c < curves; ++c) {
+    if (!curves_.between_corners[c]) continue;
+    const auto end_vertex = [&](int32_t k, bool last) {
+      const bool forward = curves_.edge_arc[k][0] <= curves_.edge_arc[k][1];
+      return graph_.edges[k][forward == last ? 1 : 0];
+    };
+    const int32_t a = corner_of[end_vertex(curves_.edges[c].front(), false)];
+    const int32_t b = corner_of[end_vertex(curves_.edges[c].back(), true)];
+    if (a < 0 || b < 0) fail(CAPSCATTER_ERROR_INTERNAL, "a feature curve between corners ends elsewhere");
+    end_offset_[c] = {norm(at(a) - at(centre[a])), norm(at(b) - at(centre[b]))};
+    covered_[c] = a != b && centre[a] == centre[b] &&
+                  curves_.length[c] < 2 * kCornerMerge * corner_spacing[centre[a]];
   }
 }
 
@@ -112,8 +180,9 @@ std::vector<uint8_t> FeatureConstraint::crossed_cells(const RpdResult& rpd, cons
   if (start == rpd.n) return flags;
   const PowerSites sites{rpd, points, weights};
   std::vector<double> chord(rpd.n, 0.0);
-  for (const MeshEdge& e : graph_.edges) {
-    const Vec3 &a = mesh_.vertices[e[0]], &b = mesh_.vertices[e[1]];
+  for (size_t k = 0; k < graph_.edges.size(); ++k) {
+    if (covered_[curves_.edge_curve[k]]) continue;
+    const Vec3 &a = mesh_.vertices[graph_.edges[k][0]], &b = mesh_.vertices[graph_.edges[k][1]];
     start = walk_segment(sites, a, b, owner_of(sites, a, start), chord);
   }
   // The reach rule also holds for a sample the last constraint put on a curve whose cell the
@@ -121,13 +190,15 @@ std::vector<uint8_t> FeatureConstraint::crossed_cells(const RpdResult& rpd, cons
   for (int32_t i = 0; i < rpd.n; ++i) {
     if (!(chord[i] > 0) && !on_curve(i)) continue;
     const Vec3& x = points[i].position;
-    flags[i] = chord[i] >= kFeatureChord * spacing[i] ||
-               norm(skeleton_.project(x).position - x) < kFeatureReach * spacing[i];
+    const FeatureSkeleton::EdgePoint q = skeleton_.closest(x);
+    flags[i] = !covered(q) && (chord[i] >= kFeatureChord * spacing[i] ||
+                               norm(skeleton_.on_edge(q.edge, q.t).position - x) < kFeatureReach * spacing[i]);
   }
   std::vector<uint8_t> held = flags;  // the cells whose samples hold the curve
   for (int32_t i : pinned_) held[i] = 1;
   std::vector<double> scratch(rpd.n, 0.0);  // the chords again (not read)
   for (size_t c = 0; c < curves_.length.size(); ++c) {
+    if (covered_[c]) continue;
     std::vector<std::pair<int32_t, double>> pieces;
     for (int32_t k : curves_.edges[c]) {
       const MeshEdge& e = graph_.edges[k];
@@ -194,11 +265,15 @@ double FeatureConstraint::arc_of(FeatureSkeleton::EdgePoint p) const {
   return (1 - p.t) * arc[0] + p.t * arc[1];
 }
 
+double FeatureConstraint::end_clearance(int32_t c, int end, double clearance) const {
+  return std::min(clearance > 0 ? clearance + end_offset_[c][end] : 0.0, 0.5 * curves_.length[c]);
+}
+
 FeatureSkeleton::EdgePoint FeatureConstraint::clear_of_corners(FeatureSkeleton::EdgePoint p, double clearance) const {
   const int32_t c = curves_.edge_curve[p.edge];
   if (!curves_.between_corners[c]) return p;
   const double at = arc_of(p), length = curves_.length[c];
-  const double lo = std::min(clearance, 0.5 * length), hi = std::max(length - clearance, 0.5 * length);
+  const double lo = end_clearance(c, 0, clearance), hi = length - end_clearance(c, 1, clearance);
   const double want = std::clamp(at, lo, hi);
   if (want == at) return p;
   return at_arc(c, want);
@@ -229,8 +304,8 @@ void FeatureConstraint::even_out(const std::vector<double>& spacing, const std::
     if (!loop && m > 1) {
       // The end gaps no shorter than the clearances (the rest shared out as before), so that
       // keeping the corner clearance afterwards moves no sample onto its neighbour.
-      const double lo = std::min(clearance[row[0].second], 0.5 * length);
-      const double hi = std::min(clearance[row[m - 1].second], 0.5 * length);
+      const double lo = end_clearance((int32_t)c, 0, clearance[row[0].second]);
+      const double hi = end_clearance((int32_t)c, 1, clearance[row[m - 1].second]);
       const double ends = std::max(gap[0], lo) + std::max(gap[m], hi), inner = length - gap[0] - gap[m];
       if (ends < length && inner > 0) {
         const double scale = (length - ends) / inner;
@@ -264,14 +339,19 @@ void FeatureConstraint::constrain(const std::vector<uint8_t>& flags, const std::
   placed_.assign(points.size(), FeatureSkeleton::EdgePoint{-1, 0.0});
   for (size_t i = 0; i < points.size(); ++i)
     if (flags[i]) {
-      const FeatureSkeleton::EdgePoint p = clear_of_corners(skeleton_.closest(points[i].position), clearance[i]);
+      const FeatureSkeleton::EdgePoint q = skeleton_.closest(points[i].position);
+      if (covered(q)) {  // moved near a curve inside a corner group: left off the curves
+        on_curve_[i] = 0;
+        continue;
+      }
+      const FeatureSkeleton::EdgePoint p = clear_of_corners(q, clearance[i]);
       points[i] = skeleton_.on_edge(p.edge, p.t);
       placed_[i] = p;
     }
-  for (size_t c = 0; c < pinned_.size(); ++c) {
-    points[pinned_[c]] = skeleton_.corner((int32_t)c);
-    on_curve_[pinned_[c]] = 1;
-    placed_[pinned_[c]].edge = -1;
+  for (size_t g = 0; g < pinned_.size(); ++g) {
+    points[pinned_[g]] = skeleton_.corner(pinned_corner_[g]);
+    on_curve_[pinned_[g]] = 1;
+    placed_[pinned_[g]].edge = -1;
   }
 }
 

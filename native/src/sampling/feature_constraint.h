@@ -16,8 +16,19 @@
 //    it (its cell keeps crossing the curve), so every grazed cell would crowd it for good.
 //  * Corners (feature_graph.h) are handled by pinning: each corner takes the nearest sample
 //    not taken yet (corners in increasing vertex order), which then stays on its corner for the
-//    whole run, so every curve end and junction carries a sample. Corners closer together than
-//    the spacing therefore crowd their neighbourhood; more corners than samples is an error.
+//    whole run, so every curve end and junction carries a sample.
+//  * Corners closer than the sampling resolves share one sample. The corners are grouped
+//    greedily (most feature edges first, then increasing vertex index): each corner not yet in a
+//    group opens one and takes every corner not yet grouped within kCornerMerge local spacings
+//    of it; only the group's first corner (its centre) is pinned. A curve from one corner of a
+//    group to another that is shorter than two such radii (a small chamfer or step) is not
+//    constrained: no cell is flagged for it and no sample is projected onto it. Reason: two
+//    pinned samples a fraction of a spacing apart, along an edge normal to a face of one of
+//    them, meet the jump of the masses described below at a weight difference near 0, and no
+//    step of the final solve gets past it (the pins cannot move); many such corners (a mesh
+//    whose 60-degree edges zigzag) also asked for more samples than a scatter has. The corner
+//    clearance at a curve's end that is a group's other corner is counted from the centre (the
+//    distance between the two added). More groups than samples is an error.
 //  * Corner clearance. At the end of the run (the sampler's settle and repair steps before and
 //    after the final solve) a sample projected onto a curve is kept at least kCornerClearance
 //    local spacings (arc length) from the corners that end its curve (at its middle when the
@@ -33,6 +44,7 @@
 //    sampler (repair_features). 0.7 is also above the smallest gap along a curve aimed at (0.6).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -53,15 +65,20 @@ constexpr double kFeatureReach = 0.3;
 constexpr double kFeatureGapRun = 1.4;
 // Samples on a curve keep this many local spacings (arc length) from the corners ending it.
 constexpr double kCornerClearance = 0.7;
+// Corners within this many local spacings of a group's centre share its sample (see above); the
+// same as the clearance, so no two pinned samples are closer than a curve's samples may come to
+// a corner's.
+constexpr double kCornerMerge = kCornerClearance;
 
 class FeatureConstraint {
  public:
   // graph: not empty; it and the projector's mesh outlive this.
   FeatureConstraint(const SurfaceProjector& projector, const FeatureGraph& graph);
 
-  // Pins the corners to samples of `points` and moves those there (see above). Once per run.
-  // Throws INVALID_ARGUMENT when the graph has more corners than there are samples.
-  void pin_corners(std::vector<SurfacePoint>& points);
+  // Groups the corners and pins each group's centre to a sample of `points`, moved there (see
+  // above); spacing [n]: the local spacing of each sample (a corner's is its nearest sample's).
+  // Once per run. Throws INVALID_ARGUMENT when there are more groups than samples.
+  void pin_corners(std::vector<SurfacePoint>& points, const std::vector<double>& spacing);
 
   // Flags [n]: 1 for the sites whose cells the feature edges cross as kFeatureChord,
   // kFeatureReach and kFeatureGapRun say (spacing[i]: the local spacing of sample i), for the
@@ -91,12 +108,22 @@ class FeatureConstraint {
   // Whether sample i was put on a curve or corner by the last constrain().
   bool on_curve(int32_t i) const { return (size_t)i < on_curve_.size() && on_curve_[i]; }
 
+  // The corners holding a sample (the groups' centres) and all corners of the graph.
   int32_t corner_count() const { return (int32_t)pinned_.size(); }
+  int32_t graph_corner_count() const { return (int32_t)graph_.corners.size(); }
 
  private:
   // p moved along its curve to at least `clearance` (arc length) from the corners ending the
   // curve, or to the curve's middle when it is shorter than 2 clearances; loops are left alone.
   FeatureSkeleton::EdgePoint clear_of_corners(FeatureSkeleton::EdgePoint p, double clearance) const;
+  // The arc length a sample with `clearance` keeps from the start (end 0) or the end (1) of
+  // between-corners curve c: clearance plus the end's distance to its group's centre (none
+  // when clearance is 0), at most half the curve.
+  double end_clearance(int32_t c, int end, double clearance) const;
+  // Whether point p of the skeleton lies on a curve left unconstrained inside a corner group.
+  bool covered(FeatureSkeleton::EdgePoint p) const { return covered_[curves_.edge_curve[p.edge]] != 0; }
+  // The groups (see above): fills pinned_corner_, covered_ and end_offset_.
+  void group_corners(const std::vector<double>& corner_spacing);
   // The point at arc length `arc` of curve c, and the arc length of a point on its curve.
   FeatureSkeleton::EdgePoint at_arc(int32_t c, double arc) const;
   double arc_of(FeatureSkeleton::EdgePoint p) const;
@@ -114,7 +141,10 @@ class FeatureConstraint {
   const FeatureGraph& graph_;
   FeatureSkeleton skeleton_;
   FeatureCurves curves_;
-  std::vector<int32_t> pinned_;  // [corners] the sample on each corner
+  std::vector<int32_t> pinned_corner_;  // [groups] the centre of each group (an index into graph_.corners)
+  std::vector<int32_t> pinned_;  // [groups] the sample on each centre
+  std::vector<uint8_t> covered_;  // [curves] 1: inside a corner group, not constrained
+  std::vector<std::array<double, 2>> end_offset_;  // [curves] each end's distance to its group's centre
   std::vector<uint8_t> on_curve_;  // [n] see on_curve
   std::vector<FeatureSkeleton::EdgePoint> placed_;  // [n] where constrain() put a flagged sample (edge -1: not)
 };

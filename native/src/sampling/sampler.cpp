@@ -395,7 +395,7 @@ class SamplerRun {
     if (plan_.warm) initialise_warm();
     else initialise_cold();
     set_targets();
-    if (features_) features_->pin_corners(points_);
+    if (features_) features_->pin_corners(points_, local_spacings());
     stats_.t_init += since(t0);
     stats_.init_evaluations = stats_.evaluations;
     if (plan_.warm) warm_rounds();
