@@ -21,7 +21,7 @@ from cli_common import cgal_mesh, load_library, run, write_off  # noqa: E402
 @pytest.fixture(scope="module")
 def meshes(tmp_path_factory):
     d = tmp_path_factory.mktemp("meshes")
-    out = {name: cgal_mesh(d, name + ".off") for name in ("fandisk", "joint", "anchor", "couplingdown", "b9_mesh")}
+    out = {name: cgal_mesh(d, name + ".off") for name in ("fandisk", "joint", "anchor", "couplingdown", "b9_mesh", "pinion")}
     out["cad"] = str(d / "cad.off")
     write_off(out["cad"], *cad_part())
     return out
@@ -138,17 +138,21 @@ def test_unseen_meshes_exact_nonempty_deterministic(tmp_path, lib, meshes, name,
         assert c["max_curve_distance"] <= 1e-15 and c["on_curve_samples"] > 0, c
 
 
-@pytest.mark.parametrize("n,seed", [(2000, 1), (2000, 4), (2000, 7), (3000, 1), (3000, 4)])
-def test_joint_corners_converge(tmp_path, lib, meshes, n, seed):
+@pytest.mark.parametrize("name,n,seed", [("joint", 2000, 1), ("joint", 2000, 4), ("joint", 2000, 7),
+                                         ("joint", 3000, 1), ("joint", 3000, 4),
+                                         ("pinion", 3000, 1), ("pinion", 3000, 3)])
+def test_corners_converge(tmp_path, lib, meshes, name, n, seed):
     """CGAL's joint at 2000 and 3000 samples, features at 60 degrees: at its box-like corners a
     curve leaves a face along the face's normal, where the masses jump (weight_solver.cpp,
     kink_pair); seeds whose final solve meets such a jump (2000: 1 and 7, repaired by the corner
     clearance and the repair steps; 3000: 1, whose solve must keep the pair at the jump; 2000 and
     3000: 4, a corner at a reflex vertex, converging after the feature repairs since the curves'
-    samples are spread evenly and the samples beside them separated from them) must end
+    samples are spread evenly and the samples beside them separated from them), and CGAL's
+    pinion at 3000, seeds 1 and 3 (at a tooth's tip the axial edge leaves the gear's face along
+    its normal; NOT_CONVERGED before the repairs grew the corner clearance) must end
     with every cell within the tolerance, no empty cell, the curves' samples on them and none but
     a corner's within 0.6 spacings of a corner along its curve."""
-    mesh = meshes["joint"]
+    mesh = meshes[name]
     out = tmp_path / "j.ply"
     run("sample", mesh, "-n", n, "--feature-angle", 60, "--seed", seed, "-o", out, check=True)
     r = run("metrics", mesh, out, "--json")

@@ -45,7 +45,9 @@
 //    FeatureConstraint::even_out; between the two, the separation moves the samples off the
 //    curves away from those the first step put on them), and the final solve then makes
 //    the capacities exact for those positions. When it stalls, up to kFeatureRepairs
-//    Lloyd steps of all samples (constrained) and solves follow (repair_features says why).
+//    Lloyd steps of all samples (constrained) and solves follow (repair_features says why),
+//    repair k with the corner clearance grown by kRepairClearanceGrowth k (at most 1.33
+//    spacings after 3, under the 1.6 a gap along a curve may reach).
 //  * Determinism: all random draws happen sequentially from seeded streams; parallel parts
 //    (RPD, projection, Lloyd) write per-site outputs only.
 //  The measurements behind these choices are in bench/README.md ("Design measurements").
@@ -98,6 +100,7 @@ constexpr int kWarmRounds = 3;
 constexpr int kSettleSteps = 2;               // feature curves: Lloyd steps along them at the end
 constexpr int kFeatureRepairs = 3;           // feature curves: Lloyd steps after a stalled final solve...
 constexpr double kStallStep = 1e-4;           // ...stalled: a Newton step shorter than this accepted
+constexpr double kRepairClearanceGrowth = 0.3;  // ...repair k keeps the corner clearance times 1 + 0.3 k
 
 // Connected components of the massive triangles (sharing a vertex) with per-component mass CDF.
 struct MeshComponents {
@@ -745,12 +748,17 @@ class SamplerRun {
   // normal of a face one of them lies on) have, on that face, power distances that differ by a
   // constant: when the weights reach it, the whole face piece changes cells at once and no
   // weights give the masses in between; the stall leaves such a pair at that point. Moving the
-  // samples to their cells' centroids changes the pairs and their weights.
+  // samples to their cells' centroids changes the pairs and their weights. A curve's sample
+  // beside a corner's, along a curve that leaves one of the corner's faces along its normal, is
+  // such a pair wherever it sits on that curve: the Lloyd step would put it back at the same
+  // clearance, so each repair grows the clearance, moving the jump (at the squared distance of
+  // the pair, in weight difference) further from the weights the masses need.
   WeightSolverStats repair_features() {
     ++repairs_;
     if (trace_enabled()) std::fprintf(stderr, "[capscatter] sampler: final solve stalled, feature repair\n");
     phase_ = "features";
-    const PositionConstraint constrain = feature_move(kCornerClearance).constrain;
+    const PositionConstraint constrain =
+        feature_move(kCornerClearance * (1 + kRepairClearanceGrowth * repairs_)).constrain;
     lloyd_step(projector_, rpd_, opt_.threads, points_);
     constrain(points_);
     rpd_ = RpdResult();  // sites moved
