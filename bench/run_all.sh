@@ -59,6 +59,7 @@ step $py sampler_bench.py  # always whole: the README shows its 100K row
 step $py adaptive_bench.py
 step $py terrain_bench.py $([ ${#full[@]} -gt 0 ] && echo --million)
 step $py feature_bench.py
+step $py feature_sweep.py
 step "$("$repo/scripts/plot_venv.sh")" plot_features.py  # matplotlib pinned in build/plot-venv
 if command -v blender >/dev/null; then
   step blender -b --factory-startup --python-exit-code 1 -P "$here/addon_overhead.py"

@@ -1,0 +1,67 @@
+#!/usr/bin/env python3
+"""Feature-preserving sampling over many meshes, sizes and seeds: does the run converge?
+
+`capscatter sample MESH -n N --feature-angle 60 --seed S` on CGAL's meshes with sharp edges
+(data.tar.gz of libcgal-demo; most of them never used to tune the sampler), N in 1000 and 3000,
+seeds 0-3. Per run: converged or the error (NOT_CONVERGED, or refused with more corners than
+samples), time, RPD evaluations, repair steps, corners holding a sample, worst cell.
+A failing run is a clear error with no result; the sweep counts how often that happens.
+
+usage: /usr/bin/python3 bench/feature_sweep.py [--sizes 1000 3000] [--seeds 4] [--out JSON]"""
+
+import argparse
+import json
+import os
+import sys
+
+import bench_common as bc
+
+MESHES = ["couplingdown", "pinion", "anchor_dense", "cheese", "b9_mesh", "blade", "cube-meshed",
+          "rotor", "rotor_small", "part", "mech-holes-shark", "fandisk_large", "turbine",
+          "cylinder_locally_refined", "ALSTOM_TEST4", "fandisk", "joint", "anchor"]
+
+
+def run_one(mesh, n, seed):
+    out = os.path.join(bc.TMP, "sweep.ply")
+    stats = out + ".json"
+    for p in (out, stats):
+        if os.path.exists(p):
+            os.remove(p)
+    res = bc.run_measured([bc.CLI, "sample", bc.mesh_file(mesh), "-n", n, "--feature-angle", 60,
+                           "--seed", seed, "-o", out, "--stats", stats])
+    row = dict(mesh=mesh, n=n, seed=seed, wall_s=round(res["wall"], 2), ok=res["returncode"] == 0)
+    if row["ok"]:
+        with open(stats) as fh:
+            st = json.load(fh)
+        row.update(rpd_evaluations=st["rpd_evaluations"], repairs=st["feature_repairs"],
+                   corners=st["feature_corners"], max_rel_error=st["max_rel_capacity_error"],
+                   empty_cells=st["empty_cells"])
+    else:
+        row["error"] = res["stderr"].strip().splitlines()[-1] if res["stderr"].strip() else "exit %d" % res["returncode"]
+    return row
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 3000])
+    ap.add_argument("--seeds", type=int, default=4)
+    ap.add_argument("--out", default=os.path.join(bc.RESULTS, "feature_sweep.json"))
+    args = ap.parse_args()
+    bc.require_cli("sample")
+    rows = []
+    for mesh in MESHES:
+        for n in args.sizes:
+            for seed in range(args.seeds):
+                row = run_one(mesh, n, seed)
+                rows.append(row)
+                print(json.dumps(row), flush=True)
+    failed = [r for r in rows if not r["ok"]]
+    summary = dict(runs=len(rows), failed=len(failed),
+                   failed_runs=["%s %d seed %d" % (r["mesh"], r["n"], r["seed"]) for r in failed],
+                   repaired=sum(1 for r in rows if r["ok"] and r["repairs"] > 0))
+    bc.save_json(args.out, dict(machine=bc.machine(), summary=summary, runs=rows))
+    print(json.dumps(summary), file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
