@@ -12,8 +12,8 @@ A scatter that keeps its samples on features takes, on each surface, the union o
   boundary  the open-boundary edges (one face).
 The library (capscatter_sample_features) keeps the samples whose cells a curve crosses on it
 and pins one sample to every corner (a curve's end, a junction of three or more, a turn by
-more than 60 degrees); corners closer than 0.7 spacings to one with more feature edges share
-its sample, and a curve shorter than 1.4 spacings between two such corners is not kept.
+more than 60 degrees); corners closer than a spacing to one with more feature edges share
+its sample, and a curve shorter than 2 spacings between two such corners is not kept.
 
 The sampler's mesh is the surface's triangulation, then possibly derived from it: vertices
 copied where a per-corner density differs (capscatter_split_corners) and triangles refined

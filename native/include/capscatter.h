@@ -189,9 +189,9 @@ CAPSCATTER_API int capscatter_sample_located(const capscatter_mesh* mesh, int32_
  * the curves cross (over at least half a local spacing, or that lie within 0.3 local spacings of
  * a curve) are projected onto the curves; every corner (a vertex ending a curve, joining three
  * or more, or where a curve turns by more than 60 degrees) holds one sample, the nearest one at
- * the start, for the whole run, except that corners within 0.7 local spacings of one with more
+ * the start, for the whole run, except that corners within one local spacing of one with more
  * feature edges (ties: the lower vertex index) share its sample, and a curve between two such
- * corners shorter than 1.4 spacings is not kept (more corners holding a sample than samples is
+ * corners shorter than 2 spacings is not kept (more corners holding a sample than samples is
  * INVALID_ARGUMENT); the other samples on a curve keep 0.7 local spacings (along it) from the
  * corners ending it, a shared corner's distance to its sample's corner added (they sit at
  * its middle on a curve shorter than 1.4). Capacities are exact to the tolerance as without

@@ -352,12 +352,18 @@ TEST(FeatureConstraintCells, CornersCloserThanTheMergeRadiusShareOneSample) {
   EXPECT_NEAR(points[1].position.x, 0.8 - kCornerClearance * h, 1e-12);
 }
 
+// More corners holding a sample than samples: the unit cube's 8 corners, a spacing of 0.1 (so
+// none share a sample), 5 samples. (Corners at least a spacing apart seldom outnumber the
+// samples: 5 samples on this cube have a spacing of 1.2, and its corners would share.)
 TEST(FeatureSampling, MoreCornersThanSamplesIsAnError) {
   const SurfaceMesh m = build(grid_cube(2));
-  SamplerInput in;
-  in.group_counts = {5};
-  in.feature_edges = detect_feature_edges(m, 60, false);
-  EXPECT_NE(error_of([&] { run_sampler(m, in, SamplerOptions()); }).find("8 corners"), std::string::npos);
+  const FeatureGraph graph = make_feature_graph(m, detect_feature_edges(m, 60, false));
+  const SurfaceProjector projector(m);
+  FeatureConstraint features(projector, graph);
+  std::vector<SurfacePoint> points;
+  for (int i = 0; i < 5; ++i) points.push_back(projector.project(Vec3(0.1 + 0.2 * i, 0.5, 0)));
+  EXPECT_NE(error_of([&] { features.pin_corners(points, std::vector<double>(points.size(), 0.1)); }).find("8 corners"),
+            std::string::npos);
 }
 
 // The C ABI: capscatter_feature_edges (count, then the pairs; a short buffer is an error), and

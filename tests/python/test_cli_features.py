@@ -172,12 +172,12 @@ def test_corners_converge(tmp_path, lib, meshes, name, n, seed):
                                          ("couplingdown", 1000, 2), ("couplingdown", 1000, 3),
                                          ("b9_mesh", 1000, 0)])
 def test_close_corners_share_a_sample(tmp_path, lib, meshes, name, n, seed):
-    """Corners closer than kCornerMerge (0.7) local spacings share one sample (feature_constraint.h):
+    """Corners closer than kCornerMerge (1) local spacing share one sample (feature_constraint.h):
     CGAL's couplingdown at 1000 samples has two pairs of corners half a spacing apart (short
     steps at 60 degrees; each pair pinned apart, every seed ended NOT_CONVERGED), b9_mesh 2103
     corners, more than the samples (refused). Now: every cell within the tolerance, no empty
     cell, the same bytes for 1 and 2 threads, fewer corners holding a sample than the graph has,
-    and no two of them closer than 0.7 spacings."""
+    and no two of them closer than a spacing."""
     mesh = meshes[name]
     a, b, st = tmp_path / "a.ply", tmp_path / "b.ply", tmp_path / "a.json"
     for out, threads in ((a, 1), (b, 2)):
@@ -199,4 +199,4 @@ def test_close_corners_share_a_sample(tmp_path, lib, meshes, name, n, seed):
     pinned = X[(d.min(1) == 0)]
     assert len(pinned) == stats["feature_corners"]
     gaps = np.linalg.norm(pinned[:, None] - pinned[None], axis=2) + np.eye(len(pinned)) * 1e9
-    assert gaps.min() >= 0.69 * uniform_spacing(V, F, n)[0], gaps.min()
+    assert gaps.min() >= 0.98 * uniform_spacing(V, F, n)[0], gaps.min()

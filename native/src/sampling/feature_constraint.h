@@ -26,7 +26,9 @@
 //    pinned samples a fraction of a spacing apart, along an edge normal to a face of one of
 //    them, meet the jump of the masses described below at a weight difference near 0, and no
 //    step of the final solve gets past it (the pins cannot move); many such corners (a mesh
-//    whose 60-degree edges zigzag) also asked for more samples than a scatter has. The corner
+//    whose 60-degree edges zigzag) also asked for more samples than a scatter has; at 0.7
+//    spacings two pinned corners 0.92 spacings apart on a block with many holes still stalled
+//    there (bench/README.md, "Feature corners"). The corner
 //    clearance at a curve's end that is a group's other corner is counted from the centre (the
 //    distance between the two added). More groups than samples is an error.
 //  * Corner clearance. At the end of the run (the sampler's settle and repair steps before and
@@ -65,10 +67,10 @@ constexpr double kFeatureReach = 0.3;
 constexpr double kFeatureGapRun = 1.4;
 // Samples on a curve keep this many local spacings (arc length) from the corners ending it.
 constexpr double kCornerClearance = 0.7;
-// Corners within this many local spacings of a group's centre share its sample (see above); the
-// same as the clearance, so no two pinned samples are closer than a curve's samples may come to
-// a corner's.
-constexpr double kCornerMerge = kCornerClearance;
+// Corners within this many local spacings of a group's centre share its sample (see above). A
+// spacing, more than the clearance: pinned samples cannot move away from a jump of the masses
+// between them, so they keep the distance of ordinary neighbours.
+constexpr double kCornerMerge = 1.0;
 
 class FeatureConstraint {
  public:
