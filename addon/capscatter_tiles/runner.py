@@ -45,6 +45,12 @@ CHECK_REACH = 2.0
 CHECK_GROWTH = 1.25
 CHECK_RETRIES = 2
 SEAM_BAND = 4.0  # spacings from a cut within which the first sweep relaxes samples (plan.py), at most
+# The sweeps' windows solve their free cells to this fraction of the run's tolerance. Reason: the
+# sweeps are an alternating (Schwarz) iteration in which each window's solve moves the masses of
+# the cells it holds, so the merged cells end about as far off as the windows leave theirs: with
+# windows solved to the tolerance itself the sweeps level off just below it, or just above it
+# where many windows meet (bench/README.md, "Tiled scatters").
+WINDOW_TOLERANCE = 0.1
 
 
 def _spacing(area, mass, largest_target):
@@ -116,8 +122,9 @@ def _window_sites(window, xy):
 
 
 def _sweep(phase, name, windows, surface, state, tolerance, lloyd_rounds, threads, seed=None):
-    """One sweep over `windows` (run at once); updates state's positions and weights. With a
-    seed, the Lloyd rounds end with the randomness improvement (a stream per window)."""
+    """One sweep over `windows` (run at once), each solved to WINDOW_TOLERANCE times the run's
+    `tolerance`; updates state's positions and weights. With a seed, the Lloyd rounds end with
+    the randomness improvement (a stream per window)."""
     pos, w, t = state["positions"], state["weights"], state["targets"]
     xy = pos[:, :2]
     calls, sites = [], []
@@ -128,7 +135,7 @@ def _sweep(phase, name, windows, surface, state, tolerance, lloyd_rounds, thread
         sites.append((ids, held))
         stream = 0 if seed is None else (seed * 1000003 + 7919 * (k + 1)) % 2147483648
         calls.append((win.name, (tasks.solve_window, surface, win.surface, pos[ids], w[ids], t[ids], held,
-                                 tolerance, lloyd_rounds, threads, seed is not None, stream,
+                                 WINDOW_TOLERANCE * tolerance, lloyd_rounds, threads, seed is not None, stream,
                                  phase.stop.name)))
     results = phase.run(name, calls) if calls else []
     new_pos, new_w = pos.copy(), w.copy()

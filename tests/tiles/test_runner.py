@@ -162,3 +162,23 @@ def test_a_check_that_cannot_be_certified_is_done_again_in_grown_windows(surface
     monkeypatch.setattr(runner, "CHECK_RETRIES", 0)
     with pytest.raises(TilesError, match="cannot be certified"):
         _run_on_one_worker(surface)
+
+
+def test_windows_solve_to_a_fraction_of_the_tolerance(surface, monkeypatch):
+    # The sweeps' windows solve to WINDOW_TOLERANCE times the run's tolerance (the sweeps level
+    # off about where the windows leave their cells), and the result is a global solution.
+    from capscatter_tiles import runner, tasks
+    seen = []
+    run = runner._Phase.run
+
+    def recording(self, name, calls):
+        seen.extend(call[7] for _, call in calls if call[0] is tasks.solve_window)
+        return run(self, name, calls)
+
+    monkeypatch.setattr(runner._Phase, "run", recording)
+    result = _run_on_one_worker(surface)
+    assert seen and set(seen) == {runner.WINDOW_TOLERANCE * OPTIONS["tolerance"]}
+    assert runner.WINDOW_TOLERANCE < 1
+    V, F = surface
+    masses = native().Mesh(V, F).rpd(result.positions, result.weights)[0]
+    assert (np.abs(masses - result.capacities) / result.capacities).max() <= OPTIONS["tolerance"]
