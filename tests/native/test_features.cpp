@@ -313,7 +313,7 @@ TEST(FeatureConstraintCells, EvenOutSpreadsACurvesSamplesBetweenItsCorners) {
 // Corners closer than kCornerMerge local spacings share one sample: on y = 0.5 from x = 0.2 to
 // 0.8 with a step of 0.05 up at x = 0.8 (spacing 0.1), the turn at (0.8, 0.5) (two edges) is the
 // group's centre and the step's end (one edge) joins it; the step is not constrained, and the
-// clearance at the long curve's end counts from the centre.
+// long curve's samples keep the clearance from its end at the centre.
 TEST(FeatureConstraintCells, CornersCloserThanTheMergeRadiusShareOneSample) {
   const SurfaceMesh m = build(grid_square(20));
   std::vector<MeshEdge> edges;

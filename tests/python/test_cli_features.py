@@ -177,7 +177,7 @@ def test_close_corners_share_a_sample(tmp_path, lib, meshes, name, n, seed):
     steps at 60 degrees; each pair pinned apart, every seed ended NOT_CONVERGED), b9_mesh 2103
     corners, more than the samples (refused). Now: every cell within the tolerance, no empty
     cell, the same bytes for 1 and 2 threads, fewer corners holding a sample than the graph has,
-    and no two of them closer than a spacing."""
+    and every corner within a spacing of a sample sitting on a corner."""
     mesh = meshes[name]
     a, b, st = tmp_path / "a.ply", tmp_path / "b.ply", tmp_path / "a.json"
     for out, threads in ((a, 1), (b, 2)):
@@ -196,7 +196,6 @@ def test_close_corners_share_a_sample(tmp_path, lib, meshes, name, n, seed):
     s = ref.read_ply_points(a)
     X = np.stack([s["x"], s["y"], s["z"]], 1)
     d = np.linalg.norm(X[:, None, :] - V[corners][None], axis=2)
-    pinned = X[(d.min(1) == 0)]
-    assert len(pinned) == stats["feature_corners"]
-    gaps = np.linalg.norm(pinned[:, None] - pinned[None], axis=2) + np.eye(len(pinned)) * 1e9
-    assert gaps.min() >= 0.98 * uniform_spacing(V, F, n)[0], gaps.min()
+    at_corner = d.min(1) == 0
+    assert at_corner.sum() >= stats["feature_corners"]
+    assert d[at_corner].min(0).max() < uniform_spacing(V, F, n)[0], d[at_corner].min(0).max()

@@ -85,8 +85,7 @@ FeatureConstraint::FeatureConstraint(const SurfaceProjector& projector, const Fe
       graph_(graph),
       skeleton_(projector, graph),
       curves_(feature_curves(mesh_, graph)),
-      covered_(curves_.length.size(), 0),
-      end_offset_(curves_.length.size(), {0.0, 0.0}) {}
+      covered_(curves_.length.size(), 0) {}
 
 void FeatureConstraint::pin_corners(std::vector<SurfacePoint>& points, const std::vector<double>& spacing) {
   const int32_t n = (int32_t)points.size(), corners = (int32_t)graph_.corners.size();
@@ -153,7 +152,6 @@ void FeatureConstraint::group_corners(const std::vector<double>& corner_spacing)
     if (centre[c] == c) pinned_corner_.push_back(c);
   const size_t curves = curves_.length.size();
   covered_.assign(curves, 0);
-  end_offset_.assign(curves, {0.0, 0.0});
   for (size_t c = 0; c < curves; ++c) {
     if (!curves_.between_corners[c]) continue;
     const auto end_vertex = [&](int32_t k, bool last) {
@@ -163,7 +161,6 @@ void FeatureConstraint::group_corners(const std::vector<double>& corner_spacing)
     const int32_t a = corner_of[end_vertex(curves_.edges[c].front(), false)];
     const int32_t b = corner_of[end_vertex(curves_.edges[c].back(), true)];
     if (a < 0 || b < 0) fail(CAPSCATTER_ERROR_INTERNAL, "a feature curve between corners ends elsewhere");
-    end_offset_[c] = {norm(at(a) - at(centre[a])), norm(at(b) - at(centre[b]))};
     covered_[c] = a != b && centre[a] == centre[b] &&
                   curves_.length[c] < 2 * kCornerMerge * corner_spacing[centre[a]];
   }
@@ -265,15 +262,11 @@ double FeatureConstraint::arc_of(FeatureSkeleton::EdgePoint p) const {
   return (1 - p.t) * arc[0] + p.t * arc[1];
 }
 
-double FeatureConstraint::end_clearance(int32_t c, int end, double clearance) const {
-  return std::min(clearance > 0 ? clearance + end_offset_[c][end] : 0.0, 0.5 * curves_.length[c]);
-}
-
 FeatureSkeleton::EdgePoint FeatureConstraint::clear_of_corners(FeatureSkeleton::EdgePoint p, double clearance) const {
   const int32_t c = curves_.edge_curve[p.edge];
   if (!curves_.between_corners[c]) return p;
   const double at = arc_of(p), length = curves_.length[c];
-  const double lo = end_clearance(c, 0, clearance), hi = length - end_clearance(c, 1, clearance);
+  const double lo = std::min(clearance, 0.5 * length), hi = std::max(length - clearance, 0.5 * length);
   const double want = std::clamp(at, lo, hi);
   if (want == at) return p;
   return at_arc(c, want);
@@ -304,8 +297,8 @@ void FeatureConstraint::even_out(const std::vector<double>& spacing, const std::
     if (!loop && m > 1) {
       // The end gaps no shorter than the clearances (the rest shared out as before), so that
       // keeping the corner clearance afterwards moves no sample onto its neighbour.
-      const double lo = end_clearance((int32_t)c, 0, clearance[row[0].second]);
-      const double hi = end_clearance((int32_t)c, 1, clearance[row[m - 1].second]);
+      const double lo = std::min(clearance[row[0].second], 0.5 * length);
+      const double hi = std::min(clearance[row[m - 1].second], 0.5 * length);
       const double ends = std::max(gap[0], lo) + std::max(gap[m], hi), inner = length - gap[0] - gap[m];
       if (ends < length && inner > 0) {
         const double scale = (length - ends) / inner;

@@ -28,9 +28,10 @@
 //    step of the final solve gets past it (the pins cannot move); many such corners (a mesh
 //    whose 60-degree edges zigzag) also asked for more samples than a scatter has; at 0.7
 //    spacings two pinned corners 0.92 spacings apart on a block with many holes still stalled
-//    there (bench/README.md, "Feature corners"). The corner
-//    clearance at a curve's end that is a group's other corner is counted from the centre (the
-//    distance between the two added). More groups than samples is an error.
+//    there (bench/README.md, "Feature corners"). The corner clearance below is kept from both
+//    corners ending a curve, whether they hold a sample or share one (counting it from the
+//    group's centre instead squeezed the samples of the curves leaving a shared corner). More
+//    groups than samples is an error.
 //  * Corner clearance. At the end of the run (the sampler's settle and repair steps before and
 //    after the final solve) a sample projected onto a curve is kept at least kCornerClearance
 //    local spacings (arc length) from the corners that end its curve (at its middle when the
@@ -46,7 +47,6 @@
 //    sampler (repair_features). 0.7 is also above the smallest gap along a curve aimed at (0.6).
 #pragma once
 
-#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -118,13 +118,9 @@ class FeatureConstraint {
   // p moved along its curve to at least `clearance` (arc length) from the corners ending the
   // curve, or to the curve's middle when it is shorter than 2 clearances; loops are left alone.
   FeatureSkeleton::EdgePoint clear_of_corners(FeatureSkeleton::EdgePoint p, double clearance) const;
-  // The arc length a sample with `clearance` keeps from the start (end 0) or the end (1) of
-  // between-corners curve c: clearance plus the end's distance to its group's centre (none
-  // when clearance is 0), at most half the curve.
-  double end_clearance(int32_t c, int end, double clearance) const;
   // Whether point p of the skeleton lies on a curve left unconstrained inside a corner group.
   bool covered(FeatureSkeleton::EdgePoint p) const { return covered_[curves_.edge_curve[p.edge]] != 0; }
-  // The groups (see above): fills pinned_corner_, covered_ and end_offset_.
+  // The groups (see above): fills pinned_corner_ and covered_.
   void group_corners(const std::vector<double>& corner_spacing);
   // The point at arc length `arc` of curve c, and the arc length of a point on its curve.
   FeatureSkeleton::EdgePoint at_arc(int32_t c, double arc) const;
@@ -146,7 +142,6 @@ class FeatureConstraint {
   std::vector<int32_t> pinned_corner_;  // [groups] the centre of each group (an index into graph_.corners)
   std::vector<int32_t> pinned_;  // [groups] the sample on each centre
   std::vector<uint8_t> covered_;  // [curves] 1: inside a corner group, not constrained
-  std::vector<std::array<double, 2>> end_offset_;  // [curves] each end's distance to its group's centre
   std::vector<uint8_t> on_curve_;  // [n] see on_curve
   std::vector<FeatureSkeleton::EdgePoint> placed_;  // [n] where constrain() put a flagged sample (edge -1: not)
 };
