@@ -193,8 +193,9 @@ CAPSCATTER_API int capscatter_sample_located(const capscatter_mesh* mesh, int32_
  * feature edges (ties: the lower vertex index) share its sample, and a curve between two such
  * corners shorter than 2 spacings is not kept (more corners holding a sample than samples is
  * INVALID_ARGUMENT); the other samples on a curve keep 0.7 local spacings (along it) from the
- * corners ending it (they sit at its middle on a curve shorter than 1.4). Capacities are exact to the tolerance as without
- * features (a run whose final solve does not get there is NOT_CONVERGED). The init_* arrays are those of
+ * corners ending it (they sit at its middle on a curve shorter than 1.4). Capacities are exact
+ * to the tolerance as without features (a run whose final solve does not get there is
+ * NOT_CONVERGED). The init_* arrays are those of
  * capscatter_sample_located (all NULL for a cold start). */
 CAPSCATTER_API int capscatter_sample_features(const capscatter_mesh* mesh, int32_t n_groups,
                                               const int32_t* group_counts, const double* group_capacity,

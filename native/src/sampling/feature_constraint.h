@@ -26,12 +26,10 @@
 //    pinned samples a fraction of a spacing apart, along an edge normal to a face of one of
 //    them, meet the jump of the masses described below at a weight difference near 0, and no
 //    step of the final solve gets past it (the pins cannot move); many such corners (a mesh
-//    whose 60-degree edges zigzag) also asked for more samples than a scatter has; at 0.7
-//    spacings two pinned corners 0.92 spacings apart on a block with many holes still stalled
-//    there (bench/README.md, "Feature corners"). The corner clearance below is kept from both
-//    corners ending a curve, whether they hold a sample or share one (counting it from the
-//    group's centre instead squeezed the samples of the curves leaving a shared corner). More
-//    groups than samples is an error.
+//    whose 60-degree edges zigzag) also ask for more samples than a scatter has (measurements:
+//    bench/README.md, "Feature corners"). The corner clearance below is kept from both corners
+//    ending a curve, whether they hold a sample or share one. More groups than samples is an
+//    error.
 //  * Corner clearance. At the end of the run (the sampler's settle and repair steps before and
 //    after the final solve) a sample projected onto a curve is kept at least kCornerClearance
 //    local spacings (arc length) from the corners that end its curve (at its middle when the

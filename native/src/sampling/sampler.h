@@ -69,8 +69,8 @@ struct SamplerResult {
   // max/rms_rel_capacity_error, empty_cells, hidden_sites, valence_histogram[16] (15 = ">= 15"),
   // valence6_share_before_randomness, valence6_share, regular_samples, perturbed_samples,
     // separated_moves (separation moves, sampler.cpp), warm_relaxed_samples, and with feature
-  // curves feature_samples (samples on them, corners included) and feature_corners (the corners holding a sample), and for a
-  // warm start triangulations_moved (answered by moving a few sites, power_triangulation.h),
+  // curves feature_samples (samples on them, corners included) and feature_corners (the corners
+  // holding a sample), and for a warm start triangulations_moved (answered by moving a few sites, power_triangulation.h),
   // chunks_clipped and chunks_kept (chunks of triangles re-clipped and kept over all its
   // evaluations, RpdClipCache).
   std::string stats_json;
