@@ -4,7 +4,9 @@
 `capscatter sample MESH -n N --feature-angle 60 --seed S` on CGAL's meshes with sharp edges
 (data.tar.gz of libcgal-demo; most of them never used to tune the sampler), N in 1000 and 3000,
 seeds 0-3. Per run: converged or the error (NOT_CONVERGED, or refused with more corners than
-samples), time, RPD evaluations, repair steps, corners holding a sample, worst cell.
+samples), time, RPD evaluations, repair steps, corners holding a sample, worst cell, and the
+spacing: delta_min and the pairs closer than half a spacing, in units of the uniform hexagonal
+spacing sqrt(2 A / (sqrt(3) n)).
 A failing run is a clear error with no result; the sweep counts how often that happens.
 
 usage: /usr/bin/python3 bench/feature_sweep.py [--sizes 1000 3000] [--seeds 4] [--out JSON]"""
@@ -14,11 +16,24 @@ import json
 import os
 import sys
 
+import numpy as np
+
 import bench_common as bc
 
 MESHES = ["couplingdown", "pinion", "anchor_dense", "cheese", "b9_mesh", "blade", "cube-meshed",
           "rotor", "rotor_small", "part", "mech-holes-shark", "fandisk_large", "turbine",
           "cylinder_locally_refined", "ALSTOM_TEST4", "fandisk", "joint", "anchor"]
+
+
+def spacing_figures(mesh, samples):
+    """delta_min and the count of pairs closer than half a spacing (uniform spacing units)."""
+    V, F = bc.ref.read_off(bc.mesh_file(mesh))
+    s = bc.ref.read_ply_points(samples)
+    X = np.stack([s["x"], s["y"], s["z"]], 1)
+    h = np.sqrt(2 * bc.ref.mesh_area(V, F) / (np.sqrt(3) * len(X)))
+    D = np.linalg.norm(X[:, None, :] - X[None], axis=2)
+    D[np.diag_indices(len(X))] = np.inf
+    return dict(delta_min=round(float(D.min() / h), 4), pairs_under_half=int((D < 0.5 * h).sum() // 2))
 
 
 def run_one(mesh, n, seed):
@@ -35,7 +50,7 @@ def run_one(mesh, n, seed):
             st = json.load(fh)
         row.update(rpd_evaluations=st["rpd_evaluations"], repairs=st["feature_repairs"],
                    corners=st["feature_corners"], max_rel_error=st["max_rel_capacity_error"],
-                   empty_cells=st["empty_cells"])
+                   empty_cells=st["empty_cells"], **spacing_figures(mesh, out))
     else:
         row["error"] = res["stderr"].strip().splitlines()[-1] if res["stderr"].strip() else "exit %d" % res["returncode"]
     return row
