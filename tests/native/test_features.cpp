@@ -352,6 +352,39 @@ TEST(FeatureConstraintCells, CornersCloserThanTheMergeRadiusShareOneSample) {
   EXPECT_NEAR(points[1].position.x, 0.8 - kCornerClearance * h, 1e-12);
 }
 
+// A curve between two corner groups whose samples are fewer than kShortCurve local spacings
+// apart along it carries no sample of its own: the step from (0.8, 0.5) to (0.8, 0.65) at the
+// end of y = 0.5 is 1.5 spacings of 0.1 long (a sample 0.015 beside it is not flagged) but 1.67
+// spacings of 0.09 (the same sample is within kFeatureReach of it and flagged); the corners
+// are more than a spacing apart, so each holds a sample either way.
+TEST(FeatureConstraintCells, ACurveShorterThanTheLongestGapCarriesNoSampleOfItsOwn) {
+  const SurfaceMesh m = build(grid_square(20));
+  std::vector<MeshEdge> edges;
+  for (int i = 4; i < 16; ++i) edges.push_back({10 * 21 + i, 10 * 21 + i + 1});
+  for (int j = 10; j < 13; ++j) edges.push_back({j * 21 + 16, (j + 1) * 21 + 16});
+  const FeatureGraph graph = make_feature_graph(m, edges);
+  ASSERT_EQ(graph.corners.size(), 3u);
+  const SurfaceProjector projector(m);
+  for (const double h : {0.1, 0.09}) {
+    FeatureConstraint features(projector, graph);
+    std::vector<SurfacePoint> points;
+    for (int j = 0; j < 10; ++j)
+      for (int i = 0; i < 10; ++i) points.push_back(projector.project(Vec3(0.05 + 0.1 * i, 0.03 + 0.1 * j, 0)));
+    const std::vector<double> spacing(points.size(), h);
+    features.pin_corners(points, spacing);
+    EXPECT_EQ(features.corner_count(), 3) << h;
+    points[0] = projector.project(Vec3(0.815, 0.58, 0));
+    RpdResult rpd;
+    evaluate_rpd(m, positions_of(points), std::vector<double>(points.size(), 0.0), RpdOptions(), rpd);
+    const std::vector<uint8_t> flags = features.crossed_cells(rpd, points, {}, spacing);
+    EXPECT_EQ(flags[0], h < 0.095 ? 1 : 0) << h;
+    std::vector<uint8_t> put(points.size(), 0);
+    put[0] = 1;
+    features.constrain(put, std::vector<double>(points.size(), kCornerClearance * h), points);
+    EXPECT_EQ(features.on_curve(0), h < 0.095) << h;
+  }
+}
+
 // More corners holding a sample than samples: the unit cube's 8 corners, a spacing of 0.1 (so
 // none share a sample), 5 samples. (Corners at least a spacing apart seldom outnumber the
 // samples: 5 samples on this cube have a spacing of 1.2, and its corners would share.)

@@ -21,7 +21,8 @@ from cli_common import cgal_mesh, load_library, run, write_off  # noqa: E402
 @pytest.fixture(scope="module")
 def meshes(tmp_path_factory):
     d = tmp_path_factory.mktemp("meshes")
-    out = {name: cgal_mesh(d, name + ".off") for name in ("fandisk", "joint", "anchor", "couplingdown", "b9_mesh", "pinion")}
+    out = {name: cgal_mesh(d, name + ".off") for name in ("fandisk", "joint", "anchor", "couplingdown", "b9_mesh", "pinion",
+                                                            "cheese")}
     out["cad"] = str(d / "cad.off")
     write_off(out["cad"], *cad_part())
     return out
@@ -199,3 +200,41 @@ def test_close_corners_share_a_sample(tmp_path, lib, meshes, name, n, seed):
     at_corner = d.min(1) == 0
     assert at_corner.sum() >= stats["feature_corners"]
     assert d[at_corner].min(0).max() < uniform_spacing(V, F, n)[0], d[at_corner].min(0).max()
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_short_curves_carry_no_sample(tmp_path, lib, meshes, seed):
+    """A curve between two corners holding samples fewer than kShortCurve (1.6) local spacings
+    apart carries no sample of its own (feature_constraint.h). CGAL's cheese at 3000 samples,
+    features at 60 degrees: 550 of its curves are 1.48 spacings long (the edges of small boxes),
+    and seeds 1 and 2 ended NOT_CONVERGED while their samples crowded onto them. Now: every
+    cell within the tolerance, no empty cell, the same bytes for 1 and 2 threads, and no sample
+    inside a curve under 1.5 spacings whose two ends hold samples."""
+    mesh = meshes["cheese"]
+    a, b = tmp_path / "a.ply", tmp_path / "b.ply"
+    for out, threads in ((a, 1), (b, 2)):
+        run("sample", mesh, "-n", 3000, "--feature-angle", 60, "--seed", seed, "--threads", threads,
+            "-o", out, check=True)
+    assert a.read_bytes() == b.read_bytes()
+    r = run("metrics", mesh, a, "--json")
+    assert r.returncode == 0, r.stderr
+    m = json.loads(r.stdout)
+    assert m["empty_cells"] == 0 and m["max_rel_capacity_error"] <= 1e-4, m
+    V, F = ref.read_off(mesh)
+    E = fc.feature_edges(lib, V, F, 60)
+    s = ref.read_ply_points(a)
+    X = np.stack([s["x"], s["y"], s["z"]], 1)
+    h = uniform_spacing(V, F, len(X))[0]
+    held = {tuple(p) for p in X}
+    inside, short = 0, 0
+    for chain in fc.curves(V, E):
+        length = float(np.linalg.norm(np.diff(V[chain], axis=0), axis=1).sum())
+        if chain[0] == chain[-1] or length >= 1.5 * h:
+            continue
+        if tuple(V[chain[0]]) not in held or tuple(V[chain[-1]]) not in held:
+            continue
+        short += 1
+        d, _, par = fc.segment_distances(X, V[chain[:-1]], V[chain[1:]])
+        ends = np.minimum(np.linalg.norm(X - V[chain[0]], axis=1), np.linalg.norm(X - V[chain[-1]], axis=1))
+        inside += int(((d <= 1e-12 * h) & (ends > 1e-12 * h)).sum())
+    assert short > 300 and inside == 0, (short, inside)

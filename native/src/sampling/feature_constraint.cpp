@@ -161,8 +161,13 @@ void FeatureConstraint::group_corners(const std::vector<double>& corner_spacing)
     const int32_t a = corner_of[end_vertex(curves_.edges[c].front(), false)];
     const int32_t b = corner_of[end_vertex(curves_.edges[c].back(), true)];
     if (a < 0 || b < 0) fail(CAPSCATTER_ERROR_INTERNAL, "a feature curve between corners ends elsewhere");
-    covered_[c] = a != b && centre[a] == centre[b] &&
-                  curves_.length[c] < 2 * kCornerMerge * corner_spacing[centre[a]];
+    const int32_t ca = centre[a], cb = centre[b];
+    if (a != b && ca == cb) {
+      covered_[c] = curves_.length[c] < 2 * kCornerMerge * corner_spacing[ca];
+    } else if (ca != cb) {
+      const double span = norm(at(ca) - at(a)) + curves_.length[c] + norm(at(b) - at(cb));
+      covered_[c] = span < kShortCurve * 0.5 * (corner_spacing[ca] + corner_spacing[cb]);
+    }
   }
 }
 

@@ -30,6 +30,13 @@
 //    bench/README.md, "Feature corners"). The corner clearance below is kept from both corners
 //    ending a curve, whether they hold a sample or share one. More groups than samples is an
 //    error.
+//  * A curve between two groups whose centres are fewer than kShortCurve local spacings apart
+//    along it (the arc length plus each end's distance from its group's centre) carries no
+//    sample of its own either: the two pinned samples hold it with a gap inside the [0.6, 1.6]
+//    spacings aimed at along a curve (the centres are at least a spacing apart). Reason: a
+//    sample between them sits at the jump against both, and where such curves make up a small
+//    box (a cavity or boss a spacing and a half wide) its corners and edges ask for more
+//    samples than its area holds, so they crowd and the final solve stalls.
 //  * Corner clearance. At the end of the run (the sampler's settle and repair steps before and
 //    after the final solve) a sample projected onto a curve is kept at least kCornerClearance
 //    local spacings (arc length) from the corners that end its curve (at its middle when the
@@ -69,6 +76,9 @@ constexpr double kCornerClearance = 0.7;
 // spacing, more than the clearance: pinned samples cannot move away from a jump of the masses
 // between them, so they keep the distance of ordinary neighbours.
 constexpr double kCornerMerge = 1.0;
+// A curve between two groups whose centres' samples are fewer than kShortCurve local spacings
+// apart along it carries no sample of its own (see above).
+constexpr double kShortCurve = 1.6;
 
 class FeatureConstraint {
  public:
