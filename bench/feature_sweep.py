@@ -8,8 +8,11 @@ samples), time, RPD evaluations, repair steps, corners holding a sample, worst c
 spacing: delta_min and the pairs closer than half a spacing, in units of the uniform hexagonal
 spacing sqrt(2 A / (sqrt(3) n)).
 A failing run is a clear error with no result; the sweep counts how often that happens.
+--meshes picks other CGAL meshes (a hold-out set: meshes the sampler was never run on while it
+was changed); --density lfs adds the adaptive density, and --angle 0 turns the features off.
 
-usage: /usr/bin/python3 bench/feature_sweep.py [--sizes 1000 3000] [--seeds 4] [--out JSON]"""
+usage: /usr/bin/python3 bench/feature_sweep.py [--sizes 1000 3000] [--seeds 4] [--meshes A,B,...]
+                                             [--density lfs] [--angle DEG] [--out JSON]"""
 
 import argparse
 import json
@@ -36,20 +39,22 @@ def spacing_figures(mesh, samples):
     return dict(delta_min=round(float(D.min() / h), 4), pairs_under_half=int((D < 0.5 * h).sum() // 2))
 
 
-def run_one(mesh, n, seed):
+def run_one(mesh, n, seed, angle=60, density=None):
     out = os.path.join(bc.TMP, "sweep.ply")
     stats = out + ".json"
     for p in (out, stats):
         if os.path.exists(p):
             os.remove(p)
-    res = bc.run_measured([bc.CLI, "sample", bc.mesh_file(mesh), "-n", n, "--feature-angle", 60,
-                           "--seed", seed, "-o", out, "--stats", stats])
+    cmd = [bc.CLI, "sample", bc.mesh_file(mesh), "-n", n, "--seed", seed, "-o", out, "--stats", stats]
+    cmd += ["--feature-angle", angle] if angle > 0 else []
+    cmd += ["--density", density] if density else []
+    res = bc.run_measured(cmd)
     row = dict(mesh=mesh, n=n, seed=seed, wall_s=round(res["wall"], 2), ok=res["returncode"] == 0)
     if row["ok"]:
         with open(stats) as fh:
             st = json.load(fh)
-        row.update(rpd_evaluations=st["rpd_evaluations"], repairs=st["feature_repairs"],
-                   corners=st["feature_corners"], max_rel_error=st["max_rel_capacity_error"],
+        row.update(rpd_evaluations=st["rpd_evaluations"], repairs=st.get("feature_repairs", 0),
+                   corners=st.get("feature_corners", 0), max_rel_error=st["max_rel_capacity_error"],
                    empty_cells=st["empty_cells"], **spacing_figures(mesh, out))
     else:
         row["error"] = res["stderr"].strip().splitlines()[-1] if res["stderr"].strip() else "exit %d" % res["returncode"]
@@ -60,21 +65,25 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 3000])
     ap.add_argument("--seeds", type=int, default=4)
+    ap.add_argument("--meshes", default=",".join(MESHES), help="CGAL mesh names, comma-separated")
+    ap.add_argument("--density", default=None, help="the CLI's --density (e.g. lfs; default uniform)")
+    ap.add_argument("--angle", type=float, default=60, help="--feature-angle (0: no feature curves)")
     ap.add_argument("--out", default=os.path.join(bc.RESULTS, "feature_sweep.json"))
     args = ap.parse_args()
     bc.require_cli("sample")
     rows = []
-    for mesh in MESHES:
+    for mesh in args.meshes.split(","):
         for n in args.sizes:
             for seed in range(args.seeds):
-                row = run_one(mesh, n, seed)
+                row = run_one(mesh, n, seed, args.angle, args.density)
                 rows.append(row)
                 print(json.dumps(row), flush=True)
     failed = [r for r in rows if not r["ok"]]
     summary = dict(runs=len(rows), failed=len(failed),
                    failed_runs=["%s %d seed %d" % (r["mesh"], r["n"], r["seed"]) for r in failed],
                    repaired=sum(1 for r in rows if r["ok"] and r["repairs"] > 0))
-    bc.save_json(args.out, dict(machine=bc.machine(), summary=summary, runs=rows))
+    options = dict(angle=args.angle, density=args.density or "uniform", sizes=args.sizes, seeds=args.seeds)
+    bc.save_json(args.out, dict(machine=bc.machine(), options=options, summary=summary, runs=rows))
     print(json.dumps(summary), file=sys.stderr)
 
 

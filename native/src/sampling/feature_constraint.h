@@ -33,10 +33,10 @@
 //  * A curve between two groups whose centres are fewer than kShortCurve local spacings apart
 //    along it (the arc length plus each end's distance from its group's centre) carries no
 //    sample of its own either: the two pinned samples hold it with a gap inside the [0.6, 1.6]
-//    spacings aimed at along a curve (the centres are at least a spacing apart). Reason: a
-//    sample between them sits at the jump against both, and where such curves make up a small
-//    box (a cavity or boss a spacing and a half wide) its corners and edges ask for more
-//    samples than its area holds, so they crowd and the final solve stalls.
+//    spacings aimed at along a curve (the centres are at least a spacing apart). Reason: where
+//    many such curves meet (the edges of holes or steps about a spacing and a half wide), their
+//    corners and the samples between them ask for more samples than the area around them
+//    holds, so the samples crowd onto the curves and the final solve stalls.
 //  * Corner clearance. At the end of the run (the sampler's settle and repair steps before and
 //    after the final solve) a sample projected onto a curve is kept at least kCornerClearance
 //    local spacings (arc length) from the corners that end its curve (at its middle when the
