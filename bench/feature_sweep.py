@@ -9,7 +9,8 @@ spacing: delta_min and the pairs closer than half a spacing, in units of the uni
 spacing sqrt(2 A / (sqrt(3) n)).
 A failing run is a clear error with no result; the sweep counts how often that happens.
 --meshes picks other CGAL meshes (a hold-out set: meshes the sampler was never run on while it
-was changed); --density lfs adds the adaptive density, and --angle 0 turns the features off.
+was changed); --density lfs adds the adaptive density (its runs leave out the spacing figures, which
+assume a uniform density), and --angle 0 turns the features off.
 
 usage: /usr/bin/python3 bench/feature_sweep.py [--sizes 1000 3000] [--seeds 4] [--meshes A,B,...]
                                              [--density lfs] [--angle DEG] [--out JSON]"""
@@ -55,7 +56,7 @@ def run_one(mesh, n, seed, angle=60, density=None):
             st = json.load(fh)
         row.update(rpd_evaluations=st["rpd_evaluations"], repairs=st.get("feature_repairs", 0),
                    corners=st.get("feature_corners", 0), max_rel_error=st["max_rel_capacity_error"],
-                   empty_cells=st["empty_cells"], **spacing_figures(mesh, out))
+                   empty_cells=st["empty_cells"], **({} if density else spacing_figures(mesh, out)))
     else:
         row["error"] = res["stderr"].strip().splitlines()[-1] if res["stderr"].strip() else "exit %d" % res["returncode"]
     return row

@@ -60,6 +60,12 @@ step $py adaptive_bench.py
 step $py terrain_bench.py $([ ${#full[@]} -gt 0 ] && echo --million)
 step $py feature_bench.py
 step $py feature_sweep.py
+# Hold-out sets: CGAL meshes not used to tune the feature or adaptive sampling.
+holdout_features=pinion_small,itemb,dragknob,mushroom,cylinder,boeing,P,hedra,corner_with_sharp_edge,cube-ouvert,oblong,holes,handle,fold,three_peaks,cheese-box,beam,prim
+holdout_organic=camel,cow,elephant,homer,lion,pig,triceratops,bull,mannequin-devil,nefertiti,femur,hand,head,bear,man,helmet,knot,double-torus-example,eight
+step $py feature_sweep.py --meshes $holdout_features --seeds 2 --out "$here/results/feature_holdout.json"
+step $py feature_sweep.py --meshes $holdout_organic --sizes 3000 --seeds 2 --angle 0 --density lfs \
+  --out "$here/results/adaptive_holdout.json"
 step "$("$repo/scripts/plot_venv.sh")" plot_features.py  # matplotlib pinned in build/plot-venv
 if command -v blender >/dev/null; then
   step blender -b --factory-startup --python-exit-code 1 -P "$here/addon_overhead.py"
