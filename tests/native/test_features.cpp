@@ -352,37 +352,49 @@ TEST(FeatureConstraintCells, CornersCloserThanTheMergeRadiusShareOneSample) {
   EXPECT_NEAR(points[1].position.x, 0.8 - kCornerClearance * h, 1e-12);
 }
 
-// A curve between two corner groups whose samples are fewer than kShortCurve local spacings
-// apart along it carries no sample of its own: the step from (0.8, 0.5) to (0.8, 0.65) at the
-// end of y = 0.5 is 1.5 spacings of 0.1 long (a sample 0.015 beside it is not flagged) but 1.67
-// spacings of 0.09 (the same sample is within kFeatureReach of it and flagged); the corners
-// are more than a spacing apart, so each holds a sample either way.
-TEST(FeatureConstraintCells, ACurveShorterThanTheLongestGapCarriesNoSampleOfItsOwn) {
+// A curve between two junctions of different corner groups whose samples are fewer than
+// kShortCurve local spacings apart along it carries no sample of its own: in an H of two
+// upright curves x = 0.3 and x = 0.45 (y from 0.2 to 0.8) and the bar y = 0.5 between them,
+// the bar is 1.5 spacings of 0.1 long (a sample 0.015 beside it is not flagged) but 1.67
+// spacings of 0.09 (the same sample is within kFeatureReach of it and flagged). The junctions
+// are more than a spacing apart, so each holds a sample either way. A curve of that length with
+// a free end (a step from (0.8, 0.5) to (0.8, 0.65) at the end of y = 0.5) is constrained as
+// usual: the sample 0.015 beside it is flagged at a spacing of 0.1.
+TEST(FeatureConstraintCells, AShortCurveBetweenJunctionsCarriesNoSampleOfItsOwn) {
   const SurfaceMesh m = build(grid_square(20));
   std::vector<MeshEdge> edges;
-  for (int i = 4; i < 16; ++i) edges.push_back({10 * 21 + i, 10 * 21 + i + 1});
-  for (int j = 10; j < 13; ++j) edges.push_back({j * 21 + 16, (j + 1) * 21 + 16});
+  for (int i : {6, 9})
+    for (int j = 4; j < 16; ++j) edges.push_back({j * 21 + i, (j + 1) * 21 + i});
+  for (int i = 6; i < 9; ++i) edges.push_back({10 * 21 + i, 10 * 21 + i + 1});
   const FeatureGraph graph = make_feature_graph(m, edges);
-  ASSERT_EQ(graph.corners.size(), 3u);
+  ASSERT_EQ(graph.corners.size(), 6u);
+  std::vector<MeshEdge> step_edges;
+  for (int i = 4; i < 16; ++i) step_edges.push_back({10 * 21 + i, 10 * 21 + i + 1});
+  for (int j = 10; j < 13; ++j) step_edges.push_back({j * 21 + 16, (j + 1) * 21 + 16});
+  const FeatureGraph step = make_feature_graph(m, step_edges);
+  ASSERT_EQ(step.corners.size(), 3u);
   const SurfaceProjector projector(m);
-  for (const double h : {0.1, 0.09}) {
+  const auto flagged = [&](const FeatureGraph& graph, double h, const Vec3& at) {
     FeatureConstraint features(projector, graph);
     std::vector<SurfacePoint> points;
     for (int j = 0; j < 10; ++j)
       for (int i = 0; i < 10; ++i) points.push_back(projector.project(Vec3(0.05 + 0.1 * i, 0.03 + 0.1 * j, 0)));
     const std::vector<double> spacing(points.size(), h);
     features.pin_corners(points, spacing);
-    EXPECT_EQ(features.corner_count(), 3) << h;
-    points[0] = projector.project(Vec3(0.815, 0.58, 0));
+    EXPECT_EQ(features.corner_count(), (int32_t)graph.corners.size()) << h;
+    points[0] = projector.project(at);
     RpdResult rpd;
     evaluate_rpd(m, positions_of(points), std::vector<double>(points.size(), 0.0), RpdOptions(), rpd);
     const std::vector<uint8_t> flags = features.crossed_cells(rpd, points, {}, spacing);
-    EXPECT_EQ(flags[0], h < 0.095 ? 1 : 0) << h;
     std::vector<uint8_t> put(points.size(), 0);
     put[0] = 1;
     features.constrain(put, std::vector<double>(points.size(), kCornerClearance * h), points);
-    EXPECT_EQ(features.on_curve(0), h < 0.095) << h;
-  }
+    EXPECT_EQ(features.on_curve(0), flags[0] == 1) << h;
+    return flags[0] == 1;
+  };
+  EXPECT_FALSE(flagged(graph, 0.1, Vec3(0.38, 0.515, 0)));
+  EXPECT_TRUE(flagged(graph, 0.09, Vec3(0.38, 0.515, 0)));
+  EXPECT_TRUE(flagged(step, 0.1, Vec3(0.815, 0.58, 0)));
 }
 
 // More corners holding a sample than samples: the unit cube's 8 corners, a spacing of 0.1 (so

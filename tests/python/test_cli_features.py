@@ -204,12 +204,12 @@ def test_close_corners_share_a_sample(tmp_path, lib, meshes, name, n, seed):
 
 @pytest.mark.parametrize("seed", [1, 2])
 def test_short_curves_carry_no_sample(tmp_path, lib, meshes, seed):
-    """A curve between two corners holding samples fewer than kShortCurve (1.6) local spacings
-    apart carries no sample of its own (feature_constraint.h). CGAL's cheese at 3000 samples,
-    features at 60 degrees: 550 of its curves are 1.48 spacings long (the edges of small boxes),
-    and seeds 1 and 2 ended NOT_CONVERGED while their samples crowded onto them. Now: every
-    cell within the tolerance, no empty cell, the same bytes for 1 and 2 threads, and no sample
-    inside a curve under 1.5 spacings whose two ends hold samples."""
+    """A curve between two junctions whose samples are fewer than kShortCurve (1.6) local
+    spacings apart carries no sample of its own (feature_constraint.h). CGAL's cheese at 3000
+    samples, features at 60 degrees: 550 of its curves are 1.48 spacings long, and seeds 1 and 2
+    ended NOT_CONVERGED while their samples crowded onto them. Now: every cell within the
+    tolerance, no empty cell, the same bytes for 1 and 2 threads, and no sample inside a curve
+    under 1.5 spacings whose two ends are junctions holding samples."""
     mesh = meshes["cheese"]
     a, b = tmp_path / "a.ply", tmp_path / "b.ply"
     for out, threads in ((a, 1), (b, 2)):
@@ -226,10 +226,11 @@ def test_short_curves_carry_no_sample(tmp_path, lib, meshes, seed):
     X = np.stack([s["x"], s["y"], s["z"]], 1)
     h = uniform_spacing(V, F, len(X))[0]
     held = {tuple(p) for p in X}
+    degree = np.bincount(E.ravel(), minlength=len(V))
     inside, short = 0, 0
     for chain in fc.curves(V, E):
         length = float(np.linalg.norm(np.diff(V[chain], axis=0), axis=1).sum())
-        if chain[0] == chain[-1] or length >= 1.5 * h:
+        if chain[0] == chain[-1] or length >= 1.5 * h or min(degree[chain[0]], degree[chain[-1]]) < 3:
             continue
         if tuple(V[chain[0]]) not in held or tuple(V[chain[-1]]) not in held:
             continue

@@ -164,7 +164,7 @@ void FeatureConstraint::group_corners(const std::vector<double>& corner_spacing)
     const int32_t ca = centre[a], cb = centre[b];
     if (a != b && ca == cb) {
       covered_[c] = curves_.length[c] < 2 * kCornerMerge * corner_spacing[ca];
-    } else if (ca != cb) {
+    } else if (ca != cb && degree[a] >= 3 && degree[b] >= 3) {  // two junctions
       const double span = norm(at(ca) - at(a)) + curves_.length[c] + norm(at(b) - at(cb));
       covered_[c] = span < kShortCurve * 0.5 * (corner_spacing[ca] + corner_spacing[cb]);
     }

@@ -30,13 +30,16 @@
 //    bench/README.md, "Feature corners"). The corner clearance below is kept from both corners
 //    ending a curve, whether they hold a sample or share one. More groups than samples is an
 //    error.
-//  * A curve between two groups whose centres are fewer than kShortCurve local spacings apart
-//    along it (the arc length plus each end's distance from its group's centre) carries no
-//    sample of its own either: the two pinned samples hold it with a gap inside the [0.6, 1.6]
-//    spacings aimed at along a curve (the centres are at least a spacing apart). Reason: where
-//    many such curves meet (the edges of holes or steps about a spacing and a half wide), their
-//    corners and the samples between them ask for more samples than the area around them
-//    holds, so the samples crowd onto the curves and the final solve stalls.
+//  * A curve between two junctions (three or more feature edges each) of different groups
+//    whose centres are fewer than kShortCurve local spacings apart along it (the arc length
+//    plus each end's distance from its group's centre) carries no sample of its own either: the
+//    two pinned samples hold it with a gap inside the [0.6, 1.6] spacings aimed at along a
+//    curve (the centres are at least a spacing apart). Reason: where many such curves meet
+//    (the edges of holes or steps about a spacing and a half wide), their corners and the
+//    samples between them ask for more samples than the area around them holds, so the
+//    samples crowd onto the curves and the final solve stalls. A curve with a free end (a
+//    crease fading out, or cut by an exclusion zone) is constrained as usual: left alone, a
+//    sample beside it would crowd it.
 //  * Corner clearance. At the end of the run (the sampler's settle and repair steps before and
 //    after the final solve) a sample projected onto a curve is kept at least kCornerClearance
 //    local spacings (arc length) from the corners that end its curve (at its middle when the
@@ -76,8 +79,8 @@ constexpr double kCornerClearance = 0.7;
 // spacing, more than the clearance: pinned samples cannot move away from a jump of the masses
 // between them, so they keep the distance of ordinary neighbours.
 constexpr double kCornerMerge = 1.0;
-// A curve between two groups whose centres' samples are fewer than kShortCurve local spacings
-// apart along it carries no sample of its own (see above).
+// A curve between two junctions of different groups whose centres' samples are fewer than
+// kShortCurve local spacings apart along it carries no sample of its own (see above).
 constexpr double kShortCurve = 1.6;
 
 class FeatureConstraint {
