@@ -338,7 +338,7 @@ void FeatureConstraint::constrain(const std::vector<uint8_t>& flags, const std::
   for (size_t i = 0; i < points.size(); ++i)
     if (flags[i]) {
       const FeatureSkeleton::EdgePoint q = skeleton_.closest(points[i].position);
-      if (covered(q)) {  // moved near a curve inside a corner group: left off the curves
+      if (covered(q)) {  // moved near a curve left unconstrained: left off the curves
         on_curve_[i] = 0;
         continue;
       }

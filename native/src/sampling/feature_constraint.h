@@ -129,7 +129,8 @@ class FeatureConstraint {
   // p moved along its curve to at least `clearance` (arc length) from the corners ending the
   // curve, or to the curve's middle when it is shorter than 2 clearances; loops are left alone.
   FeatureSkeleton::EdgePoint clear_of_corners(FeatureSkeleton::EdgePoint p, double clearance) const;
-  // Whether point p of the skeleton lies on a curve left unconstrained inside a corner group.
+  // Whether point p of the skeleton lies on a curve left unconstrained (inside a corner group, or
+  // a short curve between two junctions).
   bool covered(FeatureSkeleton::EdgePoint p) const { return covered_[curves_.edge_curve[p.edge]] != 0; }
   // The groups (see above): fills pinned_corner_ and covered_.
   void group_corners(const std::vector<double>& corner_spacing);
@@ -152,7 +153,7 @@ class FeatureConstraint {
   FeatureCurves curves_;
   std::vector<int32_t> pinned_corner_;  // [groups] the centre of each group (an index into graph_.corners)
   std::vector<int32_t> pinned_;  // [groups] the sample on each centre
-  std::vector<uint8_t> covered_;  // [curves] 1: inside a corner group, not constrained
+  std::vector<uint8_t> covered_;  // [curves] 1: not constrained (see covered)
   std::vector<uint8_t> on_curve_;  // [n] see on_curve
   std::vector<FeatureSkeleton::EdgePoint> placed_;  // [n] where constrain() put a flagged sample (edge -1: not)
 };
