@@ -169,6 +169,21 @@ def test_corners_converge(tmp_path, lib, meshes, name, n, seed):
     assert not [g for g in c["outside"] if g[3] and g[0] < 0.6], c  # no short gap at a corner
 
 
+def sample_on_1_and_2_threads(tmp_path, mesh, n, seed, *extra):
+    """Samples `mesh` (features at 60 degrees) with 1 and 2 threads; checks the same bytes, every
+    cell within the tolerance and no empty cell; returns the 1-thread PLY's path."""
+    a, b = tmp_path / "a.ply", tmp_path / "b.ply"
+    for out, threads in ((a, 1), (b, 2)):
+        run("sample", mesh, "-n", n, "--feature-angle", 60, "--seed", seed, "--threads", threads,
+            "-o", out, *extra, check=True)
+    assert a.read_bytes() == b.read_bytes()
+    r = run("metrics", mesh, a, "--json")
+    assert r.returncode == 0, r.stderr
+    m = json.loads(r.stdout)
+    assert m["empty_cells"] == 0 and m["max_rel_capacity_error"] <= 1e-4, m
+    return a
+
+
 @pytest.mark.parametrize("name,n,seed", [("couplingdown", 1000, 0), ("couplingdown", 1000, 1),
                                          ("couplingdown", 1000, 2), ("couplingdown", 1000, 3),
                                          ("b9_mesh", 1000, 0)])
@@ -180,15 +195,8 @@ def test_close_corners_share_a_sample(tmp_path, lib, meshes, name, n, seed):
     cell, the same bytes for 1 and 2 threads, fewer corners holding a sample than the graph has,
     and every corner within a spacing of a sample sitting on a corner."""
     mesh = meshes[name]
-    a, b, st = tmp_path / "a.ply", tmp_path / "b.ply", tmp_path / "a.json"
-    for out, threads in ((a, 1), (b, 2)):
-        run("sample", mesh, "-n", n, "--feature-angle", 60, "--seed", seed, "--threads", threads,
-            "-o", out, "--stats", st, check=True)
-    assert a.read_bytes() == b.read_bytes()
-    r = run("metrics", mesh, a, "--json")
-    assert r.returncode == 0, r.stderr
-    m = json.loads(r.stdout)
-    assert m["empty_cells"] == 0 and m["max_rel_capacity_error"] <= 1e-4, m
+    st = tmp_path / "a.json"
+    a = sample_on_1_and_2_threads(tmp_path, mesh, n, seed, "--stats", st)
     V, F = ref.read_off(mesh)
     E = fc.feature_edges(lib, V, F, 60)
     corners = np.array(sorted(fc.corners(V, E)[0]))
@@ -213,15 +221,7 @@ def test_short_curves_carry_no_sample(tmp_path, lib, meshes, seed):
     on one of its 519 such curves, seed 2 none; a sample the constraint did not place can still
     land on an edge, since the surface point closest to a point beside a convex edge is on it)."""
     mesh = meshes["cheese"]
-    a, b = tmp_path / "a.ply", tmp_path / "b.ply"
-    for out, threads in ((a, 1), (b, 2)):
-        run("sample", mesh, "-n", 3000, "--feature-angle", 60, "--seed", seed, "--threads", threads,
-            "-o", out, check=True)
-    assert a.read_bytes() == b.read_bytes()
-    r = run("metrics", mesh, a, "--json")
-    assert r.returncode == 0, r.stderr
-    m = json.loads(r.stdout)
-    assert m["empty_cells"] == 0 and m["max_rel_capacity_error"] <= 1e-4, m
+    a = sample_on_1_and_2_threads(tmp_path, mesh, 3000, seed)
     V, F = ref.read_off(mesh)
     E = fc.feature_edges(lib, V, F, 60)
     s = ref.read_ply_points(a)
