@@ -8,7 +8,7 @@ samples), time, RPD evaluations, repair steps, corners holding a sample, worst c
 spacing: delta_min and the pairs closer than half a spacing, in units of the uniform hexagonal
 spacing sqrt(2 A / (sqrt(3) n)).
 A failing run is a clear error with no result; the sweep counts how often that happens.
---meshes picks other CGAL meshes (a hold-out set: meshes the sampler was never run on while it
+--meshes picks other CGAL meshes (a hold-out set: meshes not used to tune the sampler while it
 was changed); --density lfs adds the adaptive density (its runs leave out the spacing figures, which
 assume a uniform density), and --angle 0 turns the features off.
 
