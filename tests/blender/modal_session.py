@@ -20,6 +20,9 @@ plane, _ = scatter_scene(500)
 st = plane.capacity_scatter
 log = []
 state = {"step": 0, "cleanups": 0}
+# Large enough that the run lasts far longer than the window takes to deliver the Esc, and
+# within the sampler's cap for the ground's 1800 triangles (65536).
+CANCELLED_COUNT = 60000
 session = Session("MODAL_RESULT", max_ticks=1200, fields=lambda: dict(log=log))
 
 _cleanup = cs.operators.CAPSCATTER_OT_scatter._cleanup
@@ -34,6 +37,16 @@ def _logged_cleanup(self, context):
 
 
 cs.operators.CAPSCATTER_OT_scatter._cleanup = _logged_cleanup
+
+_status = cs.operators.CAPSCATTER_OT_scatter._status
+
+
+def _watched_status(self, context):
+    state["job"] = self._job
+    return _status(self, context)
+
+
+cs.operators.CAPSCATTER_OT_scatter._status = _watched_status
 
 
 def _override():
@@ -55,11 +68,13 @@ def _tick():
         if st.result is None or len(st.result.data.vertices) != 500:
             session.finish(False, reason="first run gave no 500-sample result")
         state["snapshot"] = snapshot()
-        st.count = 20000
+        st.count = CANCELLED_COUNT
         with bpy.context.temp_override(**_override()):
             bpy.ops.capacity_scatter.scatter("INVOKE_DEFAULT")
         state["step"] = 2
-    elif step == 2 and cs_job_running():
+    elif step == 2 and state["cleanups"] == 2:
+        session.finish(False, reason="the second run ended before it could be cancelled")
+    elif step == 2 and second_run_is_optimizing():
         win = bpy.context.window_manager.windows[0]
         win.event_simulate(type="ESC", value="PRESS")
         win.event_simulate(type="ESC", value="RELEASE")
@@ -70,9 +85,12 @@ def _tick():
         session.finish(same and log[-1]["cancelled"], unchanged=same)
 
 
-def cs_job_running():
-    """True once the second run's sampler has reported progress (it is mid-run)."""
-    return any(t.name == "capacity_scatter" for t in __import__("threading").enumerate())
+def second_run_is_optimizing():
+    """True once the second run's sampler has reported progress and is far from done: the Esc
+    sent then cannot race the run's end, however slow the window's event loop is."""
+    job = state.get("job")
+    return job is not None and job.fraction > 0.0 and job.cancel_requested is False \
+        and state["cleanups"] == 1 and job.fraction < 0.5
 
 
 session.start(_tick)
