@@ -18,6 +18,7 @@ table of bench/README.md."""
 
 import argparse
 import json
+import logging
 import math
 import os
 import resource
@@ -141,10 +142,28 @@ def single_machine(V, F, n, grid):
     return rec
 
 
+class _ClockHandler(logging.Handler):
+    """The runner's log lines (each check's largest error) on stderr, timed like the phases."""
+
+    def __init__(self, started):
+        super().__init__()
+        self.started = started
+
+    def emit(self, record):
+        print("[%8.1f s] %s" % (time.perf_counter() - self.started, record.getMessage()),
+              file=sys.stderr, flush=True)
+
+
 def phase_clock(started):
     """A progress callback for run_tiles that prints each phase as it starts (stderr) and the
-    list it records them in: [name, seconds since ``started``, tasks]."""
+    list it records them in: [name, seconds since ``started``, tasks]; the runner's log is
+    printed the same way."""
     phases = []
+    logger = logging.getLogger("capscatter_tiles")
+    for old in [h for h in logger.handlers if isinstance(h, _ClockHandler)]:
+        logger.removeHandler(old)
+    logger.addHandler(_ClockHandler(started))
+    logger.setLevel(logging.INFO)
 
     def progress(phase, window, done, total):
         if window is None:

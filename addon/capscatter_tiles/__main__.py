@@ -3,6 +3,7 @@
 
 import argparse
 import json
+import logging
 import signal
 import sys
 import threading
@@ -53,6 +54,12 @@ def main(argv=None):
     if (a.count is None) == (a.groups is None):
         p.error("give exactly one of -n and --groups")
     caps, counts = ([1.0], [a.count]) if a.groups is None else a.groups
+
+    if not a.quiet:  # the runner's log: each check's largest error
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("%(message)s"))
+        logging.getLogger("capscatter_tiles").addHandler(handler)
+        logging.getLogger("capscatter_tiles").setLevel(logging.INFO)
 
     def progress(phase, window, done, total):
         if not a.quiet:

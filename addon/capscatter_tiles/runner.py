@@ -9,8 +9,12 @@ its halo, is within the tolerance and certified to be its cell on the whole surf
 are merged in tile (and window) order by the client, and every task is a pure function of its
 arguments, so the output is the same bytes for any number of workers and any scheduling order,
 and a task lost with a killed worker is simply run again elsewhere.
+
+Each check's largest relative error is logged (INFO, logger "capscatter_tiles") as it is
+known, so a run stopped part way still tells how far its sweeps got.
 """
 
+import logging
 import math
 import time
 import uuid
@@ -20,6 +24,8 @@ import numpy as np
 from . import certificate, coarse, tasks
 from . import frame as tile_frame
 from . import plan as tile_plan
+
+log = logging.getLogger("capscatter_tiles")
 
 
 class TilesError(Exception):
@@ -301,6 +307,7 @@ def _converge(phase, layout, surface, state, tolerance, seam_rounds, max_sweeps,
     masses and the largest error before the first sweep and after each."""
     masses, galerkin = _check(phase, "check", layout.checks, surface, state, layout.lattice, threads)
     errors = [_relative_error(masses, state["targets"])]
+    log.info("before the sweeps: max relative capacity error %.3g (tolerance %g)", errors[-1], tolerance)
     for sweep in range(max_sweeps if errors[-1] > tolerance else 0):
         state["weights"] = state["weights"] + coarse.step(
             layout.lattice, galerkin, state["positions"], state["targets"] - masses)
@@ -316,6 +323,7 @@ def _converge(phase, layout, surface, state, tolerance, seam_rounds, max_sweeps,
         masses, galerkin = _check(phase, "check %d" % sweep, layout.checks, surface, state, layout.lattice,
                                   threads)
         errors.append(_relative_error(masses, state["targets"]))
+        log.info("after sweep %d: max relative capacity error %.3g (tolerance %g)", sweep, errors[-1], tolerance)
         if errors[-1] <= tolerance:
             return masses, errors
     if errors[-1] <= tolerance:

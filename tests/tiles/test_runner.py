@@ -182,3 +182,17 @@ def test_windows_solve_to_a_fraction_of_the_tolerance(surface, monkeypatch):
     V, F = surface
     masses = native().Mesh(V, F).rpd(result.positions, result.weights)[0]
     assert (np.abs(masses - result.capacities) / result.capacities).max() <= OPTIONS["tolerance"]
+
+
+def test_each_checks_error_is_logged_as_it_is_known(surface, caplog):
+    # A run stopped part way must still tell how far its sweeps got: each check's largest
+    # error is logged when that check ends, the same figures as the result's sweep_errors.
+    caplog.set_level("INFO", logger="capscatter_tiles")
+    result = _run_on_one_worker(surface)
+    errors = result.stats["sweep_errors"]
+    lines = [r.getMessage() for r in caplog.records if r.name == "capscatter_tiles"]
+    tol = OPTIONS["tolerance"]
+    assert lines == (["before the sweeps: max relative capacity error %.3g (tolerance %g)" % (errors[0], tol)]
+                     + ["after sweep %d: max relative capacity error %.3g (tolerance %g)" % (k, e, tol)
+                        for k, e in enumerate(errors[1:])])
+    assert len(errors) >= 2
