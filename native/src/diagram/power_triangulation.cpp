@@ -63,6 +63,8 @@
 //    the counters saying so, stay the same from run to run and for any thread count.
 #include "diagram/power_triangulation.h"
 
+#include "diagram/candidate_neighbours.h"
+
 #include <tbb/scalable_allocator.h>
 // CGAL's containers allocate through this macro: see buffer.h for why not std::allocator.
 #define CGAL_ALLOCATOR(T) tbb::scalable_allocator<T>
@@ -384,33 +386,6 @@ void triangulate(const Buffer<std::pair<WPoint, SiteId>>& input, const CGAL::Bbo
   for (int32_t i = 0; i < n; ++i) pt.adj_offset[i + 1] += pt.adj_offset[i];
   pt.adj_index.resize(edges.size());
   for (size_t k = 0; k < edges.size(); ++k) pt.adj_index[k] = edges[k].second;  // already sorted
-}
-
-// pt's Morton frame and order of the sites (n >= 1) in their own bounding box [lo, hi]; returns
-// the (key, site) pairs sorted.
-Buffer<std::pair<uint64_t, int32_t>> set_morton_order(const std::vector<Vec3>& sites, PowerTriangulation& pt,
-                                                      Vec3& lo, Vec3& hi) {
-  const int32_t n = static_cast<int32_t>(sites.size());
-  lo = sites[0];
-  hi = sites[0];
-  for (const Vec3& s : sites)
-    for (int d = 0; d < 3; ++d) {
-      lo[d] = std::min(lo[d], s[d]);
-      hi[d] = std::max(hi[d], s[d]);
-    }
-  const double extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
-  pt.key_lo = lo;
-  pt.key_inv_extent = extent > 0 ? 1.0 / extent : 0.0;
-  Buffer<std::pair<uint64_t, int32_t>> keyed(n);
-  for (int32_t i = 0; i < n; ++i) keyed[i] = {morton_code(sites[i], lo, pt.key_inv_extent), i};
-  std::sort(keyed.begin(), keyed.end());
-  pt.morton_order.resize(n);
-  pt.morton_key.resize(n);
-  for (int32_t k = 0; k < n; ++k) {
-    pt.morton_key[k] = keyed[k].first;
-    pt.morton_order[k] = keyed[k].second;
-  }
-  return keyed;
 }
 
 // Returns whether CGAL's parallel insertion built it.
@@ -806,6 +781,31 @@ const PowerTriangulation& build_power_triangulation(const std::vector<Vec3>& sit
     if (build(sites, weights, threads, between_batches, st)) ++cache.parallel_builds;
   }
   return st.pt;
+}
+
+Buffer<std::pair<uint64_t, int32_t>> set_morton_order(const std::vector<Vec3>& sites, PowerTriangulation& pt,
+                                                      Vec3& lo, Vec3& hi) {
+  const int32_t n = static_cast<int32_t>(sites.size());
+  lo = sites[0];
+  hi = sites[0];
+  for (const Vec3& s : sites)
+    for (int d = 0; d < 3; ++d) {
+      lo[d] = std::min(lo[d], s[d]);
+      hi[d] = std::max(hi[d], s[d]);
+    }
+  const double extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
+  pt.key_lo = lo;
+  pt.key_inv_extent = extent > 0 ? 1.0 / extent : 0.0;
+  Buffer<std::pair<uint64_t, int32_t>> keyed(n);
+  for (int32_t i = 0; i < n; ++i) keyed[i] = {morton_code(sites[i], lo, pt.key_inv_extent), i};
+  std::sort(keyed.begin(), keyed.end());
+  pt.morton_order.resize(n);
+  pt.morton_key.resize(n);
+  for (int32_t k = 0; k < n; ++k) {
+    pt.morton_key[k] = keyed[k].first;
+    pt.morton_order[k] = keyed[k].second;
+  }
+  return keyed;
 }
 
 }  // namespace capscatter

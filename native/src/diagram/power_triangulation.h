@@ -9,12 +9,15 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "base/buffer.h"
 #include "base/vec3.h"
 
 namespace capscatter {
+
+struct CandidateState;
 
 struct PowerTriangulation {
   int32_t n = 0;
@@ -26,6 +29,11 @@ struct PowerTriangulation {
   Vec3 key_lo;                   // Morton frame: lower corner
   double key_inv_extent = 0;     // Morton frame: 1 / extent
 };
+
+// Sets pt's Morton frame and order of the sites (n >= 1) in their own bounding box [lo, hi];
+// returns the (key, site) pairs sorted.
+Buffer<std::pair<uint64_t, int32_t>> set_morton_order(const std::vector<Vec3>& sites, PowerTriangulation& pt,
+                                                      Vec3& lo, Vec3& hi);
 
 // Keeps the last triangulation built through it, so that a later call with the SAME sites and
 // new weights (every Newton step of the weight solver) can skip CGAL altogether when the old
@@ -47,6 +55,8 @@ class PowerTriangulationCache {
 
   struct State;
   std::unique_ptr<State> state;
+  // The candidate rows' shared part (candidate_neighbours.h), when they answered.
+  std::unique_ptr<CandidateState> candidates;
 };
 
 // The regular triangulation of sites [n] with weights [n] (power distance |p-x|^2 - w); the

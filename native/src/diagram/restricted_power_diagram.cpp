@@ -42,6 +42,15 @@
 //    writes its own records, which are reduced on one thread in chunk order as the clipping goes
 //    (parallel_chunks_ordered: a few chunks of records alive at once). The thread count never
 //    changes a bit of the output.
+//  * Candidate rows (candidate_neighbours.h). The neighbours may instead come from a kd-tree:
+//    site i's row holds every site that can beat i within a radius R_i of x_i (the security
+//    distance with weights), and the rows are made symmetric. The owner search then descends as
+//    above and, when it stops at a site farther than its R from p, asks the tree. After the
+//    pass every cell whose reach (its farthest piece vertex) is within its R is exact: a site
+//    outside its row cannot beat it anywhere on its pieces, and a piece clipped by every site
+//    that can cut it is the true piece, so the floods from true pieces visit every cell as
+//    before. A cell beyond its R gets 1.25 times its reach and the pass is done again; one
+//    that still fails, or coinciding sites, leave the evaluation to the triangulation.
 //  * Local re-clipping (RpdClipCache). The records of a chunk are a function of the cells its
 //    triangles meet. Clipping a triangle by the cell of site i changes the polygon only at the
 //    neighbours that cut or touch it (the others are skipped or leave it as it is, whatever the
@@ -64,6 +73,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <string>
@@ -72,6 +82,7 @@
 #include "base/error.h"
 #include "base/parallel.h"
 #include "base/trace.h"
+#include "diagram/candidate_neighbours.h"
 #include "diagram/power_triangulation.h"
 
 namespace capscatter {
@@ -137,10 +148,14 @@ inline double power(const Vec3& p, const Vec3& x, double w) { return norm2(p - x
 
 // Owner search: the site whose power cell holds p, by greedy descent of the power distance over
 // triangulation neighbours (see the notes), started from a hint or from the site nearest to p in
-// Morton order (hidden sites skipped).
+// Morton order (hidden sites skipped). Over candidate rows (not the triangulation's) a descent
+// that stops at a site i is right when p lies within i's radius R_i, since every site that can
+// beat i there is in i's row (candidate_neighbours.h); farther out the site tree finishes the
+// search.
 class OwnerSearch {
  public:
-  explicit OwnerSearch(const PowerCells& cells) : cells_(cells) {
+  OwnerSearch(const PowerCells& cells, const WeightedSiteTree* tree, const Buffer<double>* radius)
+      : cells_(cells), tree_(tree), radius_(radius) {
     const PowerTriangulation& pt = cells.pt;
     for (size_t k = 0; k < pt.morton_order.size(); ++k)
       if (!pt.hidden[pt.morton_order[k]]) {
@@ -162,7 +177,10 @@ class OwnerSearch {
           next = j;
         }
       }
-      if (next == cur) return cur;
+      if (next == cur)
+        return tree_ && norm2(p - cells_.sites[cur]) > (*radius_)[cur] * (*radius_)[cur]
+                   ? tree_->power_nearest(p, cur)
+                   : cur;
       cur = next;
     }
   }
@@ -176,6 +194,8 @@ class OwnerSearch {
   }
 
   const PowerCells& cells_;
+  const WeightedSiteTree* tree_;
+  const Buffer<double>* radius_;
   Buffer<int32_t> alive_order_;
   Buffer<uint64_t> alive_key_;
 };
@@ -719,24 +739,18 @@ void clip_through_cache(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
 RpdClipCache::RpdClipCache() = default;
 RpdClipCache::~RpdClipCache() = default;
 
-void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
-                  const std::vector<double>& weights, const RpdOptions& options, RpdResult& out) {
-  validate_sites(sites, weights);
-  if (options.reach_box && options.clip_cache)
-    fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "a reach box cannot be used with a clip cache");
+namespace {
+
+// The clipping of every triangle by the cells of `pt`'s rows, into `out` (through the clip cache
+// when one is given); with candidate rows, `tree` and the rows' `radius` complete the owner
+// search.
+void clip_cells(const SurfaceMesh& mesh, const std::vector<Vec3>& sites, const std::vector<double>& weights,
+                const PowerTriangulation& pt, const WeightedSiteTree* tree, const Buffer<double>* radius,
+                const RpdOptions& options, TraceTimer& timer, RpdResult& out) {
   const int32_t n = static_cast<int32_t>(sites.size());
-  keep_large_buffers_cached();
-  TraceTimer timer;
-  PowerTriangulationCache local_cache;
-  PowerCells cells{sites, weights,
-                   build_power_triangulation(sites, weights, options.threads,
-                                             options.triangulation_cache ? *options.triangulation_cache : local_cache,
-                                             options.step_done),
-                   {}, {}, {}};
-  timer.lap("rpd: regular triangulation");
-  if (options.step_done) options.step_done();
+  PowerCells cells{sites, weights, pt, {}, {}, {}};
   order_neighbours(cells, options.threads);
-  const OwnerSearch owners(cells);
+  const OwnerSearch owners(cells, tree, radius);
   timer.lap("rpd: neighbour order");
 
   reset_outputs(options, cells.pt, out);
@@ -785,6 +799,111 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
   timer.lap("rpd: reduction");
   out.adj_offset = cells.pt.adj_offset;
   out.adj_index = cells.pt.adj_index;
+}
+
+// Candidate rows (candidate_neighbours.h): each site's row starts from the radius
+// kCandidateRadius times the distance to its kCandidateNeighbour-th nearest site; a cell whose
+// reach exceeds its radius was clipped by rows that may miss a site cutting it, so its radius
+// becomes kCandidateGrowth times that reach and the pass is done again, at most
+// kCandidateAttempts passes in all.
+constexpr int kCandidateNeighbour = 6;
+constexpr double kCandidateRadius = 1.0;
+constexpr double kCandidateGrowth = 1.25;
+constexpr int kCandidateAttempts = 3;
+
+// The evaluation with candidate rows; false (out unspecified) when some cell could not be
+// certified in kCandidateAttempts passes or two sites coincide.
+bool evaluate_with_candidates(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
+                              const std::vector<double>& weights, const RpdOptions& options, TraceTimer& timer,
+                              RpdResult& out) {
+  const int32_t n = static_cast<int32_t>(sites.size());
+  PowerTriangulationCache local_cache;
+  PowerTriangulationCache& cache = options.triangulation_cache ? *options.triangulation_cache : local_cache;
+  if (!cache.candidates) cache.candidates = std::make_unique<CandidateState>();
+  CandidateState& state = *cache.candidates;
+  if (state.tree && state.tree->has_sites(sites)) {
+    state.tree->set_weights(weights);
+    timer.lap("rpd: site tree kept, new weights");
+  } else {
+    state.tree.reset();
+    if (has_coincident_sites(sites)) return false;
+    state.tree = std::make_unique<WeightedSiteTree>(sites, weights);
+    const WeightedSiteTree& tree = *state.tree;
+    state.first_radius.assign(n, 0.0);
+    parallel_chunks(n, 4096, options.threads, [&](int64_t, int64_t begin, int64_t end) {
+      for (int64_t i = begin; i < end; ++i)
+        state.first_radius[i] =
+            kCandidateRadius * tree.kth_neighbour_distance(static_cast<int32_t>(i), kCandidateNeighbour);
+    });
+    timer.lap("rpd: site tree and radii");
+  }
+  const WeightedSiteTree& tree = *state.tree;
+  Buffer<double> radius = state.first_radius;
+  for (int attempt = 0; attempt < kCandidateAttempts; ++attempt) {
+    PowerTriangulation rows;
+    build_candidate_rows(sites, tree, radius, options.threads, rows);
+    if (trace_enabled()) {
+      char label[96];
+      std::snprintf(label, sizeof label, "rpd: candidate rows (%.1f per site)",
+                    static_cast<double>(rows.adj_index.size()) / std::max(n, 1));
+      timer.lap(label);
+    }
+    if (options.step_done) options.step_done();
+    clip_cells(mesh, sites, weights, rows, &tree, &radius, options, timer, out);
+    int64_t uncertified = 0;
+    for (int32_t i = 0; i < n; ++i)
+      if (out.reach[i] > radius[i]) {
+        radius[i] = kCandidateGrowth * out.reach[i];
+        ++uncertified;
+      }
+    if (trace_enabled()) {
+      char label[96];
+      std::snprintf(label, sizeof label, "rpd: certificate (%lld cells beyond their radius)",
+                    static_cast<long long>(uncertified));
+      timer.lap(label);
+    }
+    if (uncertified == 0) {
+      out.candidate_passes = attempt + 1;
+      return true;
+    }
+  }
+  return false;
+}
+
+// The options' source, unless the environment variable CAPSCATTER_NEIGHBOURS says
+// "triangulation" or "candidates" (for side-by-side benchmarks; read once per process).
+RpdOptions::Neighbours neighbour_source(const RpdOptions& options) {
+  static const int forced = [] {
+    const char* v = std::getenv("CAPSCATTER_NEIGHBOURS");
+    if (!v) return -1;
+    if (std::strcmp(v, "triangulation") == 0) return static_cast<int>(RpdOptions::Neighbours::kTriangulation);
+    if (std::strcmp(v, "candidates") == 0) return static_cast<int>(RpdOptions::Neighbours::kCandidates);
+    return -1;
+  }();
+  return forced < 0 ? options.neighbours : static_cast<RpdOptions::Neighbours>(forced);
+}
+
+}  // namespace
+
+void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
+                  const std::vector<double>& weights, const RpdOptions& options, RpdResult& out) {
+  validate_sites(sites, weights);
+  if (options.reach_box && options.clip_cache)
+    fail(CAPSCATTER_ERROR_INVALID_ARGUMENT, "a reach box cannot be used with a clip cache");
+  keep_large_buffers_cached();
+  TraceTimer timer;
+  if (neighbour_source(options) == RpdOptions::Neighbours::kCandidates && !options.clip_cache &&
+      evaluate_with_candidates(mesh, sites, weights, options, timer, out))
+    return;
+  out.candidate_passes = 0;
+  PowerTriangulationCache local_cache;
+  const PowerTriangulation& pt =
+      build_power_triangulation(sites, weights, options.threads,
+                                options.triangulation_cache ? *options.triangulation_cache : local_cache,
+                                options.step_done);
+  timer.lap("rpd: regular triangulation");
+  if (options.step_done) options.step_done();
+  clip_cells(mesh, sites, weights, pt, nullptr, nullptr, options, timer, out);
 }
 
 }  // namespace capscatter

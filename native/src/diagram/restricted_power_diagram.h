@@ -55,6 +55,16 @@ struct RpdOptions {
   // Optional: re-clips only what can have changed since the last evaluation through it
   // (RpdClipCache). Never changes a result.
   RpdClipCache* clip_cache = nullptr;
+  // Where the cells' neighbours come from: the 3D regular triangulation (power_triangulation.h),
+  // or candidate rows from a kd-tree, each cell then certified by its reach
+  // (candidate_neighbours.h), with the triangulation as the fallback when a cell cannot be
+  // certified or two sites coincide. The cells are the same either way, up to rounding; which
+  // source answered is a function of the input, never of the thread count. Evaluations through
+  // a clip_cache use the triangulation (its local updates move sites in it). The environment
+  // variable CAPSCATTER_NEIGHBOURS=triangulation|candidates overrides this field in every
+  // evaluation of the process (side-by-side benchmarks of whole runs).
+  enum class Neighbours { kTriangulation, kCandidates };
+  Neighbours neighbours = Neighbours::kTriangulation;
   bool want_hessian = true;  // fill RpdResult::coupling
   bool want_moment_derivative = false;  // fill RpdResult::coupling_moment (needs want_hessian)
   bool want_energy = false;  // fill RpdResult::energy
@@ -88,6 +98,10 @@ struct RpdResult {
                                     // d moment_i / d w_j = -g_ij, d moment_i / d w_i = sum_j g_ij
   Buffer<double> boundary_length;   // per slot: length of the shared boundary on S
   Buffer<int32_t> valence;          // [n] slots with boundary_length > 0 (RRT valence)
+
+  // Clipping passes with candidate rows (RpdOptions::neighbours); 0 when the triangulation
+  // answered.
+  int32_t candidate_passes = 0;
 
   // The smallest cell mass (0: some cell is empty); n >= 1.
   double smallest_mass() const { return *std::min_element(mass.begin(), mass.end()); }
