@@ -109,8 +109,9 @@ class Case:
         return f"{self.mesh}_{self.density}"
 
 
-def run_measured(cmd, timeout=3600):
-    """Run cmd; return dict(wall, peak_rss_mb, returncode, stdout, stderr).
+def run_measured(cmd, timeout=3600, env=None):
+    """Run cmd (in the environment `env`, default this process's); return dict(wall, peak_rss_mb,
+    returncode, stdout, stderr).
 
     Peak memory is GNU time's %M (maximum resident set size of the command, Debian package
     `time`). Not os.wait4 on a child of this process: Linux carries the high-water mark of the
@@ -124,7 +125,7 @@ def run_measured(cmd, timeout=3600):
     fe = open(os.path.join(TMP, f"stderr_{os.getpid()}.txt"), "w+")
     t0 = time.perf_counter()
     p = subprocess.Popen([GNU_TIME, "-f", "%M", "-o", rss_file, *[str(c) for c in cmd]],
-                         stdout=fo, stderr=fe, text=True)
+                         stdout=fo, stderr=fe, text=True, env=env)
     try:
         p.wait(timeout=timeout)
     except subprocess.TimeoutExpired:
