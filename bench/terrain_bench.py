@@ -15,7 +15,9 @@ triangles, `bumps_1m`).
    threads while a CPU-bound competing process (a Python busy loop pinned to the last core) runs.
 2. sampler: `capscatter sample -n N --seed 1 --threads T` (N in --counts) on every terrain,
    bunny00 and elk: wall time, the library's total, RPD evaluations, peak resident memory (GNU
-   time), worst cell, empty cells; 1 and 2 threads run back to back. On `bumps` and bunny00 also
+   time), worst cell, empty cells; 1 and 2 threads run back to back (a count above what the
+   sampler accepts on a mesh, 16 samples per triangle and at least 65536, is skipped: elk at
+   100K). On `bumps` and bunny00 also
    under contention: a CPU-bound competing process (a Python busy loop pinned to the last core)
    runs during both the 1- and 2-thread runs. `--million` adds 1M samples on bumps_1m (2 threads).
 The machine may be shared: every record carries the 1-minute load average before it; wall-clock
@@ -158,6 +160,12 @@ def surface_file(name, g=GRID):
     return bc.Case(f"terrain_{tag}", "uniform", V, F).path, tag, len(F)
 
 
+def sample_limit(triangles):
+    """The most samples `capscatter sample` accepts on a mesh of `triangles` triangles, all of
+    positive density (its refusal: max(65536, 16 per such triangle))."""
+    return max(65536, 16 * triangles)
+
+
 def sampler_part(names, counts, million):
     recs, triangles = [], {}
     surfaces = []
@@ -171,6 +179,10 @@ def sampler_part(names, counts, million):
         triangles[mesh] = len(case.F)
     for n in counts:
         for path, tag in surfaces:
+            if n > sample_limit(triangles[tag]):
+                print(f"sample {tag:9s} n={n:<8} skipped: the sampler refuses more than "
+                      f"{sample_limit(triangles[tag])} samples on {triangles[tag]} triangles", flush=True)
+                continue
             recs += sampler_pair(path, n, tag, False)
             if tag in ("bumps", "bunny00"):
                 recs += sampler_pair(path, n, tag, True)
@@ -200,6 +212,7 @@ def main():
     out = dict(machine=bc.machine(), cpu_count=os.cpu_count(), width_m=WIDTH, grid=GRID,
                load_average_at_start=load_average(), repeats=args.repeats,
                rpd=rpd_part(rpd_bench.load(), names, args.repeats))
+    bc.save_json(args.output, out)  # the RPD part is kept if the sampler part fails
     if not args.rpd_only:
         out["sampler"], out["triangles"] = sampler_part(names, [int(c) for c in args.counts.split(",")],
                                                         args.million)
