@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -144,15 +145,56 @@ TEST(CandidateNeighbours, TheCellsAreTheTriangulationsOnFlatWavyAndCurvedSurface
 }
 
 TEST(CandidateNeighbours, ACellBeyondItsFirstRadiusIsClippedAgainWithALargerOne) {
-  // One heavy site takes a cell several spacings wide: its reach exceeds the first radius (its
-  // sixth neighbour's distance), so a second pass with a grown radius is needed, and the cells
-  // are still the triangulation's.
+  // One heavy site takes a cell several spacings wide: its reach exceeds the first radius (0.8
+  // times its sixth neighbour's distance), so a second pass with a grown radius is needed, and
+  // the cells are still the triangulation's.
   const SurfaceMesh m = build(wavy_grid(30, 0.02));
   const auto x = random_surface_points(m, 700, 41);
   std::vector<double> w(x.size(), 0.0);
   w[17] = 0.02;  // about 14 cell areas
   const RpdResult cand = evaluate(m, x, w, RpdOptions::Neighbours::kCandidates);
   EXPECT_GE(cand.candidate_passes, 2);
+  expect_same_cells(m, x, w);
+}
+
+TEST(CandidateNeighbours, ASecondPassReclipsOnlyTheChunksAroundTheGrownCellsWithTheSameBits) {
+  // Sites on a jittered lattice (their first radii certify every cell) but one heavy cell, on a
+  // mesh of 77 chunks of triangles: the second pass re-clips the chunks its floods and its new
+  // neighbours' floods met, and keeps the others' records. A reach box makes every pass clip
+  // every chunk; the cells must be the same bits either way.
+  const SurfaceMesh m = build(wavy_grid(140, 0.02));
+  const int64_t chunks = (static_cast<int64_t>(m.spatial_order.size()) + 511) / 512;
+  constexpr int kSide = 77;
+  std::mt19937 rng(43);
+  std::uniform_real_distribution<double> jitter(-0.15, 0.15);
+  std::vector<Vec3> x;
+  for (int b = 0; b < kSide; ++b)
+    for (int a = 0; a < kSide; ++a) {
+      const double u = (a + 0.5 + jitter(rng)) / kSide, v = (b + 0.5 + jitter(rng)) / kSide;
+      x.push_back(Vec3(u, v, 0.02 * std::sin(9.0 * u) * std::cos(7.0 * v)));
+    }
+  std::vector<double> w(x.size(), 0.0);
+  w[38 * kSide + 38] = 10.0 / (kSide * kSide);  // about ten cell areas
+  RpdOptions o;
+  o.want_moment_derivative = true;
+  o.neighbours = RpdOptions::Neighbours::kCandidates;
+  RpdResult cached, full;
+  evaluate_rpd(m, x, w, o, cached);
+  const std::array<double, 4> everywhere{-1e300, 1e300, -1e300, 1e300};
+  o.reach_box = &everywhere;
+  evaluate_rpd(m, x, w, o, full);
+  ASSERT_GE(cached.candidate_passes, 2);
+  EXPECT_EQ(full.candidate_passes, cached.candidate_passes);
+  EXPECT_EQ(full.candidate_chunks_clipped, -1);
+  EXPECT_GE(cached.candidate_chunks_clipped, chunks + 1);
+  EXPECT_LE(cached.candidate_chunks_clipped, chunks + chunks / 4);
+  EXPECT_EQ(0, std::memcmp(cached.mass.data(), full.mass.data(), full.mass.size() * sizeof(double)));
+  EXPECT_EQ(0, std::memcmp(cached.moment.data(), full.moment.data(), full.moment.size() * sizeof(Vec3)));
+  EXPECT_EQ(cached.adj_index, full.adj_index);
+  EXPECT_EQ(0, std::memcmp(cached.coupling.data(), full.coupling.data(), full.coupling.size() * sizeof(double)));
+  EXPECT_EQ(0, std::memcmp(cached.coupling_moment.data(), full.coupling_moment.data(),
+                           full.coupling_moment.size() * sizeof(Vec3)));
+  EXPECT_EQ(0, std::memcmp(cached.reach.data(), full.reach.data(), full.reach.size() * sizeof(double)));
   expect_same_cells(m, x, w);
 }
 

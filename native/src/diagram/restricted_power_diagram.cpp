@@ -50,7 +50,9 @@
 //    outside its row cannot beat it anywhere on its pieces, and a piece clipped by every site
 //    that can cut it is the true piece, so the floods from true pieces visit every cell as
 //    before. A cell beyond its R gets 1.25 times its reach and the pass is done again; one
-//    that still fails, or coinciding sites, leave the evaluation to the triangulation.
+//    that still fails, or coinciding sites, leave the evaluation to the triangulation. The
+//    passes share a clip cache (below): a pass after the first re-clips only the chunks whose
+//    floods met a site whose row gained or lost a site that can cut its pieces.
 //  * Local re-clipping (RpdClipCache). The records of a chunk are a function of the cells its
 //    triangles meet. Clipping a triangle by the cell of site i changes the polygon only at the
 //    neighbours that cut or touch it (the others are skipped or leave it as it is, whatever the
@@ -302,6 +304,10 @@ struct FloodScratch {
   Buffer<int64_t> visited_by;  // [n] last triangle (+1) that queued the site
   Polygon poly, next;
   Buffer<int32_t> queue;
+  // For the visits of a chunk (clip_triangles), allocated on first use: the last chunk (its
+  // first triangle + 1) that visited each site, and where that chunk's visit of it is.
+  Buffer<int64_t> seen_by_chunk;  // [n]
+  Buffer<int32_t> visit_slot;     // [n]
 };
 
 // Flood fill of triangle t from `start`, the owner of a point of t: every cell meeting t is
@@ -549,7 +555,13 @@ void clip_triangles(const SurfaceMesh& mesh, const PowerCells& cells, const Owne
                     Buffer<Visit>* visited) {
   C.pieces.clear();
   C.edges.clear();
-  if (visited) visited->clear();
+  if (visited) {
+    visited->clear();
+    if (S.seen_by_chunk.empty()) {
+      S.seen_by_chunk.assign(cells.sites.size(), 0);
+      S.visit_slot.assign(cells.sites.size(), 0);
+    }
+  }
   CellIntegrator integrator{cells.sites, options.want_energy, options.want_hessian,
                             options.want_hessian && options.want_moment_derivative, options.reach_box, &C};
   const std::vector<int32_t>& order = mesh.spatial_order;
@@ -562,16 +574,19 @@ void clip_triangles(const SurfaceMesh& mesh, const PowerCells& cells, const Owne
       for (int32_t i : S.queue) {
         double r2 = 0;
         for (int v = 0; v < 3; ++v) r2 = std::max(r2, norm2(*t.vertex[v] - cells.sites[i]));
-        visited->push_back({i, std::sqrt(r2)});
+        if (S.seen_by_chunk[i] != begin + 1) {
+          S.seen_by_chunk[i] = begin + 1;
+          S.visit_slot[i] = static_cast<int32_t>(visited->size());
+          visited->push_back({i, r2});
+        } else {
+          Visit& v = (*visited)[S.visit_slot[i]];
+          v.radius = std::max(v.radius, r2);
+        }
       }
   }
   if (visited) {
-    std::sort(visited->begin(), visited->end(), [](const Visit& a, const Visit& b) {
-      return a.site < b.site || (a.site == b.site && a.radius > b.radius);
-    });
-    visited->erase(std::unique(visited->begin(), visited->end(),
-                               [](const Visit& a, const Visit& b) { return a.site == b.site; }),
-                   visited->end());
+    for (Visit& v : *visited) v.radius = std::sqrt(v.radius);
+    std::sort(visited->begin(), visited->end(), [](const Visit& a, const Visit& b) { return a.site < b.site; });
   }
 }
 
@@ -807,7 +822,7 @@ void clip_cells(const SurfaceMesh& mesh, const std::vector<Vec3>& sites, const s
 // becomes kCandidateGrowth times that reach and the pass is done again, at most
 // kCandidateAttempts passes in all.
 constexpr int kCandidateNeighbour = 6;
-constexpr double kCandidateRadius = 1.0;
+constexpr double kCandidateRadius = 0.8;
 constexpr double kCandidateGrowth = 1.25;
 constexpr int kCandidateAttempts = 3;
 
@@ -839,6 +854,13 @@ bool evaluate_with_candidates(const SurfaceMesh& mesh, const std::vector<Vec3>& 
   }
   const WeightedSiteTree& tree = *state.tree;
   Buffer<double> radius = state.first_radius;
+  // The passes go through a clip cache of their own: growing some radii changes the rows of
+  // those sites and of the sites near them only, so a later pass re-clips the chunks of
+  // triangles whose floods met a cell that can differ and keeps the others' records, with the
+  // bits of a pass from scratch (see the notes). A reach box is not cached (full passes).
+  RpdClipCache passes;
+  RpdOptions pass_options = options;
+  if (!options.reach_box) pass_options.clip_cache = &passes;
   for (int attempt = 0; attempt < kCandidateAttempts; ++attempt) {
     PowerTriangulation rows;
     build_candidate_rows(sites, tree, radius, options.threads, rows);
@@ -849,7 +871,7 @@ bool evaluate_with_candidates(const SurfaceMesh& mesh, const std::vector<Vec3>& 
       timer.lap(label);
     }
     if (options.step_done) options.step_done();
-    clip_cells(mesh, sites, weights, rows, &tree, &radius, options, timer, out);
+    clip_cells(mesh, sites, weights, rows, &tree, &radius, pass_options, timer, out);
     int64_t uncertified = 0;
     for (int32_t i = 0; i < n; ++i)
       if (out.reach[i] > radius[i]) {
@@ -864,6 +886,7 @@ bool evaluate_with_candidates(const SurfaceMesh& mesh, const std::vector<Vec3>& 
     }
     if (uncertified == 0) {
       out.candidate_passes = attempt + 1;
+      out.candidate_chunks_clipped = pass_options.clip_cache ? passes.chunks_clipped : -1;
       return true;
     }
   }
@@ -896,6 +919,7 @@ void evaluate_rpd(const SurfaceMesh& mesh, const std::vector<Vec3>& sites,
       evaluate_with_candidates(mesh, sites, weights, options, timer, out))
     return;
   out.candidate_passes = 0;
+  out.candidate_chunks_clipped = 0;
   PowerTriangulationCache local_cache;
   const PowerTriangulation& pt =
       build_power_triangulation(sites, weights, options.threads,

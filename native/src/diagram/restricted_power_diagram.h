@@ -102,6 +102,9 @@ struct RpdResult {
   // Clipping passes with candidate rows (RpdOptions::neighbours); 0 when the triangulation
   // answered.
   int32_t candidate_passes = 0;
+  // Chunks of triangles clipped over those passes (a pass after the first re-clips only the
+  // chunks around the cells it grew); -1 when every pass clipped every chunk (a reach box).
+  int64_t candidate_chunks_clipped = 0;
 
   // The smallest cell mass (0: some cell is empty); n >= 1.
   double smallest_mass() const { return *std::min_element(mass.begin(), mass.end()); }
