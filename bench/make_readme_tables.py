@@ -297,7 +297,7 @@ def terrain_tables(tr):
                          f"{fmt_time(r['wall_seconds'])} |  | {r['rpd_evaluations']} | {r['peak_rss_mb']:.0f} MB | "
                          f"{r['max_rel_capacity_error']:.1e} | {r['empty_cells']} | {r['load_average']:.1f} |")
         lines.append("")
-    lines += [f"(Measured on a machine shared with other jobs: 1-minute load average {tr['load_average_at_start']:.1f} "
+    lines += [f"(Measured on {tr['machine']}, shared with other jobs: 1-minute load average {tr['load_average_at_start']:.1f} "
               f"at the start, {tr['load_average_at_end']:.1f} at the end, and per row above; wall-clock figures "
               "are noisy, the ratios within a row less so.)", ""]
     return lines
