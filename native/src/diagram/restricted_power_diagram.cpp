@@ -52,7 +52,9 @@
 //    before. A cell beyond its R gets 1.25 times its reach and the pass is done again; one
 //    that still fails, or coinciding sites, leave the evaluation to the triangulation. The
 //    passes share a clip cache (below): a pass after the first re-clips only the chunks whose
-//    floods met a site whose row gained or lost a site that can cut its pieces.
+//    floods met a site whose row gained or lost a site that can cut its pieces. The cache holds
+//    the records of a whole pass while the evaluation runs (RpdClipCache's memory), where the
+//    triangulation's pass keeps only a few chunks' records alive.
 //  * Local re-clipping (RpdClipCache). The records of a chunk are a function of the cells its
 //    triangles meet. Clipping a triangle by the cell of site i changes the polygon only at the
 //    neighbours that cut or touch it (the others are skipped or leave it as it is, whatever the
