@@ -199,15 +199,18 @@ void build_candidate_rows(const std::vector<Vec3>& sites, const WeightedSiteTree
   const int32_t n = static_cast<int32_t>(sites.size());
   constexpr int64_t kChunk = 2048;
   const int64_t chunks = chunk_count(n, kChunk);
-  // Each site's own candidates, sorted, per chunk.
+  // Each site's own candidates, sorted, per chunk of the tree's leaf order (queries in that
+  // order touch the tree coherently), then moved to the site's place in `own`.
+  const Buffer<int32_t>& order = tree.leaf_order();
   Buffer<Buffer<int32_t>> own_index(chunks);
   Buffer<int32_t> own_count(n, 0);
   parallel_chunks(n, kChunk, threads, [&](int64_t c, int64_t begin, int64_t end) {
     Buffer<int32_t> row;
     Buffer<int32_t>& out = own_index[c];
-    for (int64_t i = begin; i < end; ++i) {
+    for (int64_t k = begin; k < end; ++k) {
+      const int32_t i = order[k];
       row.clear();
-      tree.candidates(static_cast<int32_t>(i), radius[i], row);
+      tree.candidates(i, radius[i], row);
       std::sort(row.begin(), row.end());
       own_count[i] = static_cast<int32_t>(row.size());
       out.insert(out.end(), row.begin(), row.end());
@@ -216,8 +219,14 @@ void build_candidate_rows(const std::vector<Vec3>& sites, const WeightedSiteTree
   Buffer<int32_t> own_offset(n + 1, 0);
   for (int32_t i = 0; i < n; ++i) own_offset[i + 1] = own_offset[i] + own_count[i];
   Buffer<int32_t> own(own_offset[n]);
-  for (int64_t c = 0; c < chunks; ++c)
-    std::copy(own_index[c].begin(), own_index[c].end(), own.begin() + own_offset[c * kChunk]);
+  parallel_chunks(n, kChunk, threads, [&](int64_t c, int64_t begin, int64_t end) {
+    auto from = own_index[c].begin();
+    for (int64_t k = begin; k < end; ++k) {
+      const int32_t i = order[k];
+      std::copy(from, from + own_count[i], own.begin() + own_offset[i]);
+      from += own_count[i];
+    }
+  });
   own_index.clear();
   // The reverse lists (i is in the row of j): a counting sort by j keeps each list increasing.
   Buffer<int32_t> rev_offset(n + 1, 0);

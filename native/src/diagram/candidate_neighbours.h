@@ -30,6 +30,10 @@ class WeightedSiteTree {
   void set_weights(const std::vector<double>& weights);
   bool has_sites(const std::vector<Vec3>& sites) const;
 
+  // Every site once, in the order of the tree's leaves: sites close in space are close in it,
+  // so queries made in this order touch the tree's memory coherently.
+  const Buffer<int32_t>& leaf_order() const { return order_; }
+
   // Distance from x_i to its k-th nearest other site (+inf when there are not k others).
   double kth_neighbour_distance(int32_t i, int k) const;
 

@@ -847,10 +847,10 @@ bool evaluate_with_candidates(const SurfaceMesh& mesh, const std::vector<Vec3>& 
     state.tree = std::make_unique<WeightedSiteTree>(sites, weights);
     const WeightedSiteTree& tree = *state.tree;
     state.first_radius.assign(n, 0.0);
+    const Buffer<int32_t>& order = tree.leaf_order();
     parallel_chunks(n, 4096, options.threads, [&](int64_t, int64_t begin, int64_t end) {
-      for (int64_t i = begin; i < end; ++i)
-        state.first_radius[i] =
-            kCandidateRadius * tree.kth_neighbour_distance(static_cast<int32_t>(i), kCandidateNeighbour);
+      for (int64_t k = begin; k < end; ++k)
+        state.first_radius[order[k]] = kCandidateRadius * tree.kth_neighbour_distance(order[k], kCandidateNeighbour);
     });
     timer.lap("rpd: site tree and radii");
   }
