@@ -37,11 +37,13 @@ double coupling(const RpdResult& r, int32_t i, int32_t j) {
   return it != e && *it == j ? r.coupling[it - r.adj_index.begin()] : 0.0;
 }
 
-// A height field over the unit square: waves of amplitude `amp` (nearly flat for small amp).
+// Waves of amplitude `amp` over the unit square (nearly flat for small amp).
+double wave_height(double x, double y, double amp) { return amp * std::sin(9.0 * x) * std::cos(7.0 * y); }
+
+// The height field of wave_height on an n x n grid.
 Arrays wavy_grid(int n, double amp) {
   Arrays a = grid_square(n);
-  for (int v = 0; v < a.nv(); ++v)
-    a.V[3 * v + 2] = amp * std::sin(9.0 * a.V[3 * v]) * std::cos(7.0 * a.V[3 * v + 1]);
+  for (int v = 0; v < a.nv(); ++v) a.V[3 * v + 2] = wave_height(a.V[3 * v], a.V[3 * v + 1], amp);
   return a;
 }
 
@@ -171,7 +173,7 @@ TEST(CandidateNeighbours, ASecondPassReclipsOnlyTheChunksAroundTheGrownCellsWith
   for (int b = 0; b < kSide; ++b)
     for (int a = 0; a < kSide; ++a) {
       const double u = (a + 0.5 + jitter(rng)) / kSide, v = (b + 0.5 + jitter(rng)) / kSide;
-      x.push_back(Vec3(u, v, 0.02 * std::sin(9.0 * u) * std::cos(7.0 * v)));
+      x.push_back(Vec3(u, v, wave_height(u, v, 0.02)));
     }
   std::vector<double> w(x.size(), 0.0);
   w[38 * kSide + 38] = 10.0 / (kSide * kSide);  // about ten cell areas
