@@ -13,6 +13,7 @@
 #include "sampling/randomness.h"
 #include "solver/combined_round.h"
 #include "solver/conjugate_gradient.h"
+#include "test_laplacians.h"
 #include "test_meshes.h"
 
 using namespace capscatter;
@@ -27,18 +28,7 @@ Eigen::SparseMatrix<double> grid_laplacian(int k, unsigned seed) {
   std::uniform_real_distribution<double> u(0.5, 2.0);
   std::vector<Eigen::Triplet<double>> t;
   std::vector<double> diag(k * k, 0.0);
-  auto edge = [&](int a, int b) {
-    const double c = u(rng);
-    t.emplace_back(a, b, -c);
-    t.emplace_back(b, a, -c);
-    diag[a] += c;
-    diag[b] += c;
-  };
-  for (int j = 0; j < k; ++j)
-    for (int i = 0; i < k; ++i) {
-      if (i + 1 < k) edge(j * k + i, j * k + i + 1);
-      if (j + 1 < k) edge(j * k + i, (j + 1) * k + i);
-    }
+  add_grid_edges(k, 0, false, 0.5, 2.0, rng, t, diag);
   for (int i = 0; i < k * k; ++i) t.emplace_back(i, i, diag[i] + 1e-3 * u(rng));
   Eigen::SparseMatrix<double> L(k * k, k * k);
   L.setFromTriplets(t.begin(), t.end());

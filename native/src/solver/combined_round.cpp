@@ -28,8 +28,9 @@ namespace capscatter {
 namespace {
 // The two linear solves of a round (Newton direction, diagram-keeping weights) are steps of a
 // heuristic that the next evaluation checks, so they stop at 1% relative residual or 150 CG
-// iterations. Uncapped, the smooth modes, which Jacobi CG converges slowest on, take most of
-// a round at 100K sites without saving evaluations (bench/README.md).
+// iterations. The cap is for the Jacobi-preconditioned solves of small systems (the multigrid
+// reaches 1% in a few iterations), whose smooth modes would otherwise take most of a round
+// without saving evaluations (bench/README.md).
 constexpr double kRoundSolveTolerance = 1e-2;
 constexpr int kRoundSolveIterations = 150;
 }  // namespace

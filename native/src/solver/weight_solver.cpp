@@ -25,6 +25,7 @@
 #include "solver/weight_solver.h"
 
 #include "solver/conjugate_gradient.h"
+#include "solver/smoothed_aggregation.h"
 
 #include <Eigen/Sparse>
 #include <algorithm>
@@ -64,6 +65,13 @@ namespace {
 // linear solve more exact than that only costs iterations (the figures behind it are in
 // bench/README.md, "Weight solver").
 constexpr double kNewtonContraction = 0.1;
+
+// Laplacians of at least this many sites are solved with the multigrid preconditioner
+// (solver/smoothed_aggregation.h): below it Jacobi's iterations are few and its setup costs more
+// than it saves.
+constexpr int32_t kMultigridMinRows = 1000;
+// A multigrid iteration costs about six of Jacobi's, so CG reports that much more often.
+constexpr int kMultigridReportIterations = 10;
 
 // At most this many pairs of sites are kept at a jump of the masses in one solve (kink_pair),
 // those whose jump would cut the Newton step below kKinkStep (a jump farther away the line
@@ -164,17 +172,24 @@ Eigen::SparseMatrix<double> assemble_laplacian(const RpdResult& rpd, const std::
 
 // L x = rhs (rhs already projected onto the range of L), solved by CG to a relative residual
 // `forcing` (for Newton steps, inexact Newton: a loose solve far from the solution, a tight one
-// near it, keeps the fast local convergence at a fraction of the CG iterations).
-void cg_solve(const Eigen::SparseMatrix<double>& L, const Eigen::VectorXd& rhs, Eigen::VectorXd& x,
-              double forcing, int max_iterations, const std::function<void()>& step_done) {
+// near it, keeps the fast local convergence at a fraction of the CG iterations), preconditioned
+// by `multigrid` when given, else by Jacobi.
+void cg_solve(const Eigen::SparseMatrix<double>& L, const SmoothedAggregation* multigrid, const Eigen::VectorXd& rhs,
+              Eigen::VectorXd& x, double forcing, int max_iterations, const std::function<void()>& step_done) {
   const int n = static_cast<int>(L.rows());
   TraceTimer timer;
-  const CgStats cg = conjugate_gradient(
-      L, rhs, x, forcing, max_iterations > 0 ? max_iterations : std::max(200, 4 * (int)std::sqrt((double)n) * 10),
-      step_done);
+  const int limit = max_iterations > 0 ? max_iterations : std::max(200, 4 * (int)std::sqrt((double)n) * 10);
+  CgStats cg;
+  if (multigrid) {
+    const Preconditioner cycle = [multigrid](const Eigen::VectorXd& r, Eigen::VectorXd& z) { multigrid->apply(r, z); };
+    cg = conjugate_gradient(L, rhs, x, forcing, limit, cycle, kMultigridReportIterations, step_done);
+  } else {
+    cg = conjugate_gradient(L, rhs, x, forcing, limit, step_done);
+  }
   if (trace_enabled()) {
-    char label[64];
-    std::snprintf(label, sizeof label, "cg: %d iterations to %.2g", cg.iterations, forcing);
+    char label[96];
+    std::snprintf(label, sizeof label, "cg%s: %d iterations to %.2g", multigrid ? " (multigrid)" : "", cg.iterations,
+                  forcing);
     timer.lap(label);
   }
 }
@@ -186,10 +201,12 @@ struct CouplingLaplacian::Impl {
   std::vector<int32_t> comp, count;
   std::vector<uint8_t> grounded;  // [components]
   Eigen::SparseMatrix<double> L;
+  std::shared_ptr<const SmoothedAggregation> multigrid;  // from kMultigridMinRows sites on
 };
 
 CouplingLaplacian::CouplingLaplacian(const RpdResult& rpd, const std::vector<uint8_t>* held,
-                                     std::function<void()> step_done)
+                                     std::function<void()> step_done,
+                                     std::shared_ptr<const SmoothedAggregation> preconditioner)
     : impl_(new Impl) {
   impl_->step_done = std::move(step_done);
   const int32_t ncomp = coupling_components(rpd, held, impl_->comp);
@@ -204,11 +221,24 @@ CouplingLaplacian::CouplingLaplacian(const RpdResult& rpd, const std::vector<uin
           if (rpd.coupling[s] > 0 && (*held)[rpd.adj_index[s]]) impl_->grounded[impl_->comp[i]] = 1;
     }
   impl_->L = assemble_laplacian(rpd, held);
+  if (preconditioner && preconditioner->rows(0) == rpd.n) {
+    impl_->multigrid = std::move(preconditioner);
+  } else if (rpd.n >= kMultigridMinRows) {
+    TraceTimer timer;
+    impl_->multigrid = std::make_shared<const SmoothedAggregation>(impl_->L);
+    if (trace_enabled()) {
+      char label[64];
+      std::snprintf(label, sizeof label, "multigrid: %d levels", impl_->multigrid->levels());
+      timer.lap(label);
+    }
+  }
 }
 
 bool CouplingLaplacian::grounded(int32_t component) const { return impl_->grounded[component] != 0; }
 
 CouplingLaplacian::~CouplingLaplacian() = default;
+
+std::shared_ptr<const SmoothedAggregation> CouplingLaplacian::multigrid() const { return impl_->multigrid; }
 
 const std::vector<int32_t>& CouplingLaplacian::components() const { return impl_->comp; }
 
@@ -228,7 +258,7 @@ void CouplingLaplacian::solve(const std::vector<double>& rhs, std::vector<double
   const std::vector<double> projected = project(rhs);
   const int32_t n = static_cast<int32_t>(projected.size());
   Eigen::VectorXd b = Eigen::Map<const Eigen::VectorXd>(projected.data(), n), y(n);
-  cg_solve(impl_->L, b, y, tolerance, max_iterations, impl_->step_done);
+  cg_solve(impl_->L, impl_->multigrid.get(), b, y, tolerance, max_iterations, impl_->step_done);
   x.assign(y.data(), y.data() + n);
 }
 
@@ -502,11 +532,13 @@ WeightSolverStats solve_weights(const SurfaceMesh& mesh, const std::vector<Vec3>
   double last_alpha = 1;
   std::vector<SitePair> kinks;
   std::vector<double> wtrial(n);
+  std::shared_ptr<const SmoothedAggregation> multigrid;  // built at the first step (CouplingLaplacian)
   for (;;) {
     capacity_errors(rpd, targets, &stats.max_rel_error, nullptr, held);
     if (stats.max_rel_error <= options.tolerance) { stats.converged = true; return stats; }
     if (stats.iterations >= options.max_iterations) return stats;
-    const CouplingLaplacian laplacian(rpd, held, options.step_done);
+    const CouplingLaplacian laplacian(rpd, held, options.step_done, multigrid);
+    multigrid = laplacian.multigrid();
     const GradientSplit g = split_gradient(rpd, targets, laplacian, held);
     const double threshold = 0.5 * std::min(min_target, smallest_free_mass(rpd, held));
     bool accepted;

@@ -20,6 +20,8 @@
 
 namespace capscatter {
 
+class SmoothedAggregation;  // solver/smoothed_aggregation.h
+
 // Called before every RPD evaluation; it may throw Error(CANCELLED).
 using Checkpoint = std::function<void()>;
 
@@ -75,8 +77,13 @@ class CouplingLaplacian {
   // project() keeps its mean. Held sites are (grounded) components of their own.
   // step_done (optional): called inside every solve() between blocks of CG iterations
   // (solver/conjugate_gradient.h); it may throw (a cancel).
+  // preconditioner (optional): the multigrid of an earlier Laplacian of the same sites and
+  // held set (multigrid()), used instead of building one; a preconditioner only has to be
+  // close to L, so the Newton steps of one solve share the first step's (its setup costs more
+  // than its cycles).
   explicit CouplingLaplacian(const RpdResult& rpd, const std::vector<uint8_t>* held = nullptr,
-                             std::function<void()> step_done = {});
+                             std::function<void()> step_done = {},
+                             std::shared_ptr<const SmoothedAggregation> preconditioner = {});
   bool grounded(int32_t component) const;
   ~CouplingLaplacian();
   CouplingLaplacian(const CouplingLaplacian&) = delete;
@@ -87,9 +94,11 @@ class CouplingLaplacian {
   int32_t component_count() const;
   // rhs [n] minus its mean over each component that is not grounded: its part in the range of L.
   std::vector<double> project(const std::vector<double>& rhs) const;
-  // x [n] with L x = rhs [n] (rhs projected per coupling component first), by Jacobi-
-  // preconditioned CG to relative residual `tolerance` or `max_iterations` (-1: enough for any
-  // tolerance).
+  // The multigrid preconditioner of the solves (null below its size threshold).
+  std::shared_ptr<const SmoothedAggregation> multigrid() const;
+  // x [n] with L x = rhs [n] (rhs projected per coupling component first), by preconditioned CG
+  // (a multigrid cycle, solver/smoothed_aggregation.h, on large systems; Jacobi on small ones)
+  // to relative residual `tolerance` or `max_iterations` (-1: enough for any tolerance).
   void solve(const std::vector<double>& rhs, std::vector<double>& x, double tolerance,
              int max_iterations = -1) const;
 
