@@ -300,6 +300,12 @@ def terrain_tables(tr):
     lines += [f"(Measured on {tr['machine']}, shared with other jobs: 1-minute load average {tr['load_average_at_start']:.1f} "
               f"at the start, {tr['load_average_at_end']:.1f} at the end, and per row above; wall-clock figures "
               "are noisy, the ratios within a row less so.)", ""]
+    rerun = tr.get("sampler_rerun")
+    if rerun:
+        lines[-1:-1] = [f"(The whole-sampler rows are from a later `--sampler-only` run, {rerun['date']} at commit "
+                        f"{rerun['commit']}, on {rerun['machine']}: load average {rerun['load_average_at_start']:.1f} "
+                        f"at the start, {rerun['load_average_at_end']:.1f} at the end; the RPD rows and the load averages of "
+                        "the line above are from the full run before it.)"]
     return lines
 
 

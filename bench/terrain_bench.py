@@ -1,7 +1,7 @@
 """terrain_bench.py -- speed where artists scatter: height fields, 1 vs 2 threads, a busy core.
 
 usage: terrain_bench.py [--counts 10000,100000] [--terrains flat,gentle,...] [--million]
-                        [--rpd-only] [--repeats R] [--output results/terrain.json]
+                        [--rpd-only | --sampler-only] [--repeats R] [--output results/terrain.json]
 
 Terrains are height fields of this script's own making on a square 100 m wide (`height`):
 flat, gentle (1 m, 50 m waves), bumps (3 m, ~50 m: the add-on benchmark's terrain), ripples
@@ -20,6 +20,8 @@ triangles, `bumps_1m`).
    100K). On `bumps` and bunny00 also
    under contention: a CPU-bound competing process (a Python busy loop pinned to the last core)
    runs during both the 1- and 2-thread runs. `--million` adds 1M samples on bumps_1m (2 threads).
+`--sampler-only` takes the sampler part again and keeps the RPD part of --output (recorded under
+`sampler_rerun` with its date, commit and load), for a change that touches the sampler only.
 The machine may be shared: every record carries the 1-minute load average before it; wall-clock
 figures are noisy, ratios within one repeat less so."""
 
@@ -201,6 +203,7 @@ def main():
     ap.add_argument("--terrains", default=",".join(TERRAINS))
     ap.add_argument("--million", action="store_true", help="also 1M samples on the 1M-triangle terrain")
     ap.add_argument("--rpd-only", action="store_true")
+    ap.add_argument("--sampler-only", action="store_true", help="keep the RPD part of --output")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--output", default=os.path.join(bc.RESULTS, "terrain.json"))
     args = ap.parse_args()
@@ -209,15 +212,46 @@ def main():
     if unknown:
         raise bc.BenchError(f"unknown terrain(s) {unknown}; known: {', '.join(TERRAINS)}")
     bc.require_cli("sample")
+    if args.rpd_only and args.sampler_only:
+        raise bc.BenchError("--rpd-only and --sampler-only exclude each other")
+    counts = [int(c) for c in args.counts.split(",")]
+    if args.sampler_only:
+        out = earlier_rpd_part(args.output)
+        out["sampler_rerun"] = dict(date=time.strftime("%Y-%m-%d"), commit=git_commit(),
+                                    machine=bc.machine(), load_average_at_start=load_average())
+        out["sampler"], out["triangles"] = sampler_part(names, counts, args.million)
+        out["sampler_rerun"]["load_average_at_end"] = load_average()
+        bc.save_json(args.output, out)
+        return
     out = dict(machine=bc.machine(), cpu_count=os.cpu_count(), width_m=WIDTH, grid=GRID,
                load_average_at_start=load_average(), repeats=args.repeats,
                rpd=rpd_part(rpd_bench.load(), names, args.repeats))
     bc.save_json(args.output, out)  # the RPD part is kept if the sampler part fails
     if not args.rpd_only:
-        out["sampler"], out["triangles"] = sampler_part(names, [int(c) for c in args.counts.split(",")],
-                                                        args.million)
+        out["sampler"], out["triangles"] = sampler_part(names, counts, args.million)
     out["load_average_at_end"] = load_average()
     bc.save_json(args.output, out)
+
+
+def earlier_rpd_part(path):
+    """The results at `path` without their sampler part (--sampler-only)."""
+    try:
+        with open(path) as f:
+            out = json.load(f)
+    except (OSError, ValueError) as e:
+        raise bc.BenchError(f"--sampler-only needs an earlier run's {path}: {e}")
+    if "rpd" not in out:
+        raise bc.BenchError(f"{path} has no RPD part to keep")
+    for key in ("sampler", "triangles", "sampler_rerun"):
+        out.pop(key, None)
+    return out
+
+
+def git_commit():
+    """The checkout's commit (short), or None outside a git checkout."""
+    r = subprocess.run(["git", "-C", os.path.dirname(os.path.abspath(__file__)), "rev-parse", "--short", "HEAD"],
+                       capture_output=True, text=True)
+    return r.stdout.strip() or None
 
 
 if __name__ == "__main__":
