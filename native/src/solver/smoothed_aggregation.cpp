@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <utility>
 
 namespace capscatter {
 
@@ -129,6 +130,53 @@ RowMatrix multiply(const RowMatrix& A, const RowMatrix& B) {
   });
 }
 
+// A breadth-first order of the graph of A (its off-diagonal entries), from the first node not
+// yet reached each time: order[k] is the k-th node. Neighbours lie close together in it, so the
+// aggregates (built in index order) are compact and the products and cycles read nearby memory
+// whatever order the caller's rows come in.
+std::vector<int> breadth_first_order(const RowMatrix& A) {
+  const Eigen::Index n = A.rows();
+  std::vector<int> order;
+  order.reserve(n);
+  std::vector<uint8_t> reached(n, 0);
+  for (Eigen::Index start = 0; start < n; ++start) {
+    if (reached[start]) continue;
+    reached[start] = 1;
+    order.push_back(static_cast<int>(start));
+    for (size_t head = order.size() - 1; head < order.size(); ++head)
+      for (RowMatrix::InnerIterator it(A, order[head]); it; ++it)
+        if (!reached[it.col()]) {
+          reached[it.col()] = 1;
+          order.push_back(static_cast<int>(it.col()));
+        }
+  }
+  return order;
+}
+
+// Row and column k of the result are row and column order[k] of A.
+RowMatrix permuted(const RowMatrix& A, const std::vector<int>& order) {
+  const Eigen::Index n = A.rows();
+  std::vector<int> position(n), outer(n + 1, 0), inner;
+  std::vector<double> values;
+  inner.reserve(A.nonZeros());
+  values.reserve(A.nonZeros());
+  for (Eigen::Index k = 0; k < n; ++k) position[order[k]] = static_cast<int>(k);
+  std::vector<std::pair<int, double>> row;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    row.clear();
+    for (RowMatrix::InnerIterator it(A, order[k]); it; ++it) row.emplace_back(position[it.col()], it.value());
+    std::sort(row.begin(), row.end());
+    for (const auto& [j, v] : row) {
+      inner.push_back(j);
+      values.push_back(v);
+    }
+    outer[k + 1] = static_cast<int>(inner.size());
+  }
+  const Eigen::Map<const RowMatrix> view(n, n, static_cast<Eigen::Index>(inner.size()), outer.data(), inner.data(),
+                                         values.data());
+  return RowMatrix(view);
+}
+
 // The smoothed prolongator (I - D^-1 omega A) P_tent [n x count], P_tent the indicator of the
 // aggregates; smoother = omega / A_ii.
 RowMatrix smoothed_prolongator(const RowMatrix& A, const std::vector<int32_t>& agg, int32_t count,
@@ -161,7 +209,9 @@ SmoothedAggregation::SmoothedAggregation(const Eigen::SparseMatrix<double>& A) {
   const Eigen::Map<const RowMatrix> rows(compressed.rows(), compressed.cols(), compressed.nonZeros(),
                                          compressed.outerIndexPtr(), compressed.innerIndexPtr(),
                                          compressed.valuePtr());
-  levels_.push_back(Level{RowMatrix(rows), {}, {}, {}});
+  const RowMatrix input(rows);
+  order_ = breadth_first_order(input);
+  levels_.push_back(Level{permuted(input, order_), {}, {}, {}});
   double theta = kStrength;
   for (;;) {
     Level& level = levels_.back();
@@ -190,7 +240,14 @@ SmoothedAggregation::SmoothedAggregation(const Eigen::SparseMatrix<double>& A) {
   if (levels_.back().A.rows() <= kMaxDirect) coarsest_inverse_ = pseudo_inverse(levels_.back().A);
 }
 
-void SmoothedAggregation::apply(const Eigen::VectorXd& r, Eigen::VectorXd& z) const { cycle(0, r, z); }
+void SmoothedAggregation::apply(const Eigen::VectorXd& r, Eigen::VectorXd& z) const {
+  const Eigen::Index n = r.size();
+  Eigen::VectorXd b(n), x;
+  for (Eigen::Index k = 0; k < n; ++k) b[k] = r[order_[k]];
+  cycle(0, b, x);
+  z.resize(n);
+  for (Eigen::Index k = 0; k < n; ++k) z[order_[k]] = x[k];
+}
 
 void SmoothedAggregation::cycle(size_t l, const Eigen::VectorXd& b, Eigen::VectorXd& x) const {
   const Level& level = levels_[l];

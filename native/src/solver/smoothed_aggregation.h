@@ -7,13 +7,15 @@
 // Laplacian (the weight change that carries mass across the whole surface); a multigrid cycle
 // damps every mode by about the same factor, so the iterations no longer grow with n.
 //
-// The hierarchy: nodes are grouped into aggregates of strongly coupled neighbours (in index
-// order, so it is a pure function of the matrix), the piecewise-constant prolongator of the
-// aggregates (the constants span the Laplacian's near-kernel) is smoothed by one damped Jacobi
-// step, and the coarse matrix is the Galerkin product P^T A P, down to a coarsest level solved
-// by a dense pseudo-inverse (which also serves the singular blocks of ungrounded components).
+// The hierarchy: the input's rows are renumbered breadth first, nodes are grouped into
+// aggregates of strongly coupled neighbours (in index order, so it is a pure function of the
+// matrix), the piecewise-constant prolongator of the aggregates (the constants span the
+// Laplacian's near-kernel) is smoothed by one damped Jacobi step, and the coarse matrix is the
+// Galerkin product P^T A P, down to a coarsest level solved by a dense pseudo-inverse (which
+// also serves the singular blocks of ungrounded components).
 // The cycle smooths by damped Jacobi, the same number of steps before and after, so it is a
-// symmetric positive semi-definite operator, as CG's preconditioner must be.
+// symmetric positive definite operator (the smoother alone contracts every mode), as CG's
+// preconditioner must be.
 #pragma once
 
 #include <Eigen/Dense>
@@ -33,7 +35,7 @@ class SmoothedAggregation {
   void apply(const Eigen::VectorXd& r, Eigen::VectorXd& z) const;
 
   int levels() const { return static_cast<int>(levels_.size()); }
-  // Rows of level l (0: the input).
+  // Rows of level l (0: the input's, renumbered).
   Eigen::Index rows(int level) const { return levels_[level].A.rows(); }
   // Stored entries of level l's matrix and of its prolongator (0 on the last level).
   Eigen::Index nonzeros(int level) const { return levels_[level].A.nonZeros(); }
@@ -48,6 +50,7 @@ class SmoothedAggregation {
   };
   void cycle(size_t level, const Eigen::VectorXd& b, Eigen::VectorXd& x) const;
 
+  std::vector<int> order_;  // level 0's rows are those of the input in this order (breadth first)
   std::vector<Level> levels_;
   Eigen::MatrixXd coarsest_inverse_;  // pseudo-inverse of the last level's matrix
 };
