@@ -94,6 +94,7 @@ std::vector<MeshEdge> detect_feature_edges(const SurfaceMesh& mesh, double angle
 }
 
 FeatureGraph make_feature_graph(const SurfaceMesh& mesh, const std::vector<MeshEdge>& edges) {
+  if (edges.empty()) return {};  // every run without curves: spares sorting every edge of the mesh
   const int32_t nv = (int32_t)mesh.vertices.size();
   const std::vector<EdgeSide> sides = edge_sides(mesh);
   std::vector<MeshEdge> sorted;
