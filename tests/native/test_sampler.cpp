@@ -179,23 +179,30 @@ static void expect_newton_converges(const SurfaceMesh& mesh, int n, uint64_t see
 
 TEST(WeightSolver, NewtonConvergesOnSphere) { expect_newton_converges(make(sphere(3)), 200, 1, 1e-10); }
 TEST(WeightSolver, NewtonConvergesOnPlane) { expect_newton_converges(make(plane(24)), 300, 2, 1e-10); }
+// From 1000 sites on the linear solves use the multigrid preconditioner (weight_solver.cpp).
+TEST(WeightSolver, NewtonConvergesWithTheMultigrid) {
+  expect_newton_converges(make(sphere(4)), 3000, 3, 1e-10);
+}
 
 // Two spheres far apart: cells of one never touch the other until a weight offset makes one
 // cell reach across; the solver must still meet every target.
 // Two spheres far apart: cells of one never touch the other until a weight offset makes one
 // cell reach across; the solver must still meet every target. Sites are apportioned to the
 // spheres by mass as the sampler does, which leaves an imbalance of a fraction of a cell.
+// Also with 1500 sites, where the multigrid preconditions the solves of both components.
 TEST(WeightSolver, ConvergesOnTwoDistantComponents) {
   const Arrays a = sphere(3), b = sphere(3, 0.6, Vec3(4, 0, 0));
   Arrays ab = a;
   const int32_t off = (int32_t)a.v.size() / 3;
   ab.v.insert(ab.v.end(), b.v.begin(), b.v.end());
   for (int32_t idx : b.f) ab.f.push_back(idx + off);
-  const int n = 150;
-  const int nb = (int)std::lround(n * 0.36 / 1.36);  // mass ratio of the spheres (0.6^2 : 1)
-  std::vector<Vec3> x = random_sites(make(a), n - nb, 5);
-  for (const Vec3& p : random_sites(make(b), nb, 6)) x.push_back(p);
-  expect_newton_converges(make(ab), n, 0, 1e-8, x);
+  for (const int n : {150, 1500}) {
+    SCOPED_TRACE(n);
+    const int nb = (int)std::lround(n * 0.36 / 1.36);  // mass ratio of the spheres (0.6^2 : 1)
+    std::vector<Vec3> x = random_sites(make(a), n - nb, 5);
+    for (const Vec3& p : random_sites(make(b), nb, 6)) x.push_back(p);
+    expect_newton_converges(make(ab), n, 0, 1e-8, x);
+  }
 }
 
 // WeightSolverOptions::min_step: a solve that has to damp its steps (most sites crowded into a
@@ -353,19 +360,24 @@ TEST(Sampler, ZeroDensityRegionGetsNoSample) {
   expect_capacities(mesh, r, 1e-4);
 }
 
+// Also at 1500 samples, whose solves go through the multigrid preconditioner.
 TEST(Sampler, SameResultForAnyThreadCount) {
   const SurfaceMesh mesh = make(sphere(3));
-  SamplerInput in;
-  in.group_counts = {150};
-  SamplerOptions o1, o2;
-  o1.threads = 1;
-  o2.threads = 2;
-  const SamplerResult a = run_sampler(mesh, in, o1), b = run_sampler(mesh, in, o2);
-  for (size_t i = 0; i < a.points.size(); ++i) {
-    EXPECT_EQ(a.points[i].position.x, b.points[i].position.x);
-    EXPECT_EQ(a.points[i].position.y, b.points[i].position.y);
-    EXPECT_EQ(a.points[i].position.z, b.points[i].position.z);
-    EXPECT_EQ(a.weights[i], b.weights[i]);
+  for (const int32_t n : {150, 1500}) {
+    SCOPED_TRACE(n);
+    SamplerInput in;
+    in.group_counts = {n};
+    SamplerOptions o1, o2;
+    o1.threads = 1;
+    o2.threads = 2;
+    const SamplerResult a = run_sampler(mesh, in, o1), b = run_sampler(mesh, in, o2);
+    ASSERT_EQ(a.points.size(), b.points.size());
+    for (size_t i = 0; i < a.points.size(); ++i) {
+      EXPECT_EQ(a.points[i].position.x, b.points[i].position.x);
+      EXPECT_EQ(a.points[i].position.y, b.points[i].position.y);
+      EXPECT_EQ(a.points[i].position.z, b.points[i].position.z);
+      EXPECT_EQ(a.weights[i], b.weights[i]);
+    }
   }
 }
 

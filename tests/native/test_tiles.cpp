@@ -110,9 +110,14 @@ TEST(BoxClip, RejectsBadBoxes) {
   EXPECT_THROW(clip_to_box(m, {0, 1, std::nan(""), 1}), Error);
 }
 
-TEST(HeldSites, FreeCellsSolvedAroundHeldWeights) {
+// At 300 samples (Jacobi-preconditioned solves) and at 2500 (the multigrid's, on a Laplacian
+// with held rows).
+class HeldSites : public ::testing::TestWithParam<int32_t> {};
+INSTANTIATE_TEST_SUITE_P(Sizes, HeldSites, ::testing::Values(300, 2500));
+
+TEST_P(HeldSites, FreeCellsSolvedAroundHeldWeights) {
   const SurfaceMesh m = Terrain().mesh();
-  const SamplerResult r = solved(m, 300);
+  const SamplerResult r = solved(m, GetParam());
   const std::vector<Vec3> x = positions_of(r.points);
   const int32_t n = (int32_t)x.size();
   // Disturb the weights of the samples in the middle; hold the others.
