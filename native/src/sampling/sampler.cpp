@@ -579,7 +579,7 @@ class SamplerRun {
     const auto tp = Clock::now();
     const LloydStepStats step =
         combined_round(projector_, rpd_, targets_, trust, opt_.threads, mask, plan_.warm, points_, weights_,
-                       feature_move(0).constrain, ropt_.step_done);
+                       feature_move(0).constrain, ropt_.step_done, mask ? nullptr : &round_multigrid_);
     rpd_ = RpdResult();  // sites moved: the diagram must be recomputed
     stats_.t_positions += since(tp);
     ++stats_.rounds;
@@ -616,6 +616,7 @@ class SamplerRun {
         trust *= 0.25;
         ++stats_.round_resets;
         std::fill(weights_.begin(), weights_.end(), 0.0);
+        round_multigrid_.reset();  // the couplings of W = 0 are another Laplacian
         evaluate();
         if (has_empty_cell()) {
           rpd_ = RpdResult();
@@ -903,6 +904,9 @@ class SamplerRun {
   RpdClipCache clip_cache_;              // used by warm starts (ropt_.clip_cache)
   RpdOptions ropt_;
   RpdResult rpd_;                        // the last evaluation (n == 0: none, or stale)
+  // The rounds' linear solves share one multigrid preconditioner (combined_round.h): the
+  // samples move little from round to round, and a preconditioner only has to be close.
+  std::shared_ptr<const SmoothedAggregation> round_multigrid_;
   std::vector<uint8_t> regular_flags_;   // regular regions seen by the last round
   Rng fix_rng_;                          // moves duplicate sites apart (newton)
   std::unique_ptr<FeatureConstraint> features_;  // feature curves (null: none)

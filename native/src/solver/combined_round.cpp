@@ -117,7 +117,8 @@ LloydStepStats combined_round(const SurfaceProjector& projector, const RpdResult
                               const std::vector<double>& targets, double trust, int threads,
                               const std::vector<uint8_t>* mask, bool hold_unmasked,
                               std::vector<SurfacePoint>& points, std::vector<double>& weights,
-                              const PositionConstraint& constrain, const std::function<void()>& step_done) {
+                              const PositionConstraint& constrain, const std::function<void()>& step_done,
+                              std::shared_ptr<const SmoothedAggregation>* preconditioner) {
   if (rpd.coupling_moment.size() != rpd.adj_index.size())
     fail(CAPSCATTER_ERROR_INTERNAL, "combined round on an evaluation without coupling moments");
   std::vector<uint8_t> held_flags;
@@ -126,7 +127,9 @@ LloydStepStats combined_round(const SurfaceProjector& projector, const RpdResult
     for (int32_t i = 0; i < rpd.n; ++i) held_flags[i] = !(*mask)[i];
   }
   const std::vector<uint8_t>* held = held_flags.empty() ? nullptr : &held_flags;
-  const CouplingLaplacian laplacian(rpd, held, step_done);  // one assembly for the round's two solves
+  // One assembly for the round's two solves.
+  const CouplingLaplacian laplacian(rpd, held, step_done, preconditioner ? *preconditioner : nullptr);
+  if (preconditioner) *preconditioner = laplacian.multigrid();
   if (step_done) step_done();
   const std::vector<double> dw = trusted_newton_direction(rpd, laplacian, targets, points, trust, held);
   if (step_done) step_done();

@@ -61,12 +61,15 @@ using PositionConstraint = std::function<void(std::vector<SurfacePoint>& points)
 // so the diagram changes only around the masked sites.
 // step_done (optional) is called between its steps and inside the two linear solves
 // (CouplingLaplacian); it may throw.
+// preconditioner (optional, in/out): the multigrid of an earlier round's Laplacian on the same
+// samples, used for this round's solves (CouplingLaplacian), and on return this round's.
 // Returns the Lloyd move statistics (of the unconstrained step).
 LloydStepStats combined_round(const SurfaceProjector& projector, const RpdResult& rpd,
                               const std::vector<double>& targets, double trust, int threads,
                               const std::vector<uint8_t>* mask, bool hold_unmasked,
                               std::vector<SurfacePoint>& points, std::vector<double>& weights,
                               const PositionConstraint& constrain = {},
-                              const std::function<void()>& step_done = {});
+                              const std::function<void()>& step_done = {},
+                              std::shared_ptr<const SmoothedAggregation>* preconditioner = nullptr);
 
 }  // namespace capscatter
