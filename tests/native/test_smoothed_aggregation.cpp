@@ -123,3 +123,20 @@ TEST(SmoothedAggregation, IterationsDoNotGrowWithTheSize) {
     }
   }
 }
+
+// A matrix without strong couplings (here diagonal: every node isolated) does not coarsen; at
+// 1200 rows, too many for the dense solve of a last level, the cycle is one damped Jacobi step
+// (omega = 4 / 3 for a diagonal), not a dense eigensolve of the whole matrix.
+TEST(SmoothedAggregation, AStalledCoarseningEndsInAJacobiStep) {
+  const int n = 1200;
+  std::vector<Eigen::Triplet<double>> t;
+  for (int i = 0; i < n; ++i) t.emplace_back(i, i, 1.0 + i % 7);
+  Eigen::SparseMatrix<double> D(n, n);
+  D.setFromTriplets(t.begin(), t.end());
+  const SmoothedAggregation mg(D);
+  EXPECT_EQ(mg.levels(), 1);
+  const Eigen::VectorXd r = random_vector(n, 3);
+  Eigen::VectorXd z;
+  mg.apply(r, z);
+  for (int i = 0; i < n; ++i) EXPECT_NEAR(z[i], 4.0 / 3.0 * r[i] / (1.0 + i % 7), 1e-15 * std::abs(r[i])) << i;
+}

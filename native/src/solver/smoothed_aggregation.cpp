@@ -15,7 +15,8 @@ using RowMatrix = Eigen::SparseMatrix<double, Eigen::RowMajor>;
 constexpr double kStrength = 0.08;        // strong coupling: |a_ij| >= kStrength sqrt(a_ii a_jj) on level 0...
 constexpr double kStrengthDecay = 0.5;    // ...times this per level (coarse stencils are wider and weaker)
 constexpr Eigen::Index kCoarsest = 80;    // a level this small is solved directly
-constexpr Eigen::Index kMaxDirect = 1500; // ...and a stalled coarsening too, up to this size
+constexpr Eigen::Index kMaxDirect = 300;  // ...and a stalled coarsening too, up to this size (the
+                                          // dense eigensolver's time grows as the cube)
 constexpr double kMinReduction = 0.7;     // stop when aggregation keeps more than this share of the nodes
 constexpr int kMaxLevels = 16;
 constexpr int32_t kUnassigned = -1, kIsolated = -2;
