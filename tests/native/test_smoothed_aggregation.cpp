@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cstring>
 #include <random>
+#include <stdexcept>
 #include <vector>
 
 #include "solver/conjugate_gradient.h"
@@ -139,4 +140,19 @@ TEST(SmoothedAggregation, AStalledCoarseningEndsInAJacobiStep) {
   Eigen::VectorXd z;
   mg.apply(r, z);
   for (int i = 0; i < n; ++i) EXPECT_NEAR(z[i], 4.0 / 3.0 * r[i] / (1.0 + i % 7), 1e-15 * std::abs(r[i])) << i;
+}
+
+// The setup reports between its steps (the ordering, then per level), and a throw from the
+// report (a cancel) leaves it at once.
+TEST(SmoothedAggregation, SetupReportsBetweenItsStepsAndStopsOnAThrow) {
+  const Eigen::SparseMatrix<double> L = coupling_laplacian(60, 1, 0, 4);
+  int calls = 0;
+  const SmoothedAggregation mg(L, [&calls] { ++calls; });
+  EXPECT_GE(calls, 1 + 3 * (mg.levels() - 1));
+  int before_throw = 0;
+  EXPECT_THROW(SmoothedAggregation(L, [&before_throw] {
+                 if (++before_throw == 2) throw std::runtime_error("cancelled");
+               }),
+               std::runtime_error);
+  EXPECT_EQ(before_throw, 2);
 }

@@ -203,7 +203,10 @@ Eigen::MatrixXd pseudo_inverse(const RowMatrix& A) {
 
 }  // namespace
 
-SmoothedAggregation::SmoothedAggregation(const Eigen::SparseMatrix<double>& A) {
+SmoothedAggregation::SmoothedAggregation(const Eigen::SparseMatrix<double>& A, const std::function<void()>& step_done) {
+  const auto report = [&step_done] {
+    if (step_done) step_done();
+  };
   // A is symmetric: its column-major arrays are those of its row-major storage.
   Eigen::SparseMatrix<double> compressed = A;
   compressed.makeCompressed();
@@ -213,6 +216,7 @@ SmoothedAggregation::SmoothedAggregation(const Eigen::SparseMatrix<double>& A) {
   const RowMatrix input(rows);
   order_ = breadth_first_order(input);
   levels_.push_back(Level{permuted(input, order_), {}, {}, {}});
+  report();
   double theta = kStrength;
   for (;;) {
     Level& level = levels_.back();
@@ -229,13 +233,16 @@ SmoothedAggregation::SmoothedAggregation(const Eigen::SparseMatrix<double>& A) {
     if (n <= kCoarsest || levels() >= kMaxLevels) break;
     std::vector<int32_t> agg;
     const int32_t count = aggregate(level.A, theta, agg);
+    report();
     if (count == 0 || count > kMinReduction * n) break;
     level.P = smoothed_prolongator(level.A, agg, count, level.smoother);
     level.R = level.P.transpose();
+    report();
     RowMatrix coarse = multiply(level.R, multiply(level.A, level.P));
     const RowMatrix coarse_t = coarse.transpose();
     coarse = 0.5 * (coarse + coarse_t);  // symmetric to the last bit, as CG's preconditioner must be
     levels_.push_back(Level{std::move(coarse), {}, {}, {}});
+    report();
     theta *= kStrengthDecay;
   }
   if (levels_.back().A.rows() <= kMaxDirect) coarsest_inverse_ = pseudo_inverse(levels_.back().A);

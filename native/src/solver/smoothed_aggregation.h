@@ -20,6 +20,7 @@
 
 #include <Eigen/Dense>
 #include <Eigen/Sparse>
+#include <functional>
 #include <vector>
 
 namespace capscatter {
@@ -27,9 +28,12 @@ namespace capscatter {
 class SmoothedAggregation {
  public:
   // Inputs: A [n x n] symmetric, both triangles stored, positive diagonal where a row has
-  //         entries (the coupling Laplacian as weight_solver.cpp assembles it).
+  //         entries (the coupling Laplacian as weight_solver.cpp assembles it); step_done
+  //         (optional): called between the steps of the setup (the ordering, then each level's
+  //         aggregation, prolongator and coarse product), so that a long setup still reports;
+  //         it may throw (a cancel).
   // Outputs: the hierarchy; levels() of them, the last one solved directly.
-  explicit SmoothedAggregation(const Eigen::SparseMatrix<double>& A);
+  explicit SmoothedAggregation(const Eigen::SparseMatrix<double>& A, const std::function<void()>& step_done = {});
 
   // z [n] = M^-1 r [n]: one V-cycle from z = 0.
   void apply(const Eigen::VectorXd& r, Eigen::VectorXd& z) const;

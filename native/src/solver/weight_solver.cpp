@@ -225,7 +225,7 @@ CouplingLaplacian::CouplingLaplacian(const RpdResult& rpd, const std::vector<uin
     impl_->multigrid = std::move(preconditioner);
   } else if (rpd.n >= kMultigridMinRows) {
     TraceTimer timer;
-    impl_->multigrid = std::make_shared<const SmoothedAggregation>(impl_->L);
+    impl_->multigrid = std::make_shared<const SmoothedAggregation>(impl_->L, impl_->step_done);
     if (trace_enabled()) {
       char label[64];
       std::snprintf(label, sizeof label, "multigrid: %d levels", impl_->multigrid->levels());

@@ -75,8 +75,9 @@ class CouplingLaplacian {
   // multiple of the identity; a free site's couplings to held sites stay on its diagonal. A
   // component of free sites coupled to a held site is "grounded": its block is nonsingular and
   // project() keeps its mean. Held sites are (grounded) components of their own.
-  // step_done (optional): called inside every solve() between blocks of CG iterations
-  // (solver/conjugate_gradient.h); it may throw (a cancel).
+  // step_done (optional): called between the steps of the multigrid's setup and inside every
+  // solve() between blocks of CG iterations (solver/conjugate_gradient.h); it may throw (a
+  // cancel).
   // preconditioner (optional): the multigrid of an earlier Laplacian of the same sites and
   // held set (multigrid()), used instead of building one; a preconditioner only has to be
   // close to L, so the Newton steps of one solve share the first step's (its setup costs more
