@@ -1,4 +1,5 @@
-// test_laplacians.h — graph Laplacians built in code for the linear-solver tests.
+// test_laplacians.h — graph Laplacians and right-hand sides built in code for the linear-solver
+// tests.
 #pragma once
 
 #include <Eigen/Sparse>
@@ -28,6 +29,15 @@ inline void add_grid_edges(int k, int first, bool triangulated, double lo, doubl
       if (j + 1 < k) edge(v, v + k);
       if (triangulated && i + 1 < k && j + 1 < k) edge(v, v + k + 1);
     }
+}
+
+// n standard normal values from the seed (a right-hand side or a vector to apply an operator to).
+inline Eigen::VectorXd random_vector(Eigen::Index n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g;
+  Eigen::VectorXd b(n);
+  for (Eigen::Index i = 0; i < n; ++i) b[i] = g(rng);
+  return b;
 }
 
 }  // namespace capscatter_test

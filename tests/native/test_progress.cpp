@@ -35,14 +35,6 @@ Eigen::SparseMatrix<double> grid_laplacian(int k, unsigned seed) {
   return L;
 }
 
-Eigen::VectorXd random_vector(int n, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> g;
-  Eigen::VectorXd b(n);
-  for (int i = 0; i < n; ++i) b[i] = g(rng);
-  return b;
-}
-
 // n random points of the mesh m, projected by proj (so each carries its face).
 std::vector<SurfacePoint> random_points_on(const SurfaceProjector& proj, const SurfaceMesh& m, int n,
                                            unsigned seed) {

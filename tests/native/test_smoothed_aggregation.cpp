@@ -16,6 +16,7 @@
 #include "test_laplacians.h"
 
 using namespace capscatter;
+using capscatter_test::random_vector;
 
 namespace {
 
@@ -35,14 +36,6 @@ Eigen::SparseMatrix<double> coupling_laplacian(int k, int copies, int held, unsi
   Eigen::SparseMatrix<double> L(n, n);
   L.setFromTriplets(t.begin(), t.end());
   return L;
-}
-
-Eigen::VectorXd random_vector(Eigen::Index n, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> g;
-  Eigen::VectorXd b(n);
-  for (Eigen::Index i = 0; i < n; ++i) b[i] = g(rng);
-  return b;
 }
 
 // b with its mean over each grid removed (the range of the Laplacian, as CouplingLaplacian
