@@ -185,6 +185,12 @@ def sample_by_density(V, F, rho, n, rng, return_faces=False):
     return (out[:n], out_f[:n]) if return_faces else out[:n]
 
 
+def git_commit():
+    """The checkout's commit (short), or "" outside a git checkout."""
+    return subprocess.run(["git", "-C", REPO, "rev-parse", "--short", "HEAD"], capture_output=True,
+                          text=True).stdout.strip()
+
+
 def machine():
     """A one-line description of this machine."""
     model = "unknown CPU"

@@ -18,7 +18,6 @@ import argparse
 import json
 import os
 import shutil
-import subprocess
 import sys
 import time
 
@@ -100,8 +99,7 @@ def main():
     bc.require_cli("metrics")
     work = os.path.join(bc.TMP, "quality")
     os.makedirs(work, exist_ok=True)
-    commit = subprocess.run(["git", "-C", bc.REPO, "rev-parse", "--short", "HEAD"], capture_output=True,
-                            text=True).stdout.strip()
+    commit = bc.git_commit()
     records, failures = [], []
     # keep earlier records this run does not redo (so one method or mesh can be rerun alone)
     if os.path.exists(out_path):

@@ -217,7 +217,7 @@ def main():
     counts = [int(c) for c in args.counts.split(",")]
     if args.sampler_only:
         out = earlier_rpd_part(args.output)
-        out["sampler_rerun"] = dict(date=time.strftime("%Y-%m-%d"), commit=git_commit(),
+        out["sampler_rerun"] = dict(date=time.strftime("%Y-%m-%d"), commit=bc.git_commit() or None,
                                     machine=bc.machine(), load_average_at_start=load_average())
         out["sampler"], out["triangles"] = sampler_part(names, counts, args.million)
         out["sampler_rerun"]["load_average_at_end"] = load_average()
@@ -246,12 +246,6 @@ def earlier_rpd_part(path):
         out.pop(key, None)
     return out
 
-
-def git_commit():
-    """The checkout's commit (short), or None outside a git checkout."""
-    r = subprocess.run(["git", "-C", os.path.dirname(os.path.abspath(__file__)), "rev-parse", "--short", "HEAD"],
-                       capture_output=True, text=True)
-    return r.stdout.strip() or None
 
 
 if __name__ == "__main__":
