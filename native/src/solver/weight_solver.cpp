@@ -70,7 +70,8 @@ constexpr double kNewtonContraction = 0.1;
 // (solver/smoothed_aggregation.h): below it Jacobi's iterations are few and its setup costs more
 // than it saves.
 constexpr int32_t kMultigridMinRows = 1000;
-// A multigrid iteration costs about six of Jacobi's, so CG reports that much more often.
+// A multigrid iteration costs several of Jacobi's (smoothing, residuals and transfers on every
+// level), so CG reports after fewer of them.
 constexpr int kMultigridReportIterations = 10;
 
 // At most this many pairs of sites are kept at a jump of the masses in one solve (kink_pair),
