@@ -11,7 +11,6 @@ namespace capscatter {
 namespace {
 
 using RowMatrix = Eigen::SparseMatrix<double, Eigen::RowMajor>;
-using RowMap = Eigen::Map<const RowMatrix>;  // a row-major view of arrays held elsewhere
 
 constexpr double kStrength = 0.08;        // strong coupling: |a_ij| >= kStrength sqrt(a_ii a_jj) on level 0...
 constexpr double kStrengthDecay = 0.5;    // ...times this per level (coarse stencils are wider and weaker)
@@ -92,13 +91,6 @@ int32_t aggregate(const RowMatrix& A, double theta, std::vector<int32_t>& agg) {
   return count;
 }
 
-// The row-major matrix of the CSR arrays outer [rows + 1], inner and values (sorted rows).
-RowMatrix from_rows(Eigen::Index rows, Eigen::Index cols, const std::vector<int>& outer, const std::vector<int>& inner,
-                    const std::vector<double>& values) {
-  const RowMap view(rows, cols, static_cast<Eigen::Index>(inner.size()), outer.data(), inner.data(), values.data());
-  return RowMatrix(view);
-}
-
 // Gustavson's row-by-row product: entries of row i of the result accumulate in a dense row
 // (`row`, `seen`, sized to the result's columns) in the order of the inputs' entries, so the
 // result is a pure function of the inputs; each row's columns are sorted.
@@ -126,7 +118,9 @@ RowMatrix accumulate_rows(Eigen::Index rows, Eigen::Index cols, const RowEntries
     }
     outer[i + 1] = static_cast<int>(inner.size());
   }
-  return from_rows(rows, cols, outer, inner, values);
+  const Eigen::Map<const RowMatrix> view(rows, cols, static_cast<Eigen::Index>(inner.size()), outer.data(),
+                                         inner.data(), values.data());
+  return RowMatrix(view);
 }
 
 // C = A B (row-major), by accumulate_rows.
@@ -141,7 +135,7 @@ RowMatrix multiply(const RowMatrix& A, const RowMatrix& B) {
 // yet reached each time: order[k] is the k-th node. Neighbours lie close together in it, so the
 // aggregates (built in index order) are compact and the products and cycles read nearby memory
 // whatever order the caller's rows come in.
-std::vector<int> breadth_first_order(const RowMap& A) {
+std::vector<int> breadth_first_order(const RowMatrix& A) {
   const Eigen::Index n = A.rows();
   std::vector<int> order;
   order.reserve(n);
@@ -151,7 +145,7 @@ std::vector<int> breadth_first_order(const RowMap& A) {
     reached[start] = 1;
     order.push_back(static_cast<int>(start));
     for (size_t head = order.size() - 1; head < order.size(); ++head)
-      for (RowMap::InnerIterator it(A, order[head]); it; ++it)
+      for (RowMatrix::InnerIterator it(A, order[head]); it; ++it)
         if (!reached[it.col()]) {
           reached[it.col()] = 1;
           order.push_back(static_cast<int>(it.col()));
@@ -161,7 +155,7 @@ std::vector<int> breadth_first_order(const RowMap& A) {
 }
 
 // Row and column k of the result are row and column order[k] of A.
-RowMatrix permuted(const RowMap& A, const std::vector<int>& order) {
+RowMatrix permuted(const RowMatrix& A, const std::vector<int>& order) {
   const Eigen::Index n = A.rows();
   std::vector<int> position(n), outer(n + 1, 0), inner;
   std::vector<double> values;
@@ -171,8 +165,7 @@ RowMatrix permuted(const RowMap& A, const std::vector<int>& order) {
   std::vector<std::pair<int, double>> row;
   for (Eigen::Index k = 0; k < n; ++k) {
     row.clear();
-    for (RowMap::InnerIterator it(A, order[k]); it; ++it)
-      row.emplace_back(position[it.col()], it.value());
+    for (RowMatrix::InnerIterator it(A, order[k]); it; ++it) row.emplace_back(position[it.col()], it.value());
     std::sort(row.begin(), row.end());
     for (const auto& [j, v] : row) {
       inner.push_back(j);
@@ -180,7 +173,9 @@ RowMatrix permuted(const RowMap& A, const std::vector<int>& order) {
     }
     outer[k + 1] = static_cast<int>(inner.size());
   }
-  return from_rows(n, n, outer, inner, values);
+  const Eigen::Map<const RowMatrix> view(n, n, static_cast<Eigen::Index>(inner.size()), outer.data(), inner.data(),
+                                         values.data());
+  return RowMatrix(view);
 }
 
 // The smoothed prolongator (I - D^-1 omega A) P_tent [n x count], P_tent the indicator of the
@@ -212,17 +207,13 @@ SmoothedAggregation::SmoothedAggregation(const Eigen::SparseMatrix<double>& A, c
   const auto report = [&step_done] {
     if (step_done) step_done();
   };
-  // A is symmetric: its column-major arrays are those of its row-major storage, read in place
-  // (copied only when A is not compressed).
-  Eigen::SparseMatrix<double> compressed;
-  const Eigen::SparseMatrix<double>* source = &A;
-  if (!A.isCompressed()) {
-    compressed = A;
-    compressed.makeCompressed();
-    source = &compressed;
-  }
-  const RowMap input(source->rows(), source->cols(), source->nonZeros(), source->outerIndexPtr(),
-                     source->innerIndexPtr(), source->valuePtr());
+  // A is symmetric: its column-major arrays are those of its row-major storage.
+  Eigen::SparseMatrix<double> compressed = A;
+  compressed.makeCompressed();
+  const Eigen::Map<const RowMatrix> rows(compressed.rows(), compressed.cols(), compressed.nonZeros(),
+                                         compressed.outerIndexPtr(), compressed.innerIndexPtr(),
+                                         compressed.valuePtr());
+  const RowMatrix input(rows);
   order_ = breadth_first_order(input);
   levels_.push_back(Level{permuted(input, order_), {}, {}, {}});
   report();
